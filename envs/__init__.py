@@ -1,0 +1,55 @@
+"""Environments with per-step features, and their registry.
+
+``make(name, **overrides)`` builds an env from its default config with fields replaced by
+``overrides``; unknown names or fields raise ``ConfigError`` naming the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from typing import Any
+
+from envs.base import ConfigError
+
+# name -> (module, class, config class)
+_REGISTRY: dict[str, tuple[str, str, str]] = {
+    "target": ("envs.target", "Target", "TargetConfig"),
+    "reacher": ("envs.reacher", "Reacher", "ReacherConfig"),
+    "halfcheetah": ("envs.halfcheetah", "HalfCheetah", "HalfCheetahConfig"),
+    "walker2d": ("envs.walker2d", "Walker2d", "Walker2dConfig"),
+}
+
+
+def names() -> list[str]:
+    """Registered environment names."""
+    return sorted(_REGISTRY)
+
+
+def register(name: str, module: str, cls: str, config_cls: str) -> None:
+    """Adds an environment defined in ``module`` to the registry."""
+    _REGISTRY[name] = (module, cls, config_cls)
+
+
+def config_class(name: str) -> type:
+    if name not in _REGISTRY:
+        raise ConfigError(f"unknown env {name!r}; allowed: {', '.join(names())}")
+    module, _, cfg = _REGISTRY[name]
+    return getattr(importlib.import_module(module), cfg)
+
+
+def make(name: str, **overrides: Any):
+    """Builds environment ``name`` with its default config, fields replaced by ``overrides``."""
+    cfg_cls = config_class(name)
+    module, cls, _ = _REGISTRY[name]
+    fields = {f.name for f in dataclasses.fields(cfg_cls)}
+    bad = sorted(set(overrides) - fields)
+    if bad:
+        raise ConfigError(
+            f"unknown {name} config field {bad[0]!r}; allowed: {', '.join(sorted(fields))}"
+        )
+    config = cfg_cls(**overrides)
+    return getattr(importlib.import_module(module), cls)(config)
+
+
+__all__ = ["ConfigError", "make", "names", "register", "config_class"]

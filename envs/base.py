@@ -1,0 +1,139 @@
+"""Shared pieces of the environments: the MJX base class and config validation.
+
+Every environment follows brax's ``Env`` interface (``reset(rng)``, ``step(state, action)``,
+``observation_size``, ``action_size``) and returns a ``brax.envs.base.State`` whose ``info`` holds
+
+* ``features``: ``[F]`` float32, the per-step metrics named by ``env.feature_names``;
+* ``true_reward``: scalar float32, the task reward (also in ``state.reward``);
+* ``termination``: scalar float32, 1.0 when the episode ended in a terminal state.
+
+Truncation (time limits) and automatic resets are added by ``envs.wrappers``, never by an env.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar, Sequence
+
+import jax
+import jax.numpy as jnp
+import mujoco
+from brax.envs.base import Env, State
+from etils import epath
+from mujoco import mjx
+
+
+class ConfigError(ValueError):
+    """A configuration value is out of range; the message names the field and what is allowed."""
+
+
+def check_positive(cls_name: str, **fields: Any) -> None:
+    """Raises ``ConfigError`` for the first field that is not > 0."""
+    for name, value in fields.items():
+        if not value > 0:
+            raise ConfigError(f"{cls_name}.{name} = {value!r}: must be > 0")
+
+
+def brax_asset(name: str) -> str:
+    """Path of an MJCF file shipped with brax (Gym-equivalent models, tuned for MJX)."""
+    return str(epath.resource_path("brax") / "envs" / "assets" / name)
+
+
+@dataclasses.dataclass(frozen=True)
+class MjxEnvConfig:
+    """Fields every MJX environment shares.
+
+    Attributes:
+      episode_length: steps before truncation (applied by ``envs.wrappers.wrap``).
+      reset_noise_scale: scale of the noise added to the initial state (Gym's meaning per env).
+    """
+
+    episode_length: int = 1000
+    reset_noise_scale: float = 0.1
+
+    def validate(self) -> None:
+        check_positive(type(self).__name__, episode_length=self.episode_length)
+        if self.reset_noise_scale < 0:
+            raise ConfigError(
+                f"{type(self).__name__}.reset_noise_scale = {self.reset_noise_scale!r}: must be >= 0"
+            )
+
+
+class MjxEnv(Env):
+    """An environment stepping an MJX model ``n_frames`` physics steps per action.
+
+    Subclasses set ``xml_file``, ``n_frames``, ``feature_names`` and implement ``reset``, ``step``.
+    """
+
+    xml_file: ClassVar[str]
+    n_frames: ClassVar[int]
+    feature_names: ClassVar[Sequence[str]]
+
+    def __init__(self, config: MjxEnvConfig):
+        config.validate()
+        self.config = config
+        self.mj_model = mujoco.MjModel.from_xml_path(brax_asset(self.xml_file))
+        self.mjx_model = mjx.put_model(self.mj_model, impl="jax")
+        self._init_q = jnp.asarray(self.mj_model.qpos0, dtype=jnp.float32)
+        self._ctrl_range = jnp.asarray(self.mj_model.actuator_ctrlrange, dtype=jnp.float32)
+
+    # --- brax Env interface -------------------------------------------------------------------
+    @property
+    def observation_size(self) -> int:
+        rng = jax.random.PRNGKey(0)
+        return int(jax.eval_shape(self.reset, rng).obs.shape[-1])
+
+    @property
+    def action_size(self) -> int:
+        return int(self.mj_model.nu)
+
+    @property
+    def backend(self) -> str:
+        return "mjx"
+
+    @property
+    def dt(self) -> float:
+        return float(self.mj_model.opt.timestep) * self.n_frames
+
+    @property
+    def episode_length(self) -> int:
+        return self.config.episode_length
+
+    # --- physics ------------------------------------------------------------------------------
+    def pipeline_init(self, qpos: jax.Array, qvel: jax.Array) -> mjx.Data:
+        data = mjx.make_data(self.mjx_model, impl="jax")
+        data = data.replace(qpos=qpos, qvel=qvel, ctrl=jnp.zeros(self.mj_model.nu))
+        return mjx.forward(self.mjx_model, data)
+
+    def pipeline_step(self, data: mjx.Data, action: jax.Array) -> mjx.Data:
+        ctrl = jnp.clip(action, self._ctrl_range[:, 0], self._ctrl_range[:, 1])
+
+        def one(d, _):
+            return mjx.step(self.mjx_model, d.replace(ctrl=ctrl)), None
+
+        return jax.lax.scan(one, data, None, length=self.n_frames)[0]
+
+    def make_state(
+        self,
+        data: mjx.Data,
+        obs: jax.Array,
+        reward: jax.Array,
+        termination: jax.Array,
+        features: jax.Array,
+        metrics: dict[str, jax.Array],
+        info: dict[str, Any] | None = None,
+    ) -> State:
+        info = dict(info or {})
+        info.update(
+            features=features.astype(jnp.float32),
+            true_reward=jnp.asarray(reward, jnp.float32),
+            termination=jnp.asarray(termination, jnp.float32),
+        )
+        return State(
+            pipeline_state=data,
+            obs=obs.astype(jnp.float32),
+            reward=jnp.asarray(reward, jnp.float32),
+            done=jnp.asarray(termination, jnp.float32),
+            metrics={k: jnp.asarray(v, jnp.float32) for k, v in metrics.items()},
+            info=info,
+        )

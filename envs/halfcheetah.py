@@ -1,0 +1,65 @@
+"""HalfCheetah on MJX with Gym's (v4/v5) observation, action and reward.
+
+obs ``[17]``: qpos[1:] (8) then qvel (9). action ``[6]`` in [-1, 1].
+reward: forward_reward_weight * x_velocity - ctrl_cost_weight * sum(action^2), with
+x_velocity = (qpos[0]' - qpos[0]) / dt and dt = 5 * 0.01 s. Never terminates; the time limit
+(1000 steps) is the wrapper's. Features: ``x_velocity`` (m/s).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+from brax.envs.base import State
+
+from envs.base import MjxEnv, MjxEnvConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class HalfCheetahConfig(MjxEnvConfig):
+    """Gym's HalfCheetah defaults."""
+
+    episode_length: int = 1000
+    reset_noise_scale: float = 0.1
+    forward_reward_weight: float = 1.0
+    ctrl_cost_weight: float = 0.1
+
+
+class HalfCheetah(MjxEnv):
+    xml_file = "half_cheetah.xml"
+    n_frames = 5
+    feature_names = ("x_velocity",)
+
+    def __init__(self, config: HalfCheetahConfig = HalfCheetahConfig()):
+        super().__init__(config)
+
+    def reset(self, rng: jax.Array) -> State:
+        k1, k2 = jax.random.split(rng)
+        s = self.config.reset_noise_scale
+        nq, nv = self.mj_model.nq, self.mj_model.nv
+        qpos = self._init_q + jax.random.uniform(k1, (nq,), minval=-s, maxval=s)
+        qvel = s * jax.random.normal(k2, (nv,))
+        data = self.pipeline_init(qpos, qvel)
+        zero = jnp.zeros(())
+        metrics = {"reward/run": zero, "reward/ctrl": zero, "x_position": data.qpos[0]}
+        return self.make_state(data, self._get_obs(data), zero, zero, jnp.zeros(1), metrics)
+
+    def step(self, state: State, action: jax.Array) -> State:
+        data0 = state.pipeline_state
+        data = self.pipeline_step(data0, action)
+        x_velocity = (data.qpos[0] - data0.qpos[0]) / self.dt
+        run = self.config.forward_reward_weight * x_velocity
+        ctrl = -self.config.ctrl_cost_weight * jnp.sum(jnp.square(action))
+        metrics = {"reward/run": run, "reward/ctrl": ctrl, "x_position": data.qpos[0]}
+        return self.make_state(
+            data, self._get_obs(data), run + ctrl, jnp.zeros(()), self._get_features(data0, data),
+            metrics, state.info,
+        )
+
+    def _get_obs(self, data) -> jax.Array:
+        return jnp.concatenate([data.qpos[1:], data.qvel])
+
+    def _get_features(self, data0, data) -> jax.Array:
+        return jnp.stack([(data.qpos[0] - data0.qpos[0]) / self.dt])
