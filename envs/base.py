@@ -15,12 +15,17 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, ClassVar, Sequence
 
+import contextlib
+import io
+
 import jax
 import jax.numpy as jnp
 import mujoco
 from brax.envs.base import Env, State
 from etils import epath
-from mujoco import mjx
+
+with contextlib.redirect_stdout(io.StringIO()):  # mjx prints a notice when warp is absent
+    from mujoco import mjx
 
 
 class ConfigError(ValueError):

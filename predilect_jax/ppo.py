@@ -1,0 +1,408 @@
+"""PPO in pure JAX: Gaussian policy (distrax), GAE, clipped objective, normalisation.
+
+The reward PPO optimises is a function passed in, ``reward_fn(reward_params, obs, action,
+next_obs, true_reward) -> [B]``, and ``reward_params`` is an argument of the compiled update,
+so a learned reward model can change between updates without recompiling.
+
+Static configuration (shapes, loop counts, network sizes) lives in ``PPOConfig``; values one may
+sweep (learning rate, discount, GAE lambda, clip range, loss weights) in ``PPOParams``, a pytree of
+arrays that can be vmapped over runs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable, Sequence
+
+import distrax
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from predilect_jax.normalize import RunningStats
+
+RewardFn = Callable[[Any, jax.Array, jax.Array, jax.Array, jax.Array], jax.Array]
+
+ACTIVATIONS = {"relu": nn.relu, "tanh": nn.tanh, "elu": nn.elu, "swish": nn.swish}
+
+
+class ConfigError(ValueError):
+    """A configuration value is out of range; the message names the field."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+    """Static PPO settings, plus the defaults of the dynamic ones (``PPOParams``).
+
+    Attributes:
+      num_envs: parallel environments per run.
+      unroll_length: steps per env per update; one update sees num_envs * unroll_length steps.
+      minibatch_size: transitions per gradient step; must divide num_envs * unroll_length.
+      update_epochs: passes over the batch per update.
+      actor_hidden, critic_hidden: hidden layer sizes.
+      activation: hidden activation, one of ACTIVATIONS.
+      actor_output: "tanh" squashes the action mean into [-1, 1]; "linear" leaves it.
+      log_std_init: initial log standard deviation of the state-independent Gaussian.
+      normalize_obs: running mean/std observation normalisation (clipped at 10).
+      normalize_reward: scale rewards by the running std of the discounted return (SB3's
+        VecNormalize); the value function then learns scaled returns.
+      max_grad_norm: global gradient-norm clip.
+      learning_rate, gamma, gae_lambda, clip_eps, ent_coef, vf_coef: defaults of PPOParams.
+    """
+
+    num_envs: int = 16
+    unroll_length: int = 32
+    minibatch_size: int = 64
+    update_epochs: int = 10
+    actor_hidden: Sequence[int] = (64, 64)
+    critic_hidden: Sequence[int] = (64, 64)
+    activation: str = "relu"
+    actor_output: str = "tanh"
+    log_std_init: float = 0.0
+    normalize_obs: bool = True
+    normalize_reward: bool = True
+    max_grad_norm: float = 0.5
+    learning_rate: float = 3e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_eps: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+
+    @property
+    def batch_size(self) -> int:
+        return self.num_envs * self.unroll_length
+
+    @property
+    def num_minibatches(self) -> int:
+        return self.batch_size // self.minibatch_size
+
+    def validate(self) -> None:
+        for name in ("num_envs", "unroll_length", "minibatch_size", "update_epochs",
+                     "learning_rate", "max_grad_norm"):
+            value = getattr(self, name)
+            if not value > 0:
+                raise ConfigError(f"ppo.{name} = {value!r}: must be > 0")
+        if self.batch_size % self.minibatch_size:
+            raise ConfigError(
+                f"ppo.minibatch_size = {self.minibatch_size}: must divide num_envs * "
+                f"unroll_length = {self.batch_size}"
+            )
+        if self.activation not in ACTIVATIONS:
+            raise ConfigError(
+                f"ppo.activation = {self.activation!r}; allowed: {', '.join(ACTIVATIONS)}"
+            )
+        if self.actor_output not in ("tanh", "linear"):
+            raise ConfigError(f"ppo.actor_output = {self.actor_output!r}; allowed: tanh, linear")
+        for name in ("gamma", "gae_lambda"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ConfigError(f"ppo.{name} = {value!r}: must be in [0, 1]")
+        for name in ("clip_eps", "ent_coef", "vf_coef"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"ppo.{name} = {getattr(self, name)!r}: must be >= 0")
+        if any(h <= 0 for h in (*self.actor_hidden, *self.critic_hidden)):
+            raise ConfigError("ppo.actor_hidden / critic_hidden: layer sizes must be > 0")
+
+
+@struct.dataclass
+class PPOParams:
+    """Dynamic PPO values (scalars, or ``[R]`` when vmapped over R runs)."""
+
+    learning_rate: jax.Array
+    gamma: jax.Array
+    gae_lambda: jax.Array
+    clip_eps: jax.Array
+    ent_coef: jax.Array
+    vf_coef: jax.Array
+
+    @classmethod
+    def from_config(cls, cfg: PPOConfig) -> PPOParams:
+        f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
+        return cls(f(cfg.learning_rate), f(cfg.gamma), f(cfg.gae_lambda), f(cfg.clip_eps),
+                   f(cfg.ent_coef), f(cfg.vf_coef))
+
+
+class MLP(nn.Module):
+    hidden: Sequence[int]
+    out: int
+    activation: str
+
+    @nn.compact
+    def __call__(self, x):
+        act = ACTIVATIONS[self.activation]
+        for h in self.hidden:
+            x = act(nn.Dense(h)(x))
+        return nn.Dense(self.out)(x)
+
+
+class ActorCritic(nn.Module):
+    """Separate actor and critic MLPs; a state-independent log std."""
+
+    action_size: int
+    cfg: PPOConfig
+
+    def setup(self):
+        c = self.cfg
+        self.actor = MLP(tuple(c.actor_hidden), self.action_size, c.activation)
+        self.critic = MLP(tuple(c.critic_hidden), 1, c.activation)
+        self.log_std = self.param(
+            "log_std", nn.initializers.constant(c.log_std_init), (self.action_size,)
+        )
+
+    def __call__(self, obs):
+        mean = self.actor(obs)
+        if self.cfg.actor_output == "tanh":
+            mean = jnp.tanh(mean)
+        return mean, self.log_std, self.critic(obs)[..., 0]
+
+    def value(self, obs):
+        return self.critic(obs)[..., 0]
+
+
+def policy_dist(mean: jax.Array, log_std: jax.Array) -> distrax.Distribution:
+    return distrax.MultivariateNormalDiag(mean, jnp.exp(jnp.broadcast_to(log_std, mean.shape)))
+
+
+@struct.dataclass
+class Transition:
+    """One rollout step for a batch of envs; every field has leading axes ``[T, B]`` when stacked.
+
+    ``next_obs`` is the observation the step reached before any automatic reset.
+    """
+
+    obs: jax.Array
+    action: jax.Array
+    log_prob: jax.Array
+    reward: jax.Array
+    true_reward: jax.Array
+    termination: jax.Array
+    truncation: jax.Array
+    next_obs: jax.Array
+    features: jax.Array
+    episode_return: jax.Array
+    episode_done: jax.Array
+
+
+@struct.dataclass
+class PPOState:
+    params: Any
+    opt_state: Any
+    obs_stats: RunningStats
+    return_stats: RunningStats
+    discounted_return: jax.Array  # [B] running discounted return for reward scaling
+    env_state: Any
+    rng: jax.Array
+    env_steps: jax.Array
+    updates: jax.Array
+
+
+def compute_gae(
+    rewards: jax.Array,
+    values: jax.Array,
+    next_values: jax.Array,
+    termination: jax.Array,
+    truncation: jax.Array,
+    gamma: jax.Array,
+    gae_lambda: jax.Array,
+) -> tuple[jax.Array, jax.Array]:
+    """Generalised advantage estimates with termination and truncation kept apart.
+
+    delta_t = r_t + gamma * (1 - term_t) * V(s'_t) - V(s_t), where s'_t is the state the step
+    reached (before any reset); A_t = delta_t + gamma * lambda * (1 - done_t) * A_{t+1} with
+    done_t = term_t or trunc_t. A truncated step thus bootstraps from V(s'_t) but does not
+    carry the next episode's advantage back.
+
+    Args:
+      rewards, values, next_values, termination, truncation: ``[T, B]``.
+      gamma, gae_lambda: scalars.
+
+    Returns:
+      advantages ``[T, B]`` and value targets ``advantages + values``.
+    """
+    deltas = rewards + gamma * (1.0 - termination) * next_values - values
+    not_done = 1.0 - jnp.maximum(termination, truncation)
+
+    def body(carry, x):
+        delta, nd = x
+        adv = delta + gamma * gae_lambda * nd * carry
+        return adv, adv
+
+    _, adv = jax.lax.scan(body, jnp.zeros_like(deltas[0]), (deltas, not_done), reverse=True)
+    return adv, adv + values
+
+
+def ppo_loss(params, apply, batch: Transition, obs_n, next_unused, advantages, targets, hp):
+    """Clipped PPO objective. Returns (loss, aux metrics)."""
+    del next_unused
+    mean, log_std, value = apply(params, obs_n)
+    dist = policy_dist(mean, log_std)
+    log_prob = dist.log_prob(batch.action)
+    ratio = jnp.exp(log_prob - batch.log_prob)
+    adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    pg = -jnp.minimum(ratio * adv, jnp.clip(ratio, 1 - hp.clip_eps, 1 + hp.clip_eps) * adv).mean()
+    v_loss = jnp.mean((targets - value) ** 2)
+    entropy = dist.entropy().mean()
+    loss = pg + hp.vf_coef * v_loss - hp.ent_coef * entropy
+    approx_kl = jnp.mean((ratio - 1) - jnp.log(ratio))
+    clip_frac = jnp.mean(jnp.abs(ratio - 1) > hp.clip_eps)
+    return loss, dict(policy_loss=pg, value_loss=v_loss, entropy=entropy, approx_kl=approx_kl,
+                      clip_fraction=clip_frac)
+
+
+def true_reward_fn(reward_params, obs, action, next_obs, true_reward):
+    """The environment's own reward (PPO on the true reward)."""
+    del reward_params, obs, action, next_obs
+    return true_reward
+
+
+@dataclasses.dataclass(frozen=True)
+class PPO:
+    """PPO bound to a batched env (``envs.wrappers.wrap``) and a reward function.
+
+    ``init(rng, hp)`` builds a ``PPOState``; ``update(state, hp, reward_params)`` runs one rollout
+    of ``unroll_length`` steps and ``update_epochs`` passes of minibatch SGD, returning the new
+    state, scalar metrics and the rollout (``Transition`` with axes ``[T, B]``).
+    """
+
+    env: Any
+    cfg: PPOConfig
+    reward_fn: RewardFn = true_reward_fn
+
+    @property
+    def network(self) -> ActorCritic:
+        return ActorCritic(self.env.action_size, self.cfg)
+
+    def optimizer(self, learning_rate) -> optax.GradientTransformation:
+        return optax.chain(
+            optax.clip_by_global_norm(self.cfg.max_grad_norm),
+            optax.inject_hyperparams(optax.adam)(learning_rate=learning_rate, eps=1e-5),
+        )
+
+    def init(self, rng: jax.Array, hp: PPOParams) -> PPOState:
+        k_net, k_env, k_run = jax.random.split(rng, 3)
+        obs_size = self.env.observation_size
+        params = self.network.init(k_net, jnp.zeros((1, obs_size)))
+        opt_state = self.optimizer(hp.learning_rate).init(params)
+        env_state = self.env.reset(jax.random.split(k_env, self.cfg.num_envs))
+        return PPOState(
+            params=params,
+            opt_state=opt_state,
+            obs_stats=RunningStats.create((obs_size,)),
+            return_stats=RunningStats.create(),
+            discounted_return=jnp.zeros(self.cfg.num_envs),
+            env_state=env_state,
+            rng=k_run,
+            env_steps=jnp.zeros((), jnp.int32),
+            updates=jnp.zeros((), jnp.int32),
+        )
+
+    def _norm_obs(self, stats: RunningStats, obs):
+        return stats.normalize(obs) if self.cfg.normalize_obs else obs
+
+    def rollout(self, state: PPOState, reward_params) -> tuple[PPOState, Transition]:
+        apply = self.network.apply
+
+        def step(carry, _):
+            env_state, rng = carry
+            rng, k = jax.random.split(rng)
+            obs = env_state.obs
+            mean, log_std, _ = apply(state.params, self._norm_obs(state.obs_stats, obs))
+            dist = policy_dist(mean, log_std)
+            action = dist.sample(seed=k)
+            log_prob = dist.log_prob(action)
+            nstate = self.env.step(env_state, jnp.clip(action, -1.0, 1.0))
+            info = nstate.info
+            next_obs = info["last_obs"]
+            true_r = info["true_reward"]
+            reward = self.reward_fn(reward_params, obs, action, next_obs, true_r)
+            tr = Transition(
+                obs=obs, action=action, log_prob=log_prob, reward=reward, true_reward=true_r,
+                termination=info["termination"], truncation=info["truncation"],
+                next_obs=next_obs, features=info["features"],
+                episode_return=info["episode_return"], episode_done=nstate.done,
+            )
+            return (nstate, rng), tr
+
+        (env_state, rng), traj = jax.lax.scan(
+            step, (state.env_state, state.rng), None, length=self.cfg.unroll_length
+        )
+        return state.replace(env_state=env_state, rng=rng), traj
+
+    def update(self, state: PPOState, hp: PPOParams, reward_params=None):
+        cfg = self.cfg
+        apply = self.network.apply
+        state, traj = self.rollout(state, reward_params)
+
+        # Reward scaling by the running std of the discounted return (SB3 VecNormalize).
+        rewards = traj.reward
+        ret_stats, disc = state.return_stats, state.discounted_return
+        if cfg.normalize_reward:
+            def ret_step(d, x):
+                r, done = x
+                d = d * hp.gamma + r
+                return d * (1.0 - done), d
+
+            disc, rets = jax.lax.scan(ret_step, disc, (rewards, traj.episode_done))
+            ret_stats = ret_stats.update(rets)
+            rewards = jnp.clip(rewards / jnp.sqrt(ret_stats.var + 1e-8), -10.0, 10.0)
+
+        obs_n = self._norm_obs(state.obs_stats, traj.obs)
+        next_n = self._norm_obs(state.obs_stats, traj.next_obs)
+        values = apply(state.params, obs_n, method=ActorCritic.value)
+        next_values = apply(state.params, next_n, method=ActorCritic.value)
+        adv, targets = compute_gae(rewards, values, next_values, traj.termination,
+                                   traj.truncation, hp.gamma, hp.gae_lambda)
+
+        n = cfg.batch_size
+        flat = lambda x: x.reshape((n,) + x.shape[2:])  # noqa: E731
+        data = (jax.tree.map(flat, traj), flat(obs_n), flat(adv), flat(targets))
+        tx = self.optimizer(hp.learning_rate)
+        grad_fn = jax.value_and_grad(ppo_loss, has_aux=True)
+
+        def sgd_step(carry, mb):
+            params, opt_state = carry
+            batch, o, a, t = mb
+            (_, aux), grads = grad_fn(params, apply, batch, o, None, a, t, hp)
+            updates, opt_state = tx.update(grads, opt_state, params)
+            return (optax.apply_updates(params, updates), opt_state), aux
+
+        def epoch(carry, k):
+            perm = jax.random.permutation(k, n)
+            shuffled = jax.tree.map(
+                lambda x: x[perm].reshape((cfg.num_minibatches, cfg.minibatch_size) + x.shape[1:]),
+                data,
+            )
+            return jax.lax.scan(sgd_step, carry, shuffled)
+
+        rng, k = jax.random.split(state.rng)
+        (params, opt_state), aux = jax.lax.scan(
+            epoch, (state.params, state.opt_state), jax.random.split(k, cfg.update_epochs)
+        )
+        obs_stats = state.obs_stats.update(traj.obs) if cfg.normalize_obs else state.obs_stats
+
+        done = traj.episode_done
+        n_done = done.sum()
+        metrics = {k: v.mean() for k, v in aux.items()}
+        metrics.update(
+            episodes=n_done,
+            episode_return=jnp.where(
+                n_done > 0, (traj.episode_return * done).sum() / jnp.maximum(n_done, 1), jnp.nan
+            ),
+            reward_mean=traj.reward.mean(),
+            true_reward_mean=traj.true_reward.mean(),
+        )
+        new_state = state.replace(
+            params=params, opt_state=opt_state, obs_stats=obs_stats, return_stats=ret_stats,
+            discounted_return=disc, rng=rng, env_steps=state.env_steps + n,
+            updates=state.updates + 1,
+        )
+        metrics["env_steps"] = new_state.env_steps
+        return new_state, metrics, traj
+
+    def act(self, state: PPOState, obs: jax.Array) -> jax.Array:
+        """Deterministic action (the policy mean) for ``obs`` ``[..., O]``."""
+        mean, _, _ = self.network.apply(state.params, self._norm_obs(state.obs_stats, obs))
+        return jnp.clip(mean, -1.0, 1.0)

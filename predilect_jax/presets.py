@@ -1,0 +1,94 @@
+"""Named presets: PPO settings, run length and env overrides per environment.
+
+``paper``: the PPO table of the paper's appendix (columns Walker2D, Cheetah, Social Nav.), which
+matches RL Baselines3 Zoo's PPO settings for 1M-step MuJoCo runs. Where the paper is silent we
+take the Zoo's value and say so:
+
+* HalfCheetah: log_std_init = -2, max_grad_norm = 0.8, observation and reward normalisation
+  (Zoo ``normalize: true``). Reacher has no column; the text gives it a (128, 128) policy, so it
+  uses the Cheetah column with (128, 128) networks.
+* The paper (SB3) collects 512 steps per update from one env. We keep 512 steps per update but
+  spread them over 32 envs x 16 steps, because an MJX step is latency-bound on a GPU (one env
+  would need 1M sequential physics steps); documented in docs/design.md.
+
+``smoke``: tiny networks and run lengths for CPU checks; every env and command accepts it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from predilect_jax.ppo import ConfigError, PPOConfig
+
+PRESETS = ("paper", "smoke")
+
+
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    ppo: PPOConfig
+    total_steps: int
+    env_overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+_CHEETAH = PPOConfig(
+    num_envs=32, unroll_length=16, minibatch_size=64, update_epochs=20,
+    actor_hidden=(256, 256), critic_hidden=(256, 256), activation="relu", actor_output="tanh",
+    log_std_init=-2.0, normalize_obs=True, normalize_reward=True, max_grad_norm=0.8,
+    learning_rate=2e-5, gamma=0.98, gae_lambda=0.92, clip_eps=0.2, ent_coef=4e-4, vf_coef=0.5,
+)
+_WALKER = PPOConfig(
+    num_envs=32, unroll_length=16, minibatch_size=32, update_epochs=20,
+    actor_hidden=(64, 64), critic_hidden=(64, 64), activation="tanh", actor_output="tanh",
+    log_std_init=-2.0, normalize_obs=True, normalize_reward=True, max_grad_norm=0.5,
+    learning_rate=5e-5, gamma=0.99, gae_lambda=0.95, clip_eps=0.1, ent_coef=6e-4, vf_coef=0.87,
+)
+_SOCIAL = PPOConfig(
+    num_envs=32, unroll_length=32, minibatch_size=128, update_epochs=10,
+    actor_hidden=(128, 128), critic_hidden=(128, 128), activation="relu", actor_output="tanh",
+    log_std_init=0.0, normalize_obs=True, normalize_reward=True, max_grad_norm=0.5,
+    learning_rate=3e-4, gamma=0.99, gae_lambda=0.99, clip_eps=0.2, ent_coef=5e-4, vf_coef=0.5,
+)
+
+_PAPER = {
+    "halfcheetah": Preset(_CHEETAH, 1_000_000),
+    "reacher": Preset(dataclasses.replace(_CHEETAH, actor_hidden=(128, 128),
+                                          critic_hidden=(128, 128)), 1_000_000),
+    "walker2d": Preset(_WALKER, 1_000_000),
+    "social_nav": Preset(_SOCIAL, 500_000),
+    "target": Preset(dataclasses.replace(_SOCIAL, num_envs=16, unroll_length=16,
+                                         minibatch_size=64, gamma=0.9, gae_lambda=0.9,
+                                         learning_rate=1e-3, ent_coef=0.0), 100_000),
+}
+
+_SMOKE_PPO = PPOConfig(
+    num_envs=8, unroll_length=16, minibatch_size=32, update_epochs=2,
+    actor_hidden=(32, 32), critic_hidden=(32, 32), learning_rate=3e-4,
+)
+_SMOKE = {
+    "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}),
+    "walker2d": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}),
+    "reacher": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=32, unroll_length=25,
+                                          minibatch_size=200, update_epochs=4,
+                                          actor_hidden=(64, 64), critic_hidden=(64, 64),
+                                          learning_rate=1e-3, log_std_init=-0.5, gamma=0.95),
+                      100_000),
+    "social_nav": Preset(_SMOKE_PPO, 2048),
+    "target": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=16, update_epochs=4,
+                                         learning_rate=3e-3, gamma=0.9, gae_lambda=0.9),
+                     2048),
+}
+
+_TABLES = {"paper": _PAPER, "smoke": _SMOKE}
+
+
+def get(preset: str, env: str) -> Preset:
+    """The preset ``preset`` for environment ``env``."""
+    if preset not in _TABLES:
+        raise ConfigError(f"unknown preset {preset!r}; allowed: {', '.join(PRESETS)}")
+    table = _TABLES[preset]
+    if env not in table:
+        raise ConfigError(
+            f"preset {preset!r} has no entry for env {env!r}; allowed: {', '.join(sorted(table))}"
+        )
+    return table[env]

@@ -1,0 +1,121 @@
+"""Run folders: resolved config, per-update metrics (CSV) and a final summary."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import platform
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _jsonable(x: Any) -> Any:
+    if dataclasses.is_dataclass(x):
+        return {f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (np.generic,)):
+        return x.item()
+    return x
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).resolve().parent, timeout=5)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def environment_info() -> dict[str, Any]:
+    import jax
+
+    return {
+        "jax": jax.__version__,
+        "devices": [str(d) for d in jax.devices()],
+        "python": platform.python_version(),
+        "host": platform.node(),
+        "git_commit": git_commit(),
+        "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+
+
+def new_run_dir(root: str | os.PathLike, name: str) -> Path:
+    """A fresh folder ``root/name-YYYYmmdd-HHMMSS[-k]``; never reuses an existing one."""
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path = root / f"{name}-{stamp}"
+    k = 1
+    while path.exists():
+        path = root / f"{name}-{stamp}-{k}"
+        k += 1
+    path.mkdir()
+    return path
+
+
+def write_json(path: Path, obj: Any) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=True) + "\n")
+    os.replace(tmp, path)
+
+
+class MetricsWriter:
+    """Appends one CSV row per (run, update); columns fixed by the first chunk written."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self._file = None
+        self._writer = None
+        self._columns: list[str] | None = None
+
+    def write_chunk(self, metrics: dict[str, np.ndarray], run_labels: list[dict[str, Any]]):
+        """``metrics``: name -> ``[R, K]`` array (R runs, K updates of this chunk)."""
+        names = sorted(metrics)
+        if self._writer is None:
+            label_cols = list(run_labels[0]) if run_labels else []
+            self._columns = ["run", *label_cols, *names]
+            self._file = open(self.path, "w", newline="")
+            self._writer = csv.DictWriter(self._file, fieldnames=self._columns)
+            self._writer.writeheader()
+        num_runs, k = np.asarray(metrics[names[0]]).shape[:2]
+        for r in range(num_runs):
+            for i in range(k):
+                row = {"run": r, **run_labels[r]}
+                for n in names:
+                    v = float(np.asarray(metrics[n])[r, i])
+                    row[n] = "" if math.isnan(v) else f"{v:.6g}"
+                self._writer.writerow(row)
+        self._file.flush()
+
+    def close(self):
+        if self._file is not None:
+            self._file.close()
+
+
+def read_metrics(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def last_returns(history: np.ndarray) -> np.ndarray:
+    """Mean of the last 10% of finite episode-return entries per run; ``history`` ``[R, U]``."""
+    out = []
+    for row in np.asarray(history, dtype=float):
+        finite = row[np.isfinite(row)]
+        if finite.size == 0:
+            out.append(np.nan)
+            continue
+        k = max(1, finite.size // 10)
+        out.append(float(finite[-k:].mean()))
+    return np.asarray(out)

@@ -1,0 +1,42 @@
+"""The CLI: a tiny end-to-end run and one-line errors for bad values."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from predilect_jax.cli import main
+
+
+def test_train_smoke_run_writes_run_folder(tmp_path, capsys):
+    rc = main(["train", "--env", "target", "--steps", "2048", "--seeds", "2", "--out",
+               str(tmp_path), "--quiet"])
+    assert rc == 0
+    (run,) = list(tmp_path.iterdir())
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["train"]["env"] == "target" and cfg["seeds"] == [0, 1]
+    rows = list(csv.DictReader(open(run / "metrics.csv")))
+    updates = cfg["env_steps_per_run"] // (16 * 16)
+    assert len(rows) == 2 * updates
+    assert {"env_steps", "episode_return", "policy_loss", "value_loss"} <= set(rows[0])
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["env_steps"] == cfg["env_steps_per_run"] and len(summary["final_return_per_seed"]) == 2
+    assert "mean final true return" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv,expected", [
+    (["train", "--env", "pong"], "--env 'pong' is unknown; allowed: halfcheetah, reacher, target, walker2d"),
+    (["train", "--steps", "-5"], "--steps = -5: must be a positive integer"),
+    (["train", "--preset", "fast"], "--preset 'fast' is unknown; allowed: paper, smoke"),
+    (["train", "--method", "magic"], "--method 'magic' is unknown; allowed: ppo-true"),
+    (["train", "--seeds", "0"], "--seeds = 0: must be a positive integer"),
+])
+def test_bad_values_give_one_line_errors(argv, expected):
+    out = subprocess.run([sys.executable, "-m", "predilect_jax.cli", *argv],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    lines = [l for l in out.stderr.splitlines() if l.strip()]
+    assert len(lines) == 1, out.stderr
+    assert expected in lines[0]

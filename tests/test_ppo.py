@@ -1,0 +1,114 @@
+"""GAE against a Python loop; PPO reaches the known optimum of the tiny env; obs statistics."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from predilect_jax.normalize import RunningStats
+from predilect_jax.ppo import ConfigError, PPOConfig, compute_gae
+from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params
+
+
+def gae_reference(r, v, nv, term, trunc, gamma, lam):
+    T, B = r.shape
+    adv = np.zeros((T, B))
+    for b in range(B):
+        nxt = 0.0
+        for t in reversed(range(T)):
+            delta = r[t, b] + gamma * (1 - term[t, b]) * nv[t, b] - v[t, b]
+            done = max(term[t, b], trunc[t, b])
+            nxt = delta + gamma * lam * (1 - done) * nxt
+            adv[t, b] = nxt
+    return adv, adv + v
+
+
+def test_gae_matches_python_loop_with_terminations_and_truncations():
+    rng = np.random.default_rng(0)
+    T, B = 17, 5
+    r, v, nv = (rng.normal(size=(T, B)).astype(np.float32) for _ in range(3))
+    term = (rng.uniform(size=(T, B)) < 0.15).astype(np.float32)
+    trunc = ((rng.uniform(size=(T, B)) < 0.15) & (term == 0)).astype(np.float32)
+    assert term.any() and trunc.any()
+    adv, ret = compute_gae(*map(jnp.asarray, (r, v, nv, term, trunc)), 0.97, 0.9)
+    ref_adv, ref_ret = gae_reference(r, v, nv, term, trunc, 0.97, 0.9)
+    np.testing.assert_allclose(adv, ref_adv, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(ret, ref_ret, rtol=1e-5, atol=1e-5)
+
+
+def test_gae_truncation_bootstraps_but_termination_does_not():
+    ones = jnp.ones((1, 1))
+    zero = jnp.zeros((1, 1))
+    adv_trunc, _ = compute_gae(ones, zero, 10 * ones, zero, ones, 0.5, 1.0)
+    adv_term, _ = compute_gae(ones, zero, 10 * ones, ones, zero, 0.5, 1.0)
+    np.testing.assert_allclose(adv_trunc, [[6.0]])  # 1 + 0.5 * 10
+    np.testing.assert_allclose(adv_term, [[1.0]])
+
+
+def test_running_stats_match_numpy():
+    rng = np.random.default_rng(1)
+    xs = [rng.normal(3.0, 2.0, size=(n, 4)) for n in (5, 50, 7)]
+    s = RunningStats.create((4,))
+    for x in xs:
+        s = s.update(jnp.asarray(x))
+    allx = np.concatenate(xs)
+    np.testing.assert_allclose(s.mean, allx.mean(0), rtol=1e-3)
+    np.testing.assert_allclose(s.var, allx.var(0), rtol=1e-3)
+
+
+def test_ppo_reaches_known_optimum_on_tiny_env():
+    cfg = TrainConfig.from_preset("target", "smoke", total_steps=20_000, updates_per_chunk=10)
+    prog = make_train(cfg)
+    dyn = DynamicParams.from_config(cfg)
+    _, metrics = jax.jit(prog.train)(jax.random.PRNGKey(0), dyn)
+    ret = np.asarray(metrics["episode_return"])
+    optimum = prog.env.optimal_return()
+    assert np.nanmean(ret[:3]) < 0.9 * optimum  # it had something to learn
+    assert np.nanmean(ret[-5:]) > 0.97 * optimum
+
+
+def test_vmapped_seeds_equal_single_runs():
+    cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2)
+    prog = make_train(cfg)
+    dyn = DynamicParams.from_config(cfg)
+    keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(3))
+    _, batched = jax.jit(jax.vmap(prog.train))(keys, stack_params([dyn] * 3))
+    for i in range(3):
+        _, single = jax.jit(prog.train)(keys[i], dyn)
+        np.testing.assert_allclose(batched["episode_return"][i], single["episode_return"],
+                                   rtol=1e-4, atol=1e-4)
+
+
+@pytest.mark.parametrize("field,value,match", [
+    ("num_envs", 0, "ppo.num_envs = 0"),
+    ("minibatch_size", 7, "ppo.minibatch_size = 7: must divide"),
+    ("activation", "sigmoid", "ppo.activation = 'sigmoid'"),
+    ("gamma", 1.5, "ppo.gamma = 1.5"),
+])
+def test_bad_ppo_config_is_refused(field, value, match):
+    cfg = TrainConfig.from_preset("target", "smoke")
+    cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, **{field: value}))
+    with pytest.raises(ConfigError, match=match):
+        make_train(cfg)
+
+
+def test_learned_reward_params_are_an_argument_not_a_constant():
+    """A reward function with parameters: changing them changes rewards without recompiling."""
+    from envs.wrappers import wrap
+    import envs
+    from predilect_jax.ppo import PPO, PPOParams
+
+    def reward_fn(w, obs, action, next_obs, true_reward):
+        return w * jnp.ones_like(true_reward)
+
+    cfg = TrainConfig.from_preset("target", "smoke").ppo
+    ppo = PPO(wrap(envs.make("target")), cfg, reward_fn)
+    hp = PPOParams.from_config(cfg)
+    state = ppo.init(jax.random.PRNGKey(0), hp)
+    update = jax.jit(ppo.update)
+    _, m1, _ = update(state, hp, jnp.float32(2.0))
+    _, m2, _ = update(state, hp, jnp.float32(-3.0))
+    assert float(m1["reward_mean"]) == 2.0 and float(m2["reward_mean"]) == -3.0
+    assert update._cache_size() == 1
