@@ -10,7 +10,7 @@ import dataclasses
 import importlib
 from typing import Any
 
-from envs.base import ConfigError
+from envs.base import ConfigError  # noqa: I001  (first: silences mjx's import notice)
 
 # name -> (module, class, config class)
 _REGISTRY: dict[str, tuple[str, str, str]] = {

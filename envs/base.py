@@ -21,10 +21,10 @@ import io
 import jax
 import jax.numpy as jnp
 import mujoco
-from brax.envs.base import Env, State
 from etils import epath
 
 with contextlib.redirect_stdout(io.StringIO()):  # mjx prints a notice when warp is absent
+    from brax.envs.base import Env, State
     from mujoco import mjx
 
 

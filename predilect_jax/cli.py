@@ -52,6 +52,11 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--preset", default="smoke", help="paper | smoke (default: smoke)")
     t.add_argument("--steps", type=_positive_int("--steps"), default=None,
                    help="env steps per run (default: the preset's)")
+    t.add_argument("--queries", type=_positive_int("--queries"), default=None,
+                   help="query budget per run for learned-reward methods (default: 400, "
+                        "or the preset's max_queries if smaller)")
+    t.add_argument("--error-rate", type=float, default=0.1,
+                   help="simulated teacher's error rate, in [0, 1] (default: 0.1)")
     t.add_argument("--seeds", type=_positive_int("--seeds"), default=1,
                    help="number of seeds, run together as one vmapped program")
     t.add_argument("--seed", type=int, default=0, help="first seed")
@@ -81,7 +86,12 @@ def cmd_train(args) -> int:
             f"--preset {args.preset!r} is unknown; allowed: {', '.join(presets.PRESETS)}"
         )
     try:
-        cfg = TrainConfig.from_preset(args.env, args.preset, method=args.method)
+        cfg = TrainConfig.from_preset(args.env, args.preset, method=args.method,
+                                      error_rate=args.error_rate)
+        max_q = cfg.pref.max_queries
+        if args.queries is not None and args.queries > max_q:
+            cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, max_queries=args.queries))
+        cfg = dataclasses.replace(cfg, queries=args.queries or min(400, cfg.pref.max_queries))
         if args.steps:
             cfg = dataclasses.replace(cfg, total_steps=args.steps)
         if args.num_envs:

@@ -184,6 +184,7 @@ class Transition:
     features: jax.Array
     episode_return: jax.Array
     episode_done: jax.Array
+    restart: jax.Array  # 1.0 where obs is the first observation of a new episode
 
 
 @struct.dataclass
@@ -323,6 +324,7 @@ class PPO:
                 termination=info["termination"], truncation=info["truncation"],
                 next_obs=next_obs, features=info["features"],
                 episode_return=info["episode_return"], episode_done=nstate.done,
+                restart=env_state.done,
             )
             return (nstate, rng), tr
 

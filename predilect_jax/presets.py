@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from predilect_jax.config import PrefConfig
 from predilect_jax.ppo import ConfigError, PPOConfig
 
 PRESETS = ("paper", "smoke")
@@ -29,6 +30,7 @@ class Preset:
     ppo: PPOConfig
     total_steps: int
     env_overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
+    pref: PrefConfig = PrefConfig()
 
 
 _CHEETAH = PPOConfig(
@@ -58,25 +60,31 @@ _PAPER = {
     "social_nav": Preset(_SOCIAL, 500_000),
     "target": Preset(dataclasses.replace(_SOCIAL, num_envs=16, unroll_length=16,
                                          minibatch_size=64, gamma=0.9, gae_lambda=0.9,
-                                         learning_rate=1e-3, ent_coef=0.0), 100_000),
+                                         learning_rate=1e-3, ent_coef=0.0), 100_000, {},
+                     PrefConfig(segment_length=10)),
 }
 
 _SMOKE_PPO = PPOConfig(
     num_envs=8, unroll_length=16, minibatch_size=32, update_epochs=2,
     actor_hidden=(32, 32), critic_hidden=(32, 32), learning_rate=3e-4,
 )
+_SMOKE_PREF = PrefConfig(
+    segment_length=16, segment_capacity=4, max_gap=4, max_queries=40, session_interval=256,
+    initial_epochs=20, epochs=5, batch_size=16, reward_hidden=(32, 32), eval_pairs=16,
+)
 _SMOKE = {
-    "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}),
-    "walker2d": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}),
+    "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}, _SMOKE_PREF),
+    "walker2d": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}, _SMOKE_PREF),
     "reacher": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=32, unroll_length=25,
                                           minibatch_size=200, update_epochs=4,
                                           actor_hidden=(64, 64), critic_hidden=(64, 64),
                                           learning_rate=1e-3, log_std_init=-0.5, gamma=0.95),
-                      100_000),
-    "social_nav": Preset(_SMOKE_PPO, 2048),
+                      100_000, {}, dataclasses.replace(_SMOKE_PREF, segment_length=25,
+                                                       session_interval=8000, max_queries=100)),
+    "social_nav": Preset(_SMOKE_PPO, 2048, {}, _SMOKE_PREF),
     "target": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=16, update_epochs=4,
                                          learning_rate=3e-3, gamma=0.9, gae_lambda=0.9),
-                     2048),
+                     2048, {}, dataclasses.replace(_SMOKE_PREF, segment_length=10)),
 }
 
 _TABLES = {"paper": _PAPER, "smoke": _SMOKE}

@@ -13,7 +13,7 @@ from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
 from rich.table import Table
 
 from predilect_jax import results
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params
+from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_chunk
 
 
 def run_training(cfg: TrainConfig, seeds: list[int], out: str | Path, name: str,
@@ -34,14 +34,16 @@ def run_training(cfg: TrainConfig, seeds: list[int], out: str | Path, name: str,
     labels = [{"seed": s} for s in seeds]
 
     init = jax.jit(jax.vmap(prog.init))
-    step_chunk = jax.jit(jax.vmap(prog.step_chunk), donate_argnums=0)
+    step_chunk = jax.jit(vmap_chunk(prog), donate_argnums=0)
+    if cfg.method != "ppo-true":
+        console.print(f"{cfg.queries} queries per run in {len(prog.schedule)} feedback sessions")
     console.print(f"[bold]{name}[/]: {num_runs} run(s) x "
                   f"{cfg.num_chunks * cfg.steps_per_chunk:,} env steps, "
                   f"{cfg.ppo.num_envs} envs each; run folder {run_dir}")
     t0 = time.time()
     state = init(rngs, dyn)
     console.print("compiling ...")
-    compiled = step_chunk.lower(state, dyn).compile()
+    compiled = step_chunk.lower(state, dyn, np.int32(0)).compile()
     console.print(f"compiled in {time.time() - t0:.1f} s")
 
     history = []
@@ -53,8 +55,8 @@ def run_training(cfg: TrainConfig, seeds: list[int], out: str | Path, name: str,
                TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn())
     with Progress(*columns, console=console, disable=quiet) as bar:
         task = bar.add_task("env steps", total=total, rate="-", ret="-")
-        for _ in range(cfg.num_chunks):
-            state, metrics = compiled(state, dyn)
+        for c in range(cfg.num_chunks):
+            state, metrics = compiled(state, dyn, np.int32(c))
             metrics = jax.device_get(metrics)
             writer.write_chunk(metrics, labels)
             history.append(np.asarray(metrics["episode_return"]))
@@ -69,6 +71,7 @@ def run_training(cfg: TrainConfig, seeds: list[int], out: str | Path, name: str,
     final = results.last_returns(np.concatenate(history, axis=1))
     summary = {
         "env": cfg.env, "method": cfg.method, "seeds": seeds,
+        "queries": cfg.queries if cfg.method != "ppo-true" else 0,
         "env_steps": cfg.num_chunks * cfg.steps_per_chunk,
         "final_return_per_seed": final.tolist(),
         "final_return_mean": float(np.nanmean(final)) if np.isfinite(final).any() else None,

@@ -1,27 +1,42 @@
 """The training program: ``make_train(config)`` -> pure, jittable, vmappable functions.
 
-``init(rng, dyn)`` builds the whole train state of one run; ``step_chunk(state, dyn)`` runs
-``updates_per_chunk`` PPO updates inside one ``lax.scan`` and returns per-update metrics;
-``train(rng, dyn)`` runs a whole experiment. All three take the run's dynamic values ``dyn`` as an
-argument, so a sweep over them vmaps one compiled program (leading run axis) without recompiling.
+One PPO update = rollout on the current reward (learned, or true for ``ppo-true``), PPO SGD, the
+rollout's steps added to the segment buffer and, when the static schedule says so, a feedback
+session: new query pairs, teacher labels, reward-model epochs. ``step_chunk`` scans
+``updates_per_chunk`` such updates in one compiled function; ``train`` scans all chunks.
+
+The schedule depends only on the update index, which the host passes in (``chunk_index``) and
+which is the same for every run, so under ``vmap`` the session ``lax.cond`` stays a real branch
+(not a select that would run a session every update). Everything a sweep varies (seed, budget,
+teacher noise, learning rates, method as a reward switch) is in ``DynamicParams``: changing it
+never recompiles.
+
+Query schedule (paper appendix): the budget N is split over ``num_sessions`` = 10 sessions of
+ceil(N / 10) queries; the first session runs as soon as every env has completed one segment and
+trains the reward model for 200 epochs; the next ones follow every 20k env steps with 50 epochs.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, Sequence
 
 import jax
 import jax.numpy as jnp
+import numpy as np
+import optax
 from flax import struct
 
 import envs
 from envs.wrappers import wrap
-from predilect_jax import presets
+from predilect_jax import presets, segments, teacher
+from predilect_jax.config import PrefConfig
+from predilect_jax.losses import masked_mean, preference_cross_entropy
 from predilect_jax.ppo import PPO, ConfigError, PPOConfig, PPOParams, PPOState
+from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards, predict
 
-METHODS = ("ppo-true",)
+METHODS = ("ppo-true", "baseline")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,39 +45,54 @@ class TrainConfig:
 
     Attributes:
       env: registered env name.
-      method: one of METHODS.
-      ppo: PPO settings.
+      method: default method of the runs built by ``DynamicParams.from_config``.
+      ppo: PPO settings. pref: preference-learning settings.
       total_steps: env steps per run (rounded up to whole chunks).
       updates_per_chunk: PPO updates per compiled chunk (host sees progress between chunks).
       env_overrides: env config fields to replace.
+      queries: default budget of ``DynamicParams.from_config``.
+      error_rate: default teacher error rate.
     """
 
     env: str = "reacher"
     method: str = "ppo-true"
     ppo: PPOConfig = PPOConfig()
+    pref: PrefConfig = PrefConfig()
     total_steps: int = 60_000
     updates_per_chunk: int = 10
     env_overrides: tuple[tuple[str, Any], ...] = ()
+    queries: int = 400
+    error_rate: float = 0.1
 
     @classmethod
     def from_preset(cls, env: str, preset: str = "smoke", **changes) -> TrainConfig:
         p = presets.get(preset, env)
-        base = cls(env=env, ppo=p.ppo, total_steps=p.total_steps,
+        base = cls(env=env, ppo=p.ppo, pref=p.pref, total_steps=p.total_steps,
                    env_overrides=tuple(sorted(p.env_overrides.items())))
         return dataclasses.replace(base, **changes)
+
+    @property
+    def num_chunks(self) -> int:
+        return max(1, math.ceil(self.total_steps / self.steps_per_chunk))
 
     @property
     def num_updates(self) -> int:
         return self.num_chunks * self.updates_per_chunk
 
     @property
-    def num_chunks(self) -> int:
-        per_chunk = self.updates_per_chunk * self.ppo.batch_size
-        return max(1, math.ceil(self.total_steps / per_chunk))
-
-    @property
     def steps_per_chunk(self) -> int:
         return self.updates_per_chunk * self.ppo.batch_size
+
+    def session_schedule(self) -> list[tuple[int, int]]:
+        """(update index, epochs) of each feedback session that falls inside the run."""
+        p, batch = self.pref, self.ppo.batch_size
+        first = (p.segment_length + p.max_gap) * self.ppo.num_envs
+        out = []
+        for s in range(p.num_sessions):
+            u = max(0, math.ceil((first + s * p.session_interval) / batch) - 1)
+            if u < self.num_updates:
+                out.append((u, p.initial_epochs if s == 0 else p.epochs))
+        return out
 
     def validate(self) -> None:
         if self.env not in envs.names():
@@ -74,23 +104,77 @@ class TrainConfig:
         if not self.updates_per_chunk > 0:
             raise ConfigError(f"updates_per_chunk = {self.updates_per_chunk!r}: must be > 0")
         self.ppo.validate()
+        episode_length = dict(self.env_overrides).get(
+            "episode_length", envs.config_class(self.env)().episode_length)
+        self.pref.validate(episode_length)
+        check_budget(self.queries, self.pref.max_queries)
+        check_error_rate(self.error_rate)
+
+
+def check_budget(queries, max_queries: int) -> None:
+    q = np.asarray(queries)
+    if np.any(q < 0) or np.any(q > max_queries):
+        bad = q[(q < 0) | (q > max_queries)].ravel()[0]
+        raise ConfigError(f"queries = {bad}: must be in [0, max_queries = {max_queries}]")
+
+
+def check_error_rate(rate) -> None:
+    r = np.asarray(rate)
+    if np.any(~((r >= 0) & (r <= 1))):
+        bad = r[~((r >= 0) & (r <= 1))].ravel()[0]
+        raise ConfigError(f"error_rate = {bad}: must be in [0, 1]")
 
 
 @struct.dataclass
 class DynamicParams:
-    """Per-run values; every leaf gets a leading run axis when runs are vmapped."""
+    """Per-run values; every leaf gets a leading run axis when runs are vmapped.
+
+    use_learned_reward: 1.0 trains PPO on the learned reward, 0.0 on the true one (ppo-true).
+    """
 
     ppo: PPOParams
+    teacher: teacher.TeacherParams
+    budget: jax.Array
+    reward_lr: jax.Array
+    use_learned_reward: jax.Array
 
     @classmethod
-    def from_config(cls, cfg: TrainConfig) -> DynamicParams:
-        return cls(ppo=PPOParams.from_config(cfg.ppo))
+    def from_config(cls, cfg: TrainConfig, method: str | None = None, queries: int | None = None,
+                    error_rate: float | None = None) -> DynamicParams:
+        method = method or cfg.method
+        if method not in METHODS:
+            raise ConfigError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
+        queries = cfg.queries if queries is None else queries
+        error_rate = cfg.error_rate if error_rate is None else error_rate
+        check_budget(queries, cfg.pref.max_queries)
+        check_error_rate(error_rate)
+        return cls(
+            ppo=PPOParams.from_config(cfg.ppo),
+            teacher=teacher.TeacherParams.create(error_rate=error_rate),
+            budget=jnp.asarray(queries if method != "ppo-true" else 0, jnp.int32),
+            reward_lr=jnp.asarray(3e-4, jnp.float32),
+            use_learned_reward=jnp.asarray(0.0 if method == "ppo-true" else 1.0, jnp.float32),
+        )
+
+
+@struct.dataclass
+class QueryBuffer:
+    pairs: segments.Segments  # [M, 2, L, ...]
+    label: jax.Array  # [M] 1 = first segment preferred, 0 = second, 0.5 = tie
+    valid: jax.Array  # [M] labelled and not skipped
 
 
 @struct.dataclass
 class TrainState:
     ppo: PPOState
-    chunk: jax.Array
+    reward_params: Any  # [K, ...] ensemble parameters
+    reward_opt_state: Any
+    segments: segments.SegmentBuffer
+    queries: QueryBuffer
+    queries_used: jax.Array  # budget spent so far (skipped queries included)
+    learned_running: jax.Array  # [B] learned-reward return of the episode in progress
+    learned_episode_return: jax.Array  # [B] learned-reward return of the last finished episode
+    rng: jax.Array
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,26 +182,184 @@ class TrainProgram:
     config: TrainConfig
     env: Any
     ppo: PPO
+    reward_model: RewardMLP
+    schedule: tuple[tuple[int, int], ...]
+
+    # ------------------------------------------------------------------------------------------
+    def reward_optimizer(self, lr) -> optax.GradientTransformation:
+        return optax.inject_hyperparams(optax.adam)(learning_rate=lr)
 
     def init(self, rng: jax.Array, dyn: DynamicParams) -> TrainState:
-        return TrainState(ppo=self.ppo.init(rng, dyn.ppo), chunk=jnp.zeros((), jnp.int32))
+        cfg, p = self.config, self.config.pref
+        k_ppo, k_rm, k_run = jax.random.split(rng, 3)
+        obs_size, act_size = self.env.observation_size, self.env.action_size
+        nf = len(self.env.feature_names)
+        rparams = init_ensemble(self.reward_model, k_rm, obs_size, act_size, p.ensemble)
+        empty = segments.init_buffer(1, p.max_queries * 2, p.segment_length, obs_size, act_size, nf)
+        pairs = jax.tree.map(
+            lambda x: x.reshape((p.max_queries, 2) + x.shape[2:]), empty.stored)
+        b = cfg.ppo.num_envs
+        return TrainState(
+            ppo=self.ppo.init(k_ppo, dyn.ppo),
+            reward_params=rparams,
+            reward_opt_state=self.reward_optimizer(dyn.reward_lr).init(rparams),
+            segments=segments.init_buffer(b, p.segment_capacity, p.segment_length, obs_size,
+                                          act_size, nf),
+            queries=QueryBuffer(pairs, jnp.zeros(p.max_queries), jnp.zeros(p.max_queries, bool)),
+            queries_used=jnp.zeros((), jnp.int32),
+            learned_running=jnp.zeros(b),
+            learned_episode_return=jnp.zeros(b),
+            rng=k_run,
+        )
 
-    def step_chunk(self, state: TrainState, dyn: DynamicParams) -> tuple[TrainState, dict]:
-        def one(ppo_state, _):
-            ppo_state, metrics, _ = self.ppo.update(ppo_state, dyn.ppo, None)
-            return ppo_state, metrics
+    # ------------------------------------------------------------------------------------------
+    def segment_returns(self, params, segs: segments.Segments) -> jax.Array:
+        """Predicted returns ``[K, ...]`` of segments with leading axes ``[...]``."""
+        return member_rewards(self.reward_model, params, segs.obs, segs.action).sum(-1)
 
-        ppo_state, metrics = jax.lax.scan(one, state.ppo, None,
-                                          length=self.config.updates_per_chunk)
-        return TrainState(ppo=ppo_state, chunk=state.chunk + 1), metrics
+    def reward_loss(self, params, batch: QueryBuffer) -> tuple[jax.Array, jax.Array]:
+        ret = self.segment_returns(params, batch.pairs)  # [K, b, 2]
+        ce = preference_cross_entropy(ret[..., 0], ret[..., 1], batch.label)  # [K, b]
+        loss = jax.vmap(lambda c: masked_mean(c, batch.valid))(ce).sum()
+        return loss, ce.mean(0)
+
+    def train_reward(self, state: TrainState, dyn: DynamicParams, epochs) -> TrainState:
+        p = self.config.pref
+        m, bs = p.max_queries, p.batch_size
+        steps = math.ceil(m / bs)
+        tx = self.reward_optimizer(dyn.reward_lr)
+        grad = jax.grad(lambda prm, b: self.reward_loss(prm, b)[0])
+        q = state.queries
+
+        def epoch(_, carry):
+            params, opt_state, rng = carry
+            rng, k = jax.random.split(rng)
+            # valid queries first, in random order; pad the last batch with invalid ones
+            order = jnp.argsort(jnp.where(q.valid, jax.random.uniform(k, (m,)), 2.0))
+            pad = steps * bs - m
+            idx = jnp.concatenate([order, jnp.zeros(pad, order.dtype)]).reshape(steps, bs)
+            real = jnp.concatenate([jnp.ones(m, bool), jnp.zeros(pad, bool)]).reshape(steps, bs)
+
+            def sgd(c, x):
+                prm, ost = c
+                ix, is_real = x
+                batch = jax.tree.map(lambda a: a[ix], q)
+                batch = batch.replace(valid=batch.valid & is_real)
+
+                def do(c2):
+                    g = grad(c2[0], batch)
+                    upd, o2 = tx.update(g, c2[1], c2[0])
+                    return optax.apply_updates(c2[0], upd), o2
+
+                return jax.lax.cond(batch.valid.any(), do, lambda c2: c2, (prm, ost)), None
+
+            (params, opt_state), _ = jax.lax.scan(sgd, (params, opt_state), (idx, real))
+            return params, opt_state, rng
+
+        params, opt_state, rng = jax.lax.fori_loop(
+            0, epochs, epoch, (state.reward_params, state.reward_opt_state, state.rng))
+        return state.replace(reward_params=params, reward_opt_state=opt_state, rng=rng)
+
+    def feedback_session(self, state: TrainState, dyn: DynamicParams, epochs) -> TrainState:
+        """New queries (ceil(budget / num_sessions), within what is left), labels, training."""
+        p = self.config.pref
+        s = p.queries_per_session_max
+        rng, k_seg, k_teach = jax.random.split(state.rng, 3)
+        segs, ok = segments.sample(state.segments, k_seg, 2 * s)
+        pairs = jax.tree.map(lambda x: jnp.stack([x[:s], x[s:]], axis=1), segs)  # [S, 2, L, ...]
+        label, answered = teacher.answer(k_teach, pairs.true_reward[:, 0],
+                                         pairs.true_reward[:, 1], dyn.teacher)
+        per_session = (dyn.budget + p.num_sessions - 1) // p.num_sessions
+        n_new = jnp.clip(jnp.minimum(per_session, dyn.budget - state.queries_used), 0, s)
+        i = jnp.arange(s)
+        dest = jnp.where(i < n_new, state.queries_used + i, p.max_queries)  # out of range: dropped
+        q = state.queries
+        q = QueryBuffer(
+            pairs=jax.tree.map(lambda buf, new: buf.at[dest].set(new, mode="drop"), q.pairs, pairs),
+            label=q.label.at[dest].set(label, mode="drop"),
+            valid=q.valid.at[dest].set(answered & ok[:s], mode="drop"),
+        )
+        state = state.replace(queries=q, queries_used=state.queries_used + n_new, rng=rng)
+        return self.train_reward(state, dyn, epochs)
+
+    # ------------------------------------------------------------------------------------------
+    def learned_reward_fn(self, reward_params, obs, action, next_obs, true_reward):
+        params, use_learned = reward_params
+        learned = predict(self.reward_model, params, obs, action)
+        return jnp.where(use_learned > 0, learned, true_reward)
+
+    def evaluate(self, state: TrainState, rng: jax.Array, traj) -> dict[str, jax.Array]:
+        """Reward-model quality on fresh pairs labelled by a noiseless teacher, and the
+        correlation of learned and true per-step reward on the latest rollout."""
+        n = self.config.pref.eval_pairs
+        segs, ok = segments.sample(state.segments, rng, 2 * n)
+        pred = self.segment_returns(state.reward_params, segs).mean(0)  # [2n]
+        true = segs.true_reward.sum(-1)
+        label = jnp.where(true[:n] > true[n:], 1.0, jnp.where(true[:n] < true[n:], 0.0, 0.5))
+        strict = (label != 0.5) & ok[:n]
+        correct = (pred[:n] > pred[n:]) == (true[:n] > true[n:])
+        ce = preference_cross_entropy(pred[:n], pred[n:], label)
+        learned = predict(self.reward_model, state.reward_params, traj.obs, traj.action).ravel()
+        true_r = traj.true_reward.ravel()
+        lc, tc = learned - learned.mean(), true_r - true_r.mean()
+        corr = (lc * tc).sum() / jnp.sqrt((lc**2).sum() * (tc**2).sum() + 1e-12)
+        return {
+            "reward_accuracy": jnp.where(strict.any(), masked_mean(correct, strict), jnp.nan),
+            "reward_ce": jnp.where(ok.any(), masked_mean(ce, ok[:n]), jnp.nan),
+            "reward_correlation": corr,
+        }
+
+    def update(self, state: TrainState, dyn: DynamicParams, u: jax.Array):
+        """One PPO update (index ``u``, unbatched) and, if scheduled, a feedback session."""
+        ppo_state, metrics, traj = self.ppo.update(
+            state.ppo, dyn.ppo, (state.reward_params, dyn.use_learned_reward))
+        rng, k_seg, k_eval = jax.random.split(state.rng, 3)
+        steps = segments.Segments(traj.obs, traj.action, traj.true_reward, traj.features,
+                                  traj.restart)
+        seg_buf = segments.add_steps(state.segments, k_seg, steps, self.config.pref.max_gap)
+
+        def learned_step(c, x):
+            running, last = c
+            r, done = x
+            running = running + r
+            return (jnp.where(done > 0, 0.0, running), jnp.where(done > 0, running, last)), None
+
+        (running, last), _ = jax.lax.scan(
+            learned_step, (state.learned_running, state.learned_episode_return),
+            (traj.reward, traj.episode_done))
+        state = state.replace(ppo=ppo_state, segments=seg_buf, learned_running=running,
+                              learned_episode_return=last, rng=rng)
+
+        sched_u = jnp.asarray([u_ for u_, _ in self.schedule] or [-1], jnp.int32)
+        sched_e = jnp.asarray([e for _, e in self.schedule] or [0], jnp.int32)
+        hit = sched_u == u
+        epochs = jnp.sum(jnp.where(hit, sched_e, 0))
+        state = jax.lax.cond(hit.any(), lambda s: self.feedback_session(s, dyn, epochs),
+                             lambda s: s, state)
+        metrics.update(self.evaluate(state, k_eval, traj))
+        metrics["learned_return"] = jnp.mean(state.learned_episode_return)
+        metrics["queries_used"] = state.queries_used
+        metrics["labelled_queries"] = state.queries.valid.sum()
+        return state, metrics
+
+    # ------------------------------------------------------------------------------------------
+    def step_chunk(self, state: TrainState, dyn: DynamicParams, chunk_index) -> tuple[TrainState, dict]:
+        """``updates_per_chunk`` updates; ``chunk_index`` is a scalar shared by all runs."""
+        k = self.config.updates_per_chunk
+        us = chunk_index * k + jnp.arange(k, dtype=jnp.int32)
+
+        def one(s, u):
+            return self.update(s, dyn, u)
+
+        return jax.lax.scan(one, state, us)
 
     def train(self, rng: jax.Array, dyn: DynamicParams) -> tuple[TrainState, dict]:
         state = self.init(rng, dyn)
 
-        def body(s, _):
-            return self.step_chunk(s, dyn)
+        def body(s, c):
+            return self.step_chunk(s, dyn, c)
 
-        state, metrics = jax.lax.scan(body, state, None, length=self.config.num_chunks)
+        state, metrics = jax.lax.scan(body, state, jnp.arange(self.config.num_chunks))
         return state, jax.tree.map(lambda x: x.reshape((-1,) + x.shape[2:]), metrics)
 
 
@@ -125,10 +367,18 @@ def make_train(config: TrainConfig) -> TrainProgram:
     """Validates ``config`` (before any compilation) and builds the training program."""
     config.validate()
     env = envs.make(config.env, **dict(config.env_overrides))
-    batched = wrap(env)
-    return TrainProgram(config=config, env=env, ppo=PPO(batched, config.ppo))
+    model = RewardMLP(tuple(config.pref.reward_hidden))
+    prog = TrainProgram(config=config, env=env, ppo=None, reward_model=model,
+                        schedule=tuple(config.session_schedule()))
+    ppo = PPO(wrap(env), config.ppo, prog.learned_reward_fn)
+    return dataclasses.replace(prog, ppo=ppo)
 
 
 def stack_params(params: list[DynamicParams]) -> DynamicParams:
     """Stacks per-run params along a new leading run axis."""
     return jax.tree.map(lambda *xs: jnp.stack(xs), *params)
+
+
+def vmap_chunk(prog: TrainProgram):
+    """``step_chunk`` over a leading run axis; the chunk index stays shared (unbatched)."""
+    return jax.vmap(prog.step_chunk, in_axes=(0, 0, None))

@@ -1,0 +1,31 @@
+"""Preference losses: Bradley-Terry cross-entropy with ties (paper eqs. 1-2)."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+
+def bradley_terry_logit(return_1: jax.Array, return_2: jax.Array) -> jax.Array:
+    """Logit of P(segment 1 > segment 2) = exp(R1) / (exp(R1) + exp(R2)) (eq. 1): R1 - R2."""
+    return return_1 - return_2
+
+
+def preference_cross_entropy(return_1: jax.Array, return_2: jax.Array, label: jax.Array) -> jax.Array:
+    """Cross-entropy of eq. 2, per query, in the stable log-sigmoid form.
+
+    Args:
+      return_1, return_2: ``[...]`` summed predicted rewards of the two segments.
+      label: ``[...]`` w = 1 if segment 1 is preferred, 0 if segment 2, 0.5 for a tie.
+
+    Returns:
+      ``[...]`` -(w log P(1 > 2) + (1 - w) log P(2 > 1)).
+    """
+    z = bradley_terry_logit(return_1, return_2)
+    return -(label * jax.nn.log_sigmoid(z) + (1.0 - label) * jax.nn.log_sigmoid(-z))
+
+
+def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
+    """Mean of ``x`` over entries where ``mask`` is true (0 if none)."""
+    mask = mask.astype(x.dtype)
+    return (x * mask).sum() / jnp.maximum(mask.sum(), 1.0)

@@ -1,0 +1,42 @@
+"""Reward model: an MLP on (observation, action) with a tanh output; optional ensemble.
+
+Paper appendix: hidden (256, 256, 256), ReLU, tanh output so rewards lie in (-1, 1). An ensemble
+of K members keeps parameters stacked along a leading ``[K]`` axis and is evaluated with vmap;
+``predict`` averages the members.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+
+
+class RewardMLP(nn.Module):
+    hidden: Sequence[int] = (256, 256, 256)
+
+    @nn.compact
+    def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
+        """obs ``[..., O]``, action ``[..., A]`` -> reward ``[...]`` in (-1, 1)."""
+        x = jnp.concatenate([obs, action], axis=-1)
+        for h in self.hidden:
+            x = nn.relu(nn.Dense(h)(x))
+        return jnp.tanh(nn.Dense(1)(x))[..., 0]
+
+
+def init_ensemble(model: RewardMLP, rng: jax.Array, obs_size: int, action_size: int, k: int):
+    """Parameters of ``k`` independently initialised members, stacked along axis 0."""
+    keys = jax.random.split(rng, k)
+    return jax.vmap(lambda key: model.init(key, jnp.zeros((obs_size,)), jnp.zeros((action_size,))))(keys)
+
+
+def member_rewards(model: RewardMLP, params, obs: jax.Array, action: jax.Array) -> jax.Array:
+    """Rewards of every member: ``[K, ...]``."""
+    return jax.vmap(lambda p: model.apply(p, obs, action))(params)
+
+
+def predict(model: RewardMLP, params, obs: jax.Array, action: jax.Array) -> jax.Array:
+    """Ensemble-mean reward ``[...]``."""
+    return member_rewards(model, params, obs, action).mean(axis=0)
