@@ -68,7 +68,8 @@ class TrainConfig:
     def from_preset(cls, env: str, preset: str = "smoke", **changes) -> TrainConfig:
         p = presets.get(preset, env)
         base = cls(env=env, ppo=p.ppo, pref=p.pref, total_steps=p.total_steps,
-                   env_overrides=tuple(sorted(p.env_overrides.items())))
+                   env_overrides=tuple(sorted(p.env_overrides.items())),
+                   queries=min(400, p.pref.max_queries))
         return dataclasses.replace(base, **changes)
 
     @property
