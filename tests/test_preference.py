@@ -1,0 +1,242 @@
+"""Preference-learning core: loss, teacher, segments, reward-model probe, compilation, vmap."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from predilect_jax import segments, teacher
+from predilect_jax.losses import preference_cross_entropy
+from predilect_jax.ppo import ConfigError
+from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, make_train,
+                                 stack_params, vmap_chunk)
+
+
+# --- Bradley-Terry ---------------------------------------------------------------------------
+
+def test_bradley_terry_cross_entropy_hand_values():
+    r1 = jnp.array([2.0, 0.0, 1.0, 3.0])
+    r2 = jnp.array([1.0, 0.0, 1.0, 1.0])
+    w = jnp.array([1.0, 0.0, 0.5, 0.5])
+    # P(1 > 2) = sigmoid(r1 - r2)
+    p = 1 / (1 + np.exp(-np.array([1.0, 0.0, 0.0, 2.0])))
+    expected = -(np.array(w) * np.log(p) + (1 - np.array(w)) * np.log(1 - p))
+    np.testing.assert_allclose(preference_cross_entropy(r1, r2, w), expected, rtol=1e-6)
+    np.testing.assert_allclose(expected[:3], [np.log(1 + np.exp(-1)), np.log(2), np.log(2)],
+                               rtol=1e-6)
+
+
+def test_bradley_terry_gradient_hand_values():
+    # d/dr1 CE = sigmoid(r1 - r2) - w ; d/dr2 = -(sigmoid(r1 - r2) - w)
+    for r1, r2, w in [(2.0, 1.0, 1.0), (0.5, 1.5, 0.0), (1.0, 1.0, 0.5), (3.0, 0.0, 0.5)]:
+        g1, g2 = jax.grad(lambda a, b: preference_cross_entropy(a, b, w), argnums=(0, 1))(r1, r2)
+        s = 1 / (1 + np.exp(-(r1 - r2)))
+        np.testing.assert_allclose([g1, g2], [s - w, -(s - w)], rtol=1e-5, atol=1e-7)
+
+
+def test_bradley_terry_is_stable_for_large_returns():
+    ce = preference_cross_entropy(jnp.array([500.0, -500.0]), jnp.array([-500.0, 500.0]),
+                                  jnp.array([0.0, 1.0]))
+    np.testing.assert_allclose(ce, [1000.0, 1000.0], rtol=1e-5)
+
+
+# --- teacher ---------------------------------------------------------------------------------
+
+def test_teacher_error_rate_is_met_empirically():
+    n = 40_000
+    r1 = jax.random.normal(jax.random.PRNGKey(0), (n, 5))
+    r2 = jax.random.normal(jax.random.PRNGKey(1), (n, 5))
+    truth = (r1.sum(-1) > r2.sum(-1)).astype(jnp.float32)
+    for rate in (0.0, 0.1, 0.3):
+        label, answered = teacher.answer(jax.random.PRNGKey(2), r1, r2,
+                                         teacher.TeacherParams.create(error_rate=rate))
+        assert answered.all()
+        flipped = float(jnp.mean(label != truth))
+        assert abs(flipped - rate) < 0.01, (rate, flipped)
+
+
+def test_teacher_ties_skip_and_myopic_discount():
+    r1 = jnp.array([[1.0, 1.0], [0.0, 0.0], [-5.0, -5.0], [0.0, 2.0]])
+    r2 = jnp.array([[1.0, 1.05], [1.0, 1.0], [-6.0, -6.0], [2.0, 0.0]])
+    p = teacher.TeacherParams.create(error_rate=0.0, tie_tolerance=0.1, skip_threshold=-3.0)
+    label, answered = teacher.answer(jax.random.PRNGKey(0), r1, r2, p)
+    np.testing.assert_array_equal(label[:3], [0.5, 0.0, 1.0])
+    np.testing.assert_array_equal(answered, [True, True, False, True])
+    assert float(label[3]) == 0.5  # equal undiscounted returns
+    # myopic: later steps weigh more, so [0, 2] beats [2, 0]
+    p = teacher.TeacherParams.create(error_rate=0.0, myopic_gamma=0.5)
+    label, _ = teacher.answer(jax.random.PRNGKey(0), r1[3:], r2[3:], p)
+    assert float(label[0]) == 1.0
+
+
+# --- segments --------------------------------------------------------------------------------
+
+def test_segments_continue_across_restarts_and_mark_them():
+    """Target env with 4-step episodes, 10-step segments: every segment holds restarts."""
+    cfg = TrainConfig.from_preset(
+        "target", "smoke", env_overrides=(("episode_length", 4),), total_steps=2048,
+        updates_per_chunk=2, method="baseline", queries=0)
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, segment_length=4))
+    prog = make_train(cfg)
+    dyn = DynamicParams.from_config(cfg)
+    state = jax.jit(prog.init)(jax.random.PRNGKey(0), dyn)
+    # 10-step segments on 4-step episodes, written straight into a buffer
+    buf = segments.init_buffer(16, 4, 10, 2, 1, 1)
+    ppo_state, _, traj = jax.jit(prog.ppo.update)(state.ppo, dyn.ppo,
+                                                  (state.reward_params, dyn.use_learned_reward))
+    steps = segments.Segments(traj.obs, traj.action, traj.true_reward, traj.features, traj.restart)
+    buf = segments.add_steps(buf, jax.random.PRNGKey(1), steps, max_gap=0)
+    assert int(buf.count.sum()) == 16  # 16 steps per env, one complete segment each
+    seg = jax.tree.map(lambda x: np.asarray(x[:, 0]), buf.stored)
+    # obs[1] = t / episode_length: 0 exactly at the first step of an episode
+    first_step = seg.obs[..., 1] == 0.0
+    np.testing.assert_array_equal(seg.restart[:, 1:], first_step[:, 1:])
+    assert seg.restart[:, 1:].sum(axis=1).min() >= 2  # restarts inside, segment continues
+
+
+def test_segment_gaps_and_sampling_validity():
+    buf = segments.init_buffer(2, 3, 5, 1, 1, 1)
+    t = 40
+    obs = jnp.broadcast_to(jnp.arange(t, dtype=jnp.float32)[:, None, None], (t, 2, 1))
+    steps = segments.Segments(obs, jnp.zeros((t, 2, 1)), obs[..., 0], jnp.zeros((t, 2, 1)),
+                              jnp.zeros((t, 2)))
+    buf = segments.add_steps(buf, jax.random.PRNGKey(0), steps, max_gap=3)
+    stored = np.asarray(buf.stored.obs[..., 0])
+    held = np.minimum(np.asarray(buf.count), 3)
+    assert held.min() >= 1
+    for b in range(2):
+        for c in range(held[b]):
+            np.testing.assert_array_equal(np.diff(stored[b, c]), 1)  # consecutive steps
+    segs, valid = segments.sample(buf, jax.random.PRNGKey(1), 50)
+    assert bool(valid.all())
+    assert np.all(np.diff(np.asarray(segs.obs[..., 0]), axis=-1) == 1)
+
+
+# --- reward model probe ----------------------------------------------------------------------
+
+def test_reward_model_recovers_linear_reward_on_probe():
+    """Random segments with r = w . obs, noiseless labels: held-out pair accuracy > 0.9."""
+    cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(
+        cfg.pref, max_queries=256, batch_size=64, segment_length=10, reward_hidden=(64, 64)))
+    prog = make_train(cfg)
+    dyn = DynamicParams.from_config(cfg, queries=256, error_rate=0.0)
+    state = jax.jit(prog.init)(jax.random.PRNGKey(0), dyn)
+    w = jnp.array([1.0, -0.5])
+
+    def make_pairs(key, n):
+        obs = jax.random.normal(key, (n, 2, 10, 2))
+        act = jnp.zeros((n, 2, 10, 1))
+        r = obs @ w
+        return segments.Segments(obs, act, r, jnp.zeros((n, 2, 10, 1)), jnp.zeros((n, 2, 10)))
+
+    train_pairs = make_pairs(jax.random.PRNGKey(1), 256)
+    label, _ = teacher.answer(jax.random.PRNGKey(2), train_pairs.true_reward[:, 0],
+                              train_pairs.true_reward[:, 1], dyn.teacher)
+    state = state.replace(queries=QueryBuffer(train_pairs, label, jnp.ones(256, bool)))
+    state = jax.jit(prog.train_reward, static_argnums=2)(state, dyn, 100)
+    test = make_pairs(jax.random.PRNGKey(3), 500)
+    pred = prog.segment_returns(state.reward_params, test).mean(0)
+    true = test.true_reward.sum(-1)
+    acc = float(jnp.mean((pred[:, 0] > pred[:, 1]) == (true[:, 0] > true[:, 1])))
+    assert acc > 0.9, acc
+
+
+# --- the compiled program --------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def small_program():
+    cfg = TrainConfig.from_preset("target", "smoke", total_steps=3072, updates_per_chunk=4,
+                                  method="baseline", queries=40)
+    return cfg, make_train(cfg)
+
+
+def test_dynamic_values_do_not_recompile(small_program):
+    cfg, prog = small_program
+    chunk = jax.jit(vmap_chunk(prog))
+    init = jax.jit(jax.vmap(prog.init))
+    variants = [
+        dict(queries=40, error_rate=0.1),
+        dict(queries=10, error_rate=0.1),
+        dict(queries=40, error_rate=0.3),
+        dict(queries=0, error_rate=0.0, method="ppo-true"),
+    ]
+    for seed, v in enumerate(variants):
+        dyn = stack_params([DynamicParams.from_config(cfg, **v)] * 2)
+        state = init(jax.vmap(jax.random.PRNGKey)(jnp.arange(2) + seed), dyn)
+        for c in range(2):
+            state, m = chunk(state, dyn, jnp.int32(c))
+    assert chunk._cache_size() == 1
+    assert init._cache_size() == 1
+
+
+def test_budget_is_respected_and_sessions_follow_schedule(small_program):
+    cfg, prog = small_program
+    dyns = [DynamicParams.from_config(cfg, queries=q) for q in (40, 15, 0)]
+    keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(3))
+    _, m = jax.jit(jax.vmap(prog.train))(keys, stack_params(dyns))
+    used = np.asarray(m["queries_used"])
+    np.testing.assert_array_equal(used[:, -1], [40, 15, 0])
+    first_u = prog.schedule[0][0]
+    assert np.all(used[:, :first_u] == 0)
+    assert used[0, first_u] == 4 and used[1, first_u] == 2  # ceil(N / 10) per session
+
+
+def test_vmapped_runs_equal_runs_one_by_one(small_program):
+    cfg, prog = small_program
+    dyns = [DynamicParams.from_config(cfg, queries=q, error_rate=e)
+            for q, e in ((40, 0.1), (20, 0.0), (0, 0.1))]
+    dyns[2] = DynamicParams.from_config(cfg, method="ppo-true")
+    keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(3))
+    _, batched = jax.jit(jax.vmap(prog.train))(keys, stack_params(dyns))
+    train = jax.jit(prog.train)
+    # Batched matmuls sum in another order than unbatched ones; over many SGD steps the float
+    # differences grow (they show from about update 6 on here). Early updates must agree to
+    # float precision, the budget bookkeeping exactly, and the end to within a few percent.
+    for i in range(3):
+        _, single = train(keys[i], dyns[i])
+        np.testing.assert_array_equal(batched["queries_used"][i], single["queries_used"])
+        for name in ("episode_return", "reward_accuracy", "learned_return", "value_loss"):
+            np.testing.assert_allclose(batched[name][i][:5], single[name][:5], rtol=1e-4,
+                                       atol=1e-4, err_msg=name)
+        np.testing.assert_allclose(batched["episode_return"][i][-1],
+                                   single["episode_return"][-1], rtol=0.03)
+
+
+def test_learned_reward_run_improves_true_return(small_program):
+    cfg, prog = small_program
+    cfg = dataclasses.replace(cfg, total_steps=8192)
+    prog = make_train(cfg)
+    _, m = jax.jit(prog.train)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg, queries=40))
+    ret = np.asarray(m["episode_return"])
+    assert np.nanmean(ret[-4:]) > np.nanmean(ret[:2]) + 2.0
+    assert np.nanmean(np.asarray(m["reward_accuracy"])[-8:]) > 0.5
+
+
+@pytest.mark.parametrize("change,match", [
+    (dict(queries=500), "queries = 500: must be in \\[0, max_queries = 40\\]"),
+    (dict(error_rate=1.5), "error_rate = 1.5: must be in \\[0, 1\\]"),
+    (dict(env_overrides=(("episode_length", 5),)), "pref.segment_length = 10: longer than an episode"),
+    (dict(total_steps=0), "total_steps = 0"),
+    (dict(pref_batch_size=0), "pref.batch_size = 0"),
+])
+def test_invalid_configs_are_refused_before_compiling(change, match):
+    cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
+    if "pref_batch_size" in change:
+        cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, batch_size=0))
+    else:
+        cfg = dataclasses.replace(cfg, **change)
+    with pytest.raises(ConfigError, match=match):
+        make_train(cfg)
+
+
+def test_dynamic_values_are_checked_on_the_host():
+    cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
+    with pytest.raises(ConfigError, match="queries = 41"):
+        DynamicParams.from_config(cfg, queries=41)
+    with pytest.raises(ConfigError, match="error_rate = -0.1"):
+        DynamicParams.from_config(cfg, error_rate=-0.1)
+    with pytest.raises(ConfigError, match="unknown method 'dpo'"):
+        DynamicParams.from_config(cfg, method="dpo")
