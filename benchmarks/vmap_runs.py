@@ -1,0 +1,63 @@
+"""Throughput of R vmapped runs vs 1 run of the whole preference-learning update.
+
+  python benchmarks/vmap_runs.py --env halfcheetah --preset paper --runs 1,32 --updates 20
+
+Each row: R runs (baseline method, budget 400, distinct seeds) as one program; one chunk of
+``--updates`` PPO updates is compiled, run once to warm up, then timed. The chunk contains the
+first feedback session (200 reward-model epochs) only if it falls in it; the timed chunk is the
+second one, which has none for the default settings (the steady state between sessions).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+
+from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_chunk  # noqa: E402
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--env", default="halfcheetah")
+    p.add_argument("--preset", default="paper")
+    p.add_argument("--runs", default="1,32")
+    p.add_argument("--updates", type=int, default=20)
+    a = p.parse_args()
+    cfg = TrainConfig.from_preset(a.env, a.preset, method="baseline", updates_per_chunk=a.updates)
+    prog = make_train(cfg)
+    print(f"device: {jax.devices()[0].device_kind}; env {a.env}, preset {a.preset}, "
+          f"{cfg.ppo.num_envs} envs per run, {a.updates} updates per chunk", flush=True)
+    rows = []
+    for r in (int(x) for x in a.runs.split(",")):
+        dyn = stack_params([DynamicParams.from_config(cfg)] * r)
+        state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(r)), dyn)
+        chunk = jax.jit(vmap_chunk(prog), donate_argnums=0)
+        t0 = time.perf_counter()
+        state, m = chunk(state, dyn, jnp.int32(0))
+        jax.block_until_ready(m)
+        first = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        state, m = chunk(state, dyn, jnp.int32(1))
+        jax.block_until_ready(m)
+        dt = time.perf_counter() - t0
+        sps = r * a.updates * cfg.ppo.batch_size / dt
+        rows.append((r, sps, first))
+        print(f"runs={r}: {sps:,.0f} env steps/s (first chunk incl. compile {first:.1f} s)", flush=True)
+    base = rows[0][1]
+    print()
+    print("| runs vmapped | env steps/s (all runs) | speed-up vs first row |")
+    print("|---|---|---|")
+    for r, sps, _ in rows:
+        print(f"| {r} | {sps:,.0f} | {sps / base:.1f}x |")
+
+
+if __name__ == "__main__":
+    main()
