@@ -126,9 +126,12 @@ class MjxEnv(Env):
         termination: jax.Array,
         features: jax.Array,
         metrics: dict[str, jax.Array],
-        info: dict[str, Any] | None = None,
+        prev: State | None = None,
     ) -> State:
-        info = dict(info or {})
+        """A State; ``prev``'s info and metrics entries (e.g. ones wrappers add) are kept."""
+        info = dict(prev.info) if prev is not None else {}
+        if prev is not None:
+            metrics = {**prev.metrics, **metrics}
         info.update(
             features=features.astype(jnp.float32),
             true_reward=jnp.asarray(reward, jnp.float32),

@@ -55,7 +55,7 @@ class HalfCheetah(MjxEnv):
         metrics = {"reward/run": run, "reward/ctrl": ctrl, "x_position": data.qpos[0]}
         return self.make_state(
             data, self._get_obs(data), run + ctrl, jnp.zeros(()), self._get_features(data0, data),
-            metrics, state.info,
+            metrics, state,
         )
 
     def _get_obs(self, data) -> jax.Array:

@@ -62,7 +62,7 @@ class Reacher(MjxEnv):
         metrics = {"reward/dist": dist, "reward/ctrl": ctrl}
         return self.make_state(
             data, self._get_obs(data), dist + ctrl, jnp.zeros(()), self._get_features(data),
-            metrics, state.info,
+            metrics, state,
         )
 
     def _tip_to_target(self, data) -> jax.Array:

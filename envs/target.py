@@ -103,4 +103,4 @@ class Target(Env):
         info = dict(state.info, features=error[None].astype(jnp.float32), true_reward=reward,
                     termination=term)
         return state.replace(pipeline_state=p, obs=self._obs(p), reward=reward, done=term,
-                             metrics={"reward/match": reward}, info=info)
+                             metrics={**state.metrics, "reward/match": reward}, info=info)

@@ -71,7 +71,7 @@ class Walker2d(MjxEnv):
         reward = forward + c.healthy_reward + ctrl
         features = jnp.stack([x_velocity, z])
         return self.make_state(
-            data, self._get_obs(data), reward, 1.0 - healthy, features, metrics, state.info
+            data, self._get_obs(data), reward, 1.0 - healthy, features, metrics, state
         )
 
     def _height(self, data) -> jax.Array:
