@@ -26,11 +26,23 @@ def test_train_smoke_run_writes_run_folder(tmp_path, capsys):
     assert "mean final true return" in capsys.readouterr().out
 
 
+def test_train_baseline_spends_the_budget(tmp_path):
+    rc = main(["train", "--env", "target", "--method", "baseline", "--queries", "30",
+               "--steps", "4096", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0
+    (run,) = list(tmp_path.iterdir())
+    rows = list(csv.DictReader(open(run / "metrics.csv")))
+    assert int(rows[-1]["queries_used"]) == 30
+    assert {"reward_accuracy", "reward_correlation", "learned_return"} <= set(rows[0])
+    assert json.loads((run / "summary.json").read_text())["queries"] == 30
+
+
 @pytest.mark.parametrize("argv,expected", [
     (["train", "--env", "pong"], "--env 'pong' is unknown; allowed: halfcheetah, reacher, target, walker2d"),
     (["train", "--steps", "-5"], "--steps = -5: must be a positive integer"),
     (["train", "--preset", "fast"], "--preset 'fast' is unknown; allowed: paper, smoke"),
-    (["train", "--method", "magic"], "--method 'magic' is unknown; allowed: ppo-true"),
+    (["train", "--method", "magic"], "--method 'magic' is unknown; allowed: ppo-true, baseline"),
+    (["train", "--error-rate", "1.5"], "error_rate = 1.5: must be in [0, 1]"),
     (["train", "--seeds", "0"], "--seeds = 0: must be a positive integer"),
 ])
 def test_bad_values_give_one_line_errors(argv, expected):
