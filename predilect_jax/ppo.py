@@ -235,9 +235,9 @@ def compute_gae(
     return adv, adv + values
 
 
-def ppo_loss(params, apply, batch: Transition, obs_n, next_unused, advantages, targets, hp):
-    """Clipped PPO objective. Returns (loss, aux metrics)."""
-    del next_unused
+def ppo_loss(params, apply, batch: Transition, obs_n, advantages, targets, hp):
+    """Clipped PPO objective on a minibatch (leading axis ``[M]``); advantages are normalised
+    per minibatch. Returns (loss, aux metrics)."""
     mean, log_std, value = apply(params, obs_n)
     dist = policy_dist(mean, log_std)
     log_prob = dist.log_prob(batch.action)
@@ -367,7 +367,7 @@ class PPO:
         def sgd_step(carry, mb):
             params, opt_state = carry
             batch, o, a, t = mb
-            (_, aux), grads = grad_fn(params, apply, batch, o, None, a, t, hp)
+            (_, aux), grads = grad_fn(params, apply, batch, o, a, t, hp)
             updates, opt_state = tx.update(grads, opt_state, params)
             return (optax.apply_updates(params, updates), opt_state), aux
 
