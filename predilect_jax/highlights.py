@@ -1,0 +1,89 @@
+"""Highlights: windows of a segment picked by explanation triples (paper section 4.2).
+
+For a triple (feature f, sentiment s, value v) on the preferred segment with per-step metrics
+m[t, f]: j = argmax_t m[t, f] if v is high, argmin_t if low; the window is the L steps ending at
+j, i.e. steps j, j-1, ..., j-L+1, clipped at the segment start, with weight lambda^l on step j-l
+(eqs. 5-6). Positive sentiment makes it a positive highlight (H+), negative a negative one (H-).
+A window that crosses an episode restart (a step after its first one starts a new episode) is
+masked: its steps belong to two episodes.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+
+@struct.dataclass
+class Explanation:
+    """Triples of one query as arrays over the env's F features.
+
+    present ``[F]`` bool, sentiment ``[F]`` (+1 positive, -1 negative), high ``[F]`` bool
+    (value high, else low).
+    """
+
+    present: jax.Array
+    sentiment: jax.Array
+    high: jax.Array
+
+
+@struct.dataclass
+class Highlights:
+    """index ``[..., F, L]`` steps of each window (clipped to 0), weight ``[..., F, L]``
+    (lambda^l, 0 outside the segment), positive / negative ``[..., F]`` masks."""
+
+    index: jax.Array
+    weight: jax.Array
+    positive: jax.Array
+    negative: jax.Array
+
+
+def find(metrics: jax.Array, restart: jax.Array, expl: Explanation, length: int,
+         lam: jax.Array) -> Highlights:
+    """Highlights of one segment.
+
+    Args:
+      metrics: ``[T, F]`` per-step feature values of the preferred segment.
+      restart: ``[T]`` 1.0 where a step begins a new episode.
+      expl: the explanation (arrays ``[F]``).
+      length: L, static window length.
+      lam: discount lambda (dynamic scalar).
+    """
+    j = jnp.where(expl.high, jnp.argmax(metrics, axis=0), jnp.argmin(metrics, axis=0))  # [F]
+    back = jnp.arange(length)
+    raw = j[:, None] - back[None, :]  # [F, L]
+    inside = raw >= 0
+    index = jnp.maximum(raw, 0)
+    weight = jnp.where(inside, lam ** back.astype(jnp.float32), 0.0)
+    start = jnp.maximum(j - length + 1, 0)  # first step of the window
+    # a restart at a window step after its first one means the window crosses an episode start
+    crosses = jnp.any((restart[index] > 0) & inside & (index > start[:, None]), axis=1)
+    keep = expl.present & ~crosses
+    return Highlights(index, weight, keep & (expl.sentiment > 0), keep & (expl.sentiment < 0))
+
+
+def find_batch(metrics, restart, expl, length, lam) -> Highlights:
+    """``find`` vmapped over queries: metrics ``[Q, T, F]``, restart ``[Q, T]``, expl ``[Q, F]``."""
+    return jax.vmap(find, in_axes=(0, 0, 0, None, None))(metrics, restart, expl, length, lam)
+
+
+def window_sums(rewards: jax.Array, h: Highlights) -> jax.Array:
+    """sum_l lambda^l r(s_{j-l}) per window: rewards ``[Q, T]`` -> ``[Q, F]``."""
+    gathered = jnp.take_along_axis(rewards[:, None, :], h.index.reshape(h.index.shape[0], -1)[:, None, :], axis=2)
+    gathered = gathered.reshape(h.index.shape)
+    return (gathered * h.weight).sum(-1)
+
+
+def highlight_losses(rewards: jax.Array, h: Highlights) -> tuple[jax.Array, jax.Array]:
+    """(L+, L-) with the paper's stated intent: minimising L+ raises the reward on positive
+    windows, minimising L- lowers it on negative ones.
+
+    L+ = -mean over positive windows of sum_l lambda^l r; L- = +mean over negative windows.
+    Both are 0 when there is no window of their kind.
+    """
+    sums = window_sums(rewards, h)
+    pos, neg = h.positive.astype(sums.dtype), h.negative.astype(sums.dtype)
+    l_plus = -(sums * pos).sum() / jnp.maximum(pos.sum(), 1.0)
+    l_minus = (sums * neg).sum() / jnp.maximum(neg.sum(), 1.0)
+    return l_plus, l_minus
