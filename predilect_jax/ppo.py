@@ -21,15 +21,12 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
+from envs.base import ConfigError  # one error type for env and training configs
 from predilect_jax.normalize import RunningStats
 
 RewardFn = Callable[[Any, jax.Array, jax.Array, jax.Array, jax.Array], jax.Array]
 
 ACTIVATIONS = {"relu": nn.relu, "tanh": nn.tanh, "elu": nn.elu, "swish": nn.swish}
-
-
-class ConfigError(ValueError):
-    """A configuration value is out of range; the message names the field."""
 
 
 @dataclasses.dataclass(frozen=True)

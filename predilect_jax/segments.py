@@ -112,15 +112,13 @@ def sample(buf: SegmentBuffer, rng: jax.Array, n: int) -> tuple[Segments, jax.Ar
     no completed segment yet).
     """
     num_envs, capacity = buf.stored.true_reward.shape[:2]
-    k1, k2 = jax.random.split(rng)
     held = jnp.minimum(buf.count, capacity)  # [B]
     # draw a flat index over all held segments, weighting envs by how many they hold
     cum = jnp.cumsum(held)
     total = cum[-1]
-    flat = jax.random.randint(k1, (n,), 0, jnp.maximum(total, 1))
+    flat = jax.random.randint(jax.random.split(rng)[0], (n,), 0, jnp.maximum(total, 1))
     env = jnp.searchsorted(cum, flat, side="right")
     env = jnp.minimum(env, num_envs - 1)
     slot = flat - (cum[env] - held[env])
-    del k2
     segs = jax.tree.map(lambda x: x[env, slot], buf.stored)
     return segs, jnp.full((n,), total > 0)
