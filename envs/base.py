@@ -3,7 +3,8 @@
 Every environment follows brax's ``Env`` interface (``reset(rng)``, ``step(state, action)``,
 ``observation_size``, ``action_size``) and returns a ``brax.envs.base.State`` whose ``info`` holds
 
-* ``features``: ``[F]`` float32, the per-step metrics named by ``env.feature_names``;
+* ``features``: ``[F]`` float32, the per-step metrics named by ``env.feature_names``, whose
+  preferred direction is ``env.feature_directions`` (+1 higher is better, -1 lower, 0 neither);
 * ``true_reward``: scalar float32, the task reward (also in ``state.reward``);
 * ``termination``: scalar float32, 1.0 when the episode ended in a terminal state.
 
@@ -67,12 +68,13 @@ class MjxEnvConfig:
 class MjxEnv(Env):
     """An environment stepping an MJX model ``n_frames`` physics steps per action.
 
-    Subclasses set ``xml_file``, ``n_frames``, ``feature_names`` and implement ``reset``, ``step``.
+    Subclasses set ``xml_file``, ``n_frames``, ``feature_names``, ``feature_directions`` and implement ``reset``, ``step``.
     """
 
     xml_file: ClassVar[str]
     n_frames: ClassVar[int]
     feature_names: ClassVar[Sequence[str]]
+    feature_directions: ClassVar[Sequence[int]]  # per feature: +1 higher is better, -1 lower, 0 neither
 
     def __init__(self, config: MjxEnvConfig):
         config.validate()

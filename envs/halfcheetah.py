@@ -31,6 +31,7 @@ class HalfCheetah(MjxEnv):
     xml_file = "half_cheetah.xml"
     n_frames = 5
     feature_names = ("x_velocity",)
+    feature_directions = (1,)  # faster forward is better
 
     def __init__(self, config: HalfCheetahConfig = HalfCheetahConfig()):
         super().__init__(config)

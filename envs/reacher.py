@@ -33,6 +33,7 @@ class Reacher(MjxEnv):
     xml_file = "reacher.xml"
     n_frames = 2
     feature_names = ("fingertip_distance",)
+    feature_directions = (-1,)  # closer is better
 
     def __init__(self, config: ReacherConfig = ReacherConfig()):
         super().__init__(config)

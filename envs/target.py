@@ -53,6 +53,7 @@ class TargetPipeline:
 
 class Target(Env):
     feature_names = ("target_error",)
+    feature_directions = (-1,)  # smaller error is better
 
     def __init__(self, config: TargetConfig = TargetConfig()):
         config.validate()

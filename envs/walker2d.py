@@ -37,6 +37,7 @@ class Walker2d(MjxEnv):
     xml_file = "walker2d.xml"
     n_frames = 4
     feature_names = ("x_velocity", "torso_height")
+    feature_directions = (1, 1)  # faster; upright (a low torso means falling)
 
     def __init__(self, config: Walker2dConfig = Walker2dConfig()):
         super().__init__(config)

@@ -33,6 +33,7 @@ class BatchedAutoReset(Wrapper):
         super().__init__(env)
         self.episode_length = int(episode_length)
         self.feature_names = getattr(env, "feature_names", ())
+        self.feature_directions = getattr(env, "feature_directions", ())
 
     def reset(self, rng: jax.Array) -> State:
         keys = jax.vmap(jax.random.split)(rng)

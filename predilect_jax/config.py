@@ -25,6 +25,7 @@ class PrefConfig:
       reward_hidden: reward MLP hidden sizes ((256, 256, 256)).
       ensemble: number of reward-model members.
       eval_pairs: fresh pairs per update on which accuracy and CE are measured.
+      highlight_length: L, steps per highlight window (paper: not given; docs/design.md).
     """
 
     segment_length: int = 50
@@ -39,6 +40,7 @@ class PrefConfig:
     reward_hidden: Sequence[int] = (256, 256, 256)
     ensemble: int = 1
     eval_pairs: int = 64
+    highlight_length: int = 10
 
     @property
     def queries_per_session_max(self) -> int:
@@ -47,7 +49,7 @@ class PrefConfig:
     def validate(self, episode_length: int) -> None:
         for name in ("segment_length", "segment_capacity", "max_queries", "num_sessions",
                      "session_interval", "initial_epochs", "epochs", "batch_size", "ensemble",
-                     "eval_pairs"):
+                     "eval_pairs", "highlight_length"):
             v = getattr(self, name)
             if not v > 0:
                 raise ConfigError(f"pref.{name} = {v!r}: must be > 0")
@@ -57,6 +59,11 @@ class PrefConfig:
             raise ConfigError(
                 f"pref.segment_length = {self.segment_length}: longer than an episode "
                 f"({episode_length} steps)"
+            )
+        if self.highlight_length > self.segment_length:
+            raise ConfigError(
+                f"pref.highlight_length = {self.highlight_length}: longer than a segment "
+                f"({self.segment_length} steps)"
             )
         if any(h <= 0 for h in self.reward_hidden):
             raise ConfigError("pref.reward_hidden: layer sizes must be > 0")

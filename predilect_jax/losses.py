@@ -1,9 +1,12 @@
-"""Preference losses: Bradley-Terry cross-entropy with ties (paper eqs. 1-2)."""
+"""Preference losses: Bradley-Terry cross-entropy with ties (paper eqs. 1-2) and the PREDILECT
+objective with highlight terms (eq. 7)."""
 
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+
+from predilect_jax.highlights import Highlights, highlight_losses
 
 
 def bradley_terry_logit(return_1: jax.Array, return_2: jax.Array) -> jax.Array:
@@ -29,3 +32,22 @@ def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
     """Mean of ``x`` over entries where ``mask`` is true (0 if none)."""
     mask = mask.astype(x.dtype)
     return (x * mask).sum() / jnp.maximum(mask.sum(), 1.0)
+
+
+def predilect_loss(return_1: jax.Array, return_2: jax.Array, label: jax.Array, valid: jax.Array,
+                   preferred_rewards: jax.Array, h: Highlights, ce_weight: jax.Array,
+                   alpha_plus: jax.Array, alpha_minus: jax.Array) -> jax.Array:
+    """L = ce_weight * L_CE + alpha_plus * L+ + alpha_minus * L- (eq. 7), one reward model.
+
+    L+ and L- follow the paper's stated intent (``highlights.highlight_losses``): minimising
+    raises the predicted reward on positive highlights and lowers it on negative ones.
+    ``baseline`` is alpha = 0, ``llm-only`` is ce_weight = 0.
+
+    Args:
+      return_1, return_2: ``[Q]`` predicted segment returns. label: ``[Q]`` in {0, 0.5, 1}.
+      valid: ``[Q]`` labelled queries. preferred_rewards: ``[Q, T]`` predicted per-step rewards
+      of the preferred segments. h: their highlights (already masked to valid queries).
+    """
+    ce = masked_mean(preference_cross_entropy(return_1, return_2, label), valid)
+    l_plus, l_minus = highlight_losses(preferred_rewards, h)
+    return ce_weight * ce + alpha_plus * l_plus + alpha_minus * l_minus

@@ -89,6 +89,21 @@ _SMOKE = {
 
 _TABLES = {"paper": _PAPER, "smoke": _SMOKE}
 
+# Highlight defaults (the paper gives none): weight of L+ and L-, and window discount.
+ALPHA = 0.1
+LAMBDA = 0.9
+
+# Explainer thresholds per env: ((low per feature), (high per feature)), in feature units.
+# A segment's minimum below "low" / maximum above "high" makes the simulated teacher mention
+# that feature (docs/design.md says how they were chosen).
+THRESHOLDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
+    "halfcheetah": ((-0.5,), (1.0,)),  # x_velocity, m/s
+    "reacher": ((0.05,), (0.3,)),  # fingertip_distance, m
+    "walker2d": ((-0.5, 0.9), (1.0, 1.3)),  # x_velocity m/s, torso_height m
+    "social_nav": ((), ()),
+    "target": ((0.1,), (0.5,)),  # target_error
+}
+
 
 def get(preset: str, env: str) -> Preset:
     """The preset ``preset`` for environment ``env``."""

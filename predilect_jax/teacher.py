@@ -9,6 +9,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from predilect_jax.highlights import Explanation
+
 
 @struct.dataclass
 class TeacherParams:
@@ -58,3 +60,81 @@ def answer(rng: jax.Array, rewards_1: jax.Array, rewards_2: jax.Array, p: Teache
     label = jnp.where(tie, 0.5, jnp.where(flip, 1.0 - strict, strict))
     answered = jnp.maximum(r1, r2) >= p.skip_threshold
     return label, answered
+
+
+# --- explanations ---------------------------------------------------------------------------
+@struct.dataclass
+class ExplainerParams:
+    """Dynamic settings of the simulated explainer (``[F]`` thresholds; rates are scalars).
+
+    Attributes:
+      threshold_high: a feature whose maximum over the preferred segment exceeds this is
+        explained with value high.
+      threshold_low: a feature whose minimum falls below this is explained with value low.
+      omission: probability that a triple the rules produce is left out.
+      hallucination: probability that a feature the rules leave out gets a triple anyway, with
+        random sentiment and value.
+      sentiment_flip, value_flip: probabilities that a produced triple's sentiment / value is
+        inverted.
+    """
+
+    threshold_high: jax.Array
+    threshold_low: jax.Array
+    omission: jax.Array
+    hallucination: jax.Array
+    sentiment_flip: jax.Array
+    value_flip: jax.Array
+
+    @classmethod
+    def create(cls, threshold_high, threshold_low, omission=0.0, hallucination=0.0,
+               sentiment_flip=0.0, value_flip=0.0):
+        f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
+        return cls(f(threshold_high), f(threshold_low), f(omission), f(hallucination),
+                   f(sentiment_flip), f(value_flip))
+
+
+# Noise rates of the paper's LLM against a human labeller (Table 4): features missed
+# 1 - 85.71%, feature false positives 11.54%, sentiment disagreement 13.04%, magnitude 8%.
+EXPLAINER_NOISE = {
+    "none": dict(omission=0.0, hallucination=0.0, sentiment_flip=0.0, value_flip=0.0),
+    "llm": dict(omission=0.1429, hallucination=0.1154, sentiment_flip=0.1304, value_flip=0.08),
+}
+
+
+def rule_explanation(features: jax.Array, directions, p: ExplainerParams):
+    """Noiseless triples of segments ``features`` ``[..., T, F]`` for the env's static
+    ``directions`` ``[F]`` (+1 higher is better, -1 lower is better, 0 neither).
+
+    For a feature where higher is better: max > threshold_high gives (positive, high), else
+    min < threshold_low gives (negative, low); mirrored where lower is better. A positive
+    triple wins when both hold. Features without a direction are never explained.
+
+    Returns ``Explanation`` arrays ``[..., F]``.
+    """
+    d = jnp.asarray(directions, jnp.float32)
+    hi = features.max(-2) > p.threshold_high
+    lo = features.min(-2) < p.threshold_low
+    up, down = d > 0, d < 0
+    good = jnp.where(up, hi, lo) & (up | down)  # the preferred extreme was reached
+    bad = jnp.where(up, lo, hi) & (up | down) & ~good  # the unwanted extreme was reached
+    high = jnp.where(good, up, down)  # good: high iff higher is better; bad: the opposite
+    sentiment = jnp.where(good, 1.0, -1.0)
+    return Explanation(present=good | bad, sentiment=sentiment, high=high)
+
+
+def explain(rng: jax.Array, features: jax.Array, directions, p: ExplainerParams):
+    """``rule_explanation`` with the noise model applied independently per triple."""
+    e = rule_explanation(features, directions, p)
+    k = jax.random.split(rng, 5)
+    shape = e.present.shape
+    u = lambda i: jax.random.uniform(k[i], shape)  # noqa: E731
+    omit = u(0) < p.omission
+    add = u(1) < p.hallucination
+    rand_sent = jnp.where(jax.random.bernoulli(k[4], 0.5, shape), 1.0, -1.0)
+    rand_high = jax.random.bernoulli(jax.random.fold_in(k[4], 1), 0.5, shape)
+    flip_s = u(2) < p.sentiment_flip
+    flip_v = u(3) < p.value_flip
+    present = jnp.where(e.present, ~omit, add)
+    sentiment = jnp.where(e.present, jnp.where(flip_s, -e.sentiment, e.sentiment), rand_sent)
+    high = jnp.where(e.present, e.high ^ flip_v, rand_high)
+    return Explanation(present=present, sentiment=sentiment, high=high)

@@ -30,13 +30,17 @@ from flax import struct
 
 import envs
 from envs.wrappers import wrap
-from predilect_jax import presets, segments, teacher
+from predilect_jax import highlights, presets, segments, teacher
 from predilect_jax.config import PrefConfig
-from predilect_jax.losses import masked_mean, preference_cross_entropy
+from predilect_jax.highlights import Explanation
+from predilect_jax.losses import masked_mean, predilect_loss, preference_cross_entropy
 from predilect_jax.ppo import PPO, ConfigError, PPOConfig, PPOParams, PPOState
 from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards, predict
 
-METHODS = ("ppo-true", "baseline")
+METHODS = ("ppo-true", "baseline", "predilect", "llm-only")
+"""ppo-true: PPO on the true reward. baseline: learned reward from preferences (Bradley-Terry).
+predilect: preferences plus highlights from explanations (eq. 7). llm-only: highlights alone,
+no preference term (paper Table 3)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,6 +56,12 @@ class TrainConfig:
       env_overrides: env config fields to replace.
       queries: default budget of ``DynamicParams.from_config``.
       error_rate: default teacher error rate.
+      alpha_plus, alpha_minus, highlight_lambda: default weights of L+ and L- and window
+        discount for the methods that use highlights.
+      explainer_noise: default noise profile of the simulated explainer
+        (``teacher.EXPLAINER_NOISE``: "none" or "llm").
+      thresholds: explainer thresholds ((low per feature), (high per feature)); None takes
+        ``presets.THRESHOLDS`` of the env.
     """
 
     env: str = "reacher"
@@ -63,6 +73,11 @@ class TrainConfig:
     env_overrides: tuple[tuple[str, Any], ...] = ()
     queries: int = 400
     error_rate: float = 0.1
+    alpha_plus: float = presets.ALPHA
+    alpha_minus: float = presets.ALPHA
+    highlight_lambda: float = presets.LAMBDA
+    explainer_noise: str = "none"
+    thresholds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
     @classmethod
     def from_preset(cls, env: str, preset: str = "smoke", **changes) -> TrainConfig:
@@ -110,6 +125,27 @@ class TrainConfig:
         self.pref.validate(episode_length)
         check_budget(self.queries, self.pref.max_queries)
         check_error_rate(self.error_rate)
+        if self.explainer_noise not in teacher.EXPLAINER_NOISE:
+            raise ConfigError(f"unknown explainer_noise {self.explainer_noise!r}; allowed: "
+                              f"{', '.join(teacher.EXPLAINER_NOISE)}")
+        for name in ("alpha_plus", "alpha_minus"):
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"{name} = {getattr(self, name)!r}: must be >= 0")
+        if not 0 < self.highlight_lambda <= 1:
+            raise ConfigError(f"highlight_lambda = {self.highlight_lambda!r}: must be in (0, 1]")
+        low, high = self.resolved_thresholds()
+        nf = len(envs.make(self.env, **dict(self.env_overrides)).feature_names)
+        if len(low) != nf or len(high) != nf:
+            raise ConfigError(f"thresholds = {self.thresholds!r}: need {nf} low and {nf} high "
+                              f"values for env {self.env!r}")
+
+    def resolved_thresholds(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        if self.thresholds is not None:
+            return self.thresholds
+        if self.env not in presets.THRESHOLDS:
+            raise ConfigError(f"env {self.env!r} has no default explainer thresholds; "
+                              "set TrainConfig.thresholds")
+        return presets.THRESHOLDS[self.env]
 
 
 def check_budget(queries, max_queries: int) -> None:
@@ -131,17 +167,27 @@ class DynamicParams:
     """Per-run values; every leaf gets a leading run axis when runs are vmapped.
 
     use_learned_reward: 1.0 trains PPO on the learned reward, 0.0 on the true one (ppo-true).
+    ce_weight, alpha_plus, alpha_minus: weights of L_CE, L+ and L- (eq. 7); a method is a
+      choice of these, so methods share one compiled program.
+    highlight_lambda: discount of highlight windows.
     """
 
     ppo: PPOParams
     teacher: teacher.TeacherParams
+    explainer: teacher.ExplainerParams
     budget: jax.Array
     reward_lr: jax.Array
     use_learned_reward: jax.Array
+    ce_weight: jax.Array
+    alpha_plus: jax.Array
+    alpha_minus: jax.Array
+    highlight_lambda: jax.Array
 
     @classmethod
     def from_config(cls, cfg: TrainConfig, method: str | None = None, queries: int | None = None,
-                    error_rate: float | None = None) -> DynamicParams:
+                    error_rate: float | None = None, explainer_noise: str | None = None,
+                    **changes) -> DynamicParams:
+        """Params of one run. ``changes`` replace top-level fields (e.g. ``alpha_plus=0.5``)."""
         method = method or cfg.method
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
@@ -149,13 +195,27 @@ class DynamicParams:
         error_rate = cfg.error_rate if error_rate is None else error_rate
         check_budget(queries, cfg.pref.max_queries)
         check_error_rate(error_rate)
-        return cls(
+        noise = explainer_noise or cfg.explainer_noise
+        if noise not in teacher.EXPLAINER_NOISE:
+            raise ConfigError(f"unknown explainer noise {noise!r}; allowed: "
+                              f"{', '.join(teacher.EXPLAINER_NOISE)}")
+        low, high = cfg.resolved_thresholds()
+        uses_highlights = method in ("predilect", "llm-only")
+        f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
+        out = cls(
             ppo=PPOParams.from_config(cfg.ppo),
             teacher=teacher.TeacherParams.create(error_rate=error_rate),
+            explainer=teacher.ExplainerParams.create(
+                high, low, **teacher.EXPLAINER_NOISE[noise]),
             budget=jnp.asarray(queries if method != "ppo-true" else 0, jnp.int32),
-            reward_lr=jnp.asarray(3e-4, jnp.float32),
-            use_learned_reward=jnp.asarray(0.0 if method == "ppo-true" else 1.0, jnp.float32),
+            reward_lr=f(3e-4),
+            use_learned_reward=f(0.0 if method == "ppo-true" else 1.0),
+            ce_weight=f(0.0 if method == "llm-only" else 1.0),
+            alpha_plus=f(cfg.alpha_plus if uses_highlights else 0.0),
+            alpha_minus=f(cfg.alpha_minus if uses_highlights else 0.0),
+            highlight_lambda=f(cfg.highlight_lambda),
         )
+        return out.replace(**{k: jax.tree.map(f, v) for k, v in changes.items()})
 
 
 @struct.dataclass
@@ -163,6 +223,7 @@ class QueryBuffer:
     pairs: segments.Segments  # [M, 2, L, ...]
     label: jax.Array  # [M] 1 = first segment preferred, 0 = second, 0.5 = tie
     valid: jax.Array  # [M] labelled and not skipped
+    explanation: Explanation  # [M, F] triples about the preferred segment (none for ties)
 
 
 @struct.dataclass
@@ -206,7 +267,10 @@ class TrainProgram:
             reward_opt_state=self.reward_optimizer(dyn.reward_lr).init(rparams),
             segments=segments.init_buffer(b, p.segment_capacity, p.segment_length, obs_size,
                                           act_size, nf),
-            queries=QueryBuffer(pairs, jnp.zeros(p.max_queries), jnp.zeros(p.max_queries, bool)),
+            queries=QueryBuffer(pairs, jnp.zeros(p.max_queries), jnp.zeros(p.max_queries, bool),
+                                Explanation(jnp.zeros((p.max_queries, nf), bool),
+                                            jnp.zeros((p.max_queries, nf)),
+                                            jnp.zeros((p.max_queries, nf), bool))),
             queries_used=jnp.zeros((), jnp.int32),
             learned_running=jnp.zeros(b),
             learned_episode_return=jnp.zeros(b),
@@ -218,18 +282,29 @@ class TrainProgram:
         """Predicted returns ``[K, ...]`` of segments with leading axes ``[...]``."""
         return member_rewards(self.reward_model, params, segs.obs, segs.action).sum(-1)
 
-    def reward_loss(self, params, batch: QueryBuffer) -> tuple[jax.Array, jax.Array]:
-        ret = self.segment_returns(params, batch.pairs)  # [K, b, 2]
-        ce = preference_cross_entropy(ret[..., 0], ret[..., 1], batch.label)  # [K, b]
-        loss = jax.vmap(lambda c: masked_mean(c, batch.valid))(ce).sum()
-        return loss, ce.mean(0)
+    def reward_loss(self, params, batch: QueryBuffer, dyn: DynamicParams) -> jax.Array:
+        """eq. 7 summed over ensemble members: ce_weight L_CE + alpha+ L+ + alpha- L-."""
+        rewards = member_rewards(self.reward_model, params, batch.pairs.obs,
+                                 batch.pairs.action)  # [K, b, 2, T]
+        pref = preferred(batch.pairs, batch.label)
+        h = highlights.find_batch(pref.features, pref.restart,
+                                  mask_explanation(batch.explanation, batch.valid),
+                                  self.config.pref.highlight_length, dyn.highlight_lambda)
+        first = batch.label >= 0.5  # [b]
+
+        def member(r):  # r [b, 2, T]
+            r_pref = jnp.where(first[:, None], r[:, 0], r[:, 1])
+            return predilect_loss(r.sum(-1)[:, 0], r.sum(-1)[:, 1], batch.label, batch.valid,
+                                  r_pref, h, dyn.ce_weight, dyn.alpha_plus, dyn.alpha_minus)
+
+        return jax.vmap(member)(rewards).sum()
 
     def train_reward(self, state: TrainState, dyn: DynamicParams, epochs) -> TrainState:
         p = self.config.pref
         m, bs = p.max_queries, p.batch_size
         steps = math.ceil(m / bs)
         tx = self.reward_optimizer(dyn.reward_lr)
-        grad = jax.grad(lambda prm, b: self.reward_loss(prm, b)[0])
+        grad = jax.grad(lambda prm, b: self.reward_loss(prm, b, dyn))
         q = state.queries
 
         def epoch(_, carry):
@@ -265,11 +340,14 @@ class TrainProgram:
         """New queries (ceil(budget / num_sessions), within what is left), labels, training."""
         p = self.config.pref
         s = p.queries_per_session_max
-        rng, k_seg, k_teach = jax.random.split(state.rng, 3)
+        rng, k_seg, k_teach, k_expl = jax.random.split(state.rng, 4)
         segs, ok = segments.sample(state.segments, k_seg, 2 * s)
         pairs = jax.tree.map(lambda x: jnp.stack([x[:s], x[s:]], axis=1), segs)  # [S, 2, L, ...]
         label, answered = teacher.answer(k_teach, pairs.true_reward[:, 0],
                                          pairs.true_reward[:, 1], dyn.teacher)
+        expl = teacher.explain(k_expl, preferred(pairs, label).features,
+                               self.env.feature_directions, dyn.explainer)
+        expl = mask_explanation(expl, label != 0.5)  # a tie prefers no segment
         per_session = (dyn.budget + p.num_sessions - 1) // p.num_sessions
         n_new = jnp.clip(jnp.minimum(per_session, dyn.budget - state.queries_used), 0, s)
         i = jnp.arange(s)
@@ -279,6 +357,8 @@ class TrainProgram:
             pairs=jax.tree.map(lambda buf, new: buf.at[dest].set(new, mode="drop"), q.pairs, pairs),
             label=q.label.at[dest].set(label, mode="drop"),
             valid=q.valid.at[dest].set(answered & ok[:s], mode="drop"),
+            explanation=jax.tree.map(lambda buf, new: buf.at[dest].set(new, mode="drop"),
+                                     q.explanation, expl),
         )
         state = state.replace(queries=q, queries_used=state.queries_used + n_new, rng=rng)
         return self.train_reward(state, dyn, epochs)
@@ -341,6 +421,8 @@ class TrainProgram:
         metrics["learned_return"] = jnp.mean(state.learned_episode_return)
         metrics["queries_used"] = state.queries_used
         metrics["labelled_queries"] = state.queries.valid.sum()
+        metrics["explained_queries"] = (
+            state.queries.valid & state.queries.explanation.present.any(-1)).sum()
         return state, metrics
 
     # ------------------------------------------------------------------------------------------
@@ -373,6 +455,23 @@ def make_train(config: TrainConfig) -> TrainProgram:
                         schedule=tuple(config.session_schedule()))
     ppo = PPO(wrap(env), config.ppo, prog.learned_reward_fn)
     return dataclasses.replace(prog, ppo=ppo)
+
+
+def preferred(pairs: segments.Segments, label: jax.Array) -> segments.Segments:
+    """The preferred segment of each pair: pairs ``[Q, 2, T, ...]`` -> ``[Q, T, ...]``
+    (the first one for a tie)."""
+    first = label >= 0.5
+
+    def pick(x):
+        m = first.reshape(first.shape + (1,) * (x.ndim - 2))
+        return jnp.where(m, x[:, 0], x[:, 1])
+
+    return jax.tree.map(pick, pairs)
+
+
+def mask_explanation(e: Explanation, keep: jax.Array) -> Explanation:
+    """Drops all triples of queries where ``keep`` ``[Q]`` is False."""
+    return e.replace(present=e.present & keep[:, None])
 
 
 def stack_params(params: list[DynamicParams]) -> DynamicParams:

@@ -10,7 +10,7 @@ import pytest
 from predilect_jax import segments, teacher
 from predilect_jax.losses import preference_cross_entropy
 from predilect_jax.ppo import ConfigError
-from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, make_train,
+from predilect_jax.train import (DynamicParams, TrainConfig, make_train,
                                  stack_params, vmap_chunk)
 
 
@@ -78,7 +78,8 @@ def test_segments_continue_across_restarts_and_mark_them():
     cfg = TrainConfig.from_preset(
         "target", "smoke", env_overrides=(("episode_length", 4),), total_steps=2048,
         updates_per_chunk=2, method="baseline", queries=0)
-    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, segment_length=4))
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, segment_length=4,
+                                                          highlight_length=2))
     prog = make_train(cfg)
     dyn = DynamicParams.from_config(cfg)
     state = jax.jit(prog.init)(jax.random.PRNGKey(0), dyn)
@@ -135,7 +136,8 @@ def test_reward_model_recovers_linear_reward_on_probe():
     train_pairs = make_pairs(jax.random.PRNGKey(1), 256)
     label, _ = teacher.answer(jax.random.PRNGKey(2), train_pairs.true_reward[:, 0],
                               train_pairs.true_reward[:, 1], dyn.teacher)
-    state = state.replace(queries=QueryBuffer(train_pairs, label, jnp.ones(256, bool)))
+    state = state.replace(queries=state.queries.replace(pairs=train_pairs, label=label,
+                                                        valid=jnp.ones(256, bool)))
     state = jax.jit(prog.train_reward, static_argnums=2)(state, dyn, 100)
     test = make_pairs(jax.random.PRNGKey(3), 500)
     pred = prog.segment_returns(state.reward_params, test).mean(0)
@@ -162,6 +164,9 @@ def test_dynamic_values_do_not_recompile(small_program):
         dict(queries=10, error_rate=0.1),
         dict(queries=40, error_rate=0.3),
         dict(queries=0, error_rate=0.0, method="ppo-true"),
+        dict(queries=20, method="predilect"),
+        dict(queries=20, method="llm-only", explainer_noise="llm"),
+        dict(queries=20, method="predilect", alpha_plus=0.5, highlight_lambda=0.5),
     ]
     for seed, v in enumerate(variants):
         dyn = stack_params([DynamicParams.from_config(cfg, **v)] * 2)
