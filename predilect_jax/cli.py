@@ -43,55 +43,130 @@ def _positive_int(name):
     return parse
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="predilect", description="PREDILECT preference-based RL in JAX.")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    t = sub.add_parser("train", help="train one experiment (several seeds vmapped)")
+def _csv(kind, name):
+    def parse(text):
+        items = [x.strip() for x in text.split(",") if x.strip()]
+        if not items:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: give a comma-separated list")
+        if kind is int:
+            try:
+                return [int(x) for x in items]
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be integers, e.g. 100,200")
+        return items
+
+    return parse
+
+
+def _add_run_options(t, multi: bool) -> None:
+    """Options shared by ``train`` and ``sweep``."""
     t.add_argument("--env", default="reacher", help="environment name (default: reacher)")
-    t.add_argument("--method", default="ppo-true", help="training method (default: ppo-true)")
-    t.add_argument("--preset", default="smoke", help="paper | smoke (default: smoke)")
+    t.add_argument("--preset", default="smoke" if not multi else "paper",
+                   help=f"paper | smoke (default: {'smoke' if not multi else 'paper'})")
     t.add_argument("--steps", type=_positive_int("--steps"), default=None,
                    help="env steps per run (default: the preset's)")
-    t.add_argument("--queries", type=_positive_int("--queries"), default=None,
-                   help="query budget per run for learned-reward methods (default: 400, "
-                        "or the preset's max_queries if smaller)")
     t.add_argument("--error-rate", type=float, default=0.1,
                    help="simulated teacher's error rate, in [0, 1] (default: 0.1)")
-    t.add_argument("--seeds", type=_positive_int("--seeds"), default=1,
+    t.add_argument("--explainer-noise", default="none",
+                   help="simulated explainer noise: none | llm (the paper's Table 4 rates)")
+    t.add_argument("--alpha-plus", type=float, default=None, help="weight of L+ (predilect, llm-only)")
+    t.add_argument("--alpha-minus", type=float, default=None, help="weight of L- (predilect, llm-only)")
+    t.add_argument("--highlight-lambda", type=float, default=None, help="highlight window discount")
+    t.add_argument("--highlight-length", type=_positive_int("--highlight-length"), default=None,
+                   help="highlight window length L (steps)")
+    t.add_argument("--seeds", type=_positive_int("--seeds"), default=1 if not multi else 5,
                    help="number of seeds, run together as one vmapped program")
     t.add_argument("--seed", type=int, default=0, help="first seed")
     t.add_argument("--num-envs", type=_positive_int("--num-envs"), default=None,
                    help="parallel envs per run (default: the preset's)")
     t.add_argument("--chunk", type=_positive_int("--chunk"), default=None,
                    help="PPO updates per compiled chunk (progress is drawn between chunks)")
+    t.add_argument("--max-queries", type=_positive_int("--max-queries"), default=None,
+                   help="size of the query buffer, the largest allowed budget (default: the "
+                        "preset's)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
-    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="predilect", description="PREDILECT preference-based RL in JAX.")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    t = sub.add_parser("train", help="train one experiment (several seeds vmapped)")
+    _add_run_options(t, multi=False)
+    t.add_argument("--method", default="ppo-true", help="training method (default: ppo-true)")
+    t.add_argument("--queries", type=_positive_int("--queries"), default=None,
+                   help="query budget per run for learned-reward methods (default: 400, "
+                        "or the preset's max_queries if smaller)")
+
+    w = sub.add_parser("sweep", help="methods x budgets x seeds as one compiled program")
+    _add_run_options(w, multi=True)
+    w.add_argument("--methods", type=_csv(str, "--methods"),
+                   default=["baseline", "predilect", "llm-only", "ppo-true"],
+                   help="comma-separated (default: baseline,predilect,llm-only,ppo-true)")
+    w.add_argument("--queries", type=_csv(int, "--queries"), default=None,
+                   help="comma-separated budgets (default: 100,200,400, or a quarter, half "
+                        "and all of the preset's max_queries if that is smaller)")
+    w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every"), default=5,
+                   help="chunks between checkpoints (default: 5; always at the end)")
+    w.add_argument("--max-batch", type=_positive_int("--max-batch"), default=None,
+                   help="at most this many runs per compiled batch (default: as memory allows)")
+    w.add_argument("--resume", default=None, metavar="SWEEP_DIR",
+                   help="continue the sweep in SWEEP_DIR from its last good checkpoint")
+    w.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
+                   help="stop cleanly (checkpoint written) before this much wall time has "
+                        "passed; exit status 3; continue with --resume")
+    w.add_argument("--name", default=None, help="sweep folder name prefix (default: ENV-sweep)")
+    w.add_argument("--distributed", action="store_true",
+                   help="call jax.distributed.initialize() first (multi-host runs)")
+
+    pl = sub.add_parser("plot", help="learning curves and return vs queries of a sweep")
+    pl.add_argument("sweep_dir", help="a folder made by predilect sweep (may still be running)")
+    pl.add_argument("--out", default=None, help="folder for the figures (default: SWEEP_DIR/plots)")
+    pl.add_argument("--smooth", type=_positive_int("--smooth"), default=None,
+                    help="moving-average window in updates (default: 2%% of the run)")
     return p
 
 
-def cmd_train(args) -> int:
-    import dataclasses
-
+def _check_common(args) -> None:
     import envs
-    from predilect_jax import presets
-    from predilect_jax.ppo import ConfigError
-    from predilect_jax.train import METHODS, TrainConfig
+    from predilect_jax import presets, teacher
 
     if args.env not in envs.names():
         raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
-    if args.method not in METHODS:
-        raise UsageError(f"--method {args.method!r} is unknown; allowed: {', '.join(METHODS)}")
     if args.preset not in presets.PRESETS:
         raise UsageError(
             f"--preset {args.preset!r} is unknown; allowed: {', '.join(presets.PRESETS)}"
         )
+    if args.explainer_noise not in teacher.EXPLAINER_NOISE:
+        raise UsageError(f"--explainer-noise {args.explainer_noise!r} is unknown; allowed: "
+                         f"{', '.join(teacher.EXPLAINER_NOISE)}")
+
+
+def build_config(args, method: str, default_queries: int | None):
+    """The TrainConfig the options describe (validated; ConfigError becomes UsageError)."""
+    import dataclasses
+
+    from predilect_jax.ppo import ConfigError
+    from predilect_jax.train import TrainConfig
+
     try:
-        cfg = TrainConfig.from_preset(args.env, args.preset, method=args.method,
-                                      error_rate=args.error_rate)
-        max_q = cfg.pref.max_queries
-        if args.queries is not None and args.queries > max_q:
-            cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, max_queries=args.queries))
-        cfg = dataclasses.replace(cfg, queries=args.queries or min(400, cfg.pref.max_queries))
+        cfg = TrainConfig.from_preset(args.env, args.preset, method=method,
+                                      error_rate=args.error_rate,
+                                      explainer_noise=args.explainer_noise)
+        pref = cfg.pref
+        if args.max_queries:
+            pref = dataclasses.replace(pref, max_queries=args.max_queries)
+        if default_queries and default_queries > pref.max_queries:
+            raise ConfigError(f"queries = {default_queries}: must be in [1, max_queries = "
+                              f"{pref.max_queries}] (raise it with --max-queries)")
+        if args.highlight_length:
+            pref = dataclasses.replace(pref, highlight_length=args.highlight_length)
+        cfg = dataclasses.replace(cfg, pref=pref,
+                                  queries=default_queries or min(400, pref.max_queries))
+        for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
+                           ("highlight_lambda", "highlight_lambda")):
+            if getattr(args, opt) is not None:
+                cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
         if args.steps:
             cfg = dataclasses.replace(cfg, total_steps=args.steps)
         if args.num_envs:
@@ -106,12 +181,104 @@ def cmd_train(args) -> int:
         cfg.validate()
     except ConfigError as e:
         raise UsageError(str(e)) from None
+    return cfg
+
+
+def cmd_train(args) -> int:
+    from predilect_jax.train import METHODS
+
+    _check_common(args)
+    if args.method not in METHODS:
+        raise UsageError(f"--method {args.method!r} is unknown; allowed: {', '.join(METHODS)}")
+    cfg = build_config(args, args.method, args.queries)
 
     _setup_jax_cache()
     from predilect_jax.run import run_training
 
     run_training(cfg, seeds=list(range(args.seed, args.seed + args.seeds)), out=args.out,
                  name=f"{args.env}-{args.method}", quiet=args.quiet, preset=args.preset)
+    return 0
+
+
+_SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
+               "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
+               "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
+               "max_queries")
+
+
+def cmd_sweep(args) -> int:
+    import dataclasses
+    import json
+
+    if args.resume:
+        folder = Path(args.resume)
+        meta_path = folder / "sweep.json"
+        if not meta_path.is_file():
+            raise UsageError(f"--resume {args.resume!r}: no sweep.json there (not a sweep folder)")
+        try:
+            meta = json.loads(meta_path.read_text())
+        except ValueError as e:
+            raise UsageError(f"{meta_path}: unreadable ({e})") from None
+        for k in _SWEEP_ARGS:
+            setattr(args, k, meta["args"][k])
+    _check_common(args)
+    from predilect_jax import results
+    from predilect_jax.ppo import ConfigError
+    from predilect_jax.sweep import Sweep, build_grid, check_methods
+
+    try:
+        check_methods(args.methods)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    if args.queries is None:
+        cap = build_config(args, "baseline", None).pref.max_queries
+        args.queries = [100, 200, 400] if cap >= 400 else sorted({max(1, cap // 4),
+                                                                   max(1, cap // 2), cap})
+    cfg = build_config(args, "baseline", max(args.queries))
+    try:
+        specs = build_grid(args.methods, args.queries, args.seeds, cfg.pref.max_queries,
+                           args.seed)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    train_json = json.loads(json.dumps(results._jsonable(cfg)))
+    if args.resume:
+        if train_json != meta["train"]:
+            raise UsageError(f"--resume {args.resume!r}: the config this code builds from the "
+                             "sweep's options differs from the one recorded in sweep.json "
+                             "(the code changed); resume with the version that started it")
+    if args.distributed:
+        import jax
+
+        jax.distributed.initialize()
+    _setup_jax_cache()
+    from predilect_jax.run import SweepDisplay
+
+    if not args.resume:
+        folder = results.new_run_dir(args.out, args.name or f"{args.env}-sweep")
+        meta = {"args": {k: getattr(args, k) for k in _SWEEP_ARGS}, "train": train_json,
+                "env": args.env, "grid": [dataclasses.asdict(s) for s in specs],
+                "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk,
+                "environment": results.environment_info()}
+        results.write_json(folder / "sweep.json", meta)
+    display = SweepDisplay(quiet=args.quiet, folder=folder)
+    sweep = Sweep(cfg, specs, folder, meta, checkpoint_every=args.checkpoint_every,
+                  max_batch=args.max_batch, progress=display, time_limit=args.time_limit)
+    with display:
+        out = sweep.run()
+    display.final(out["summary"], out["timing"])
+    return 0 if out["complete"] else 3
+
+
+def cmd_plot(args) -> int:
+    folder = Path(args.sweep_dir)
+    if not (folder / "sweep.json").is_file():
+        raise UsageError(f"{args.sweep_dir!r}: no sweep.json there (not a sweep folder)")
+    from predilect_jax import plots
+
+    written = plots.plot_sweep(folder, Path(args.out) if args.out else folder / "plots",
+                               smooth=args.smooth)
+    for p in written:
+        print(p)
     return 0
 
 
@@ -122,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
-        return {"train": cmd_train}[args.command](args)
+        return {"train": cmd_train, "sweep": cmd_sweep, "plot": cmd_plot}[args.command](args)
     except UsageError as e:
         print(f"predilect: error: {e}", file=sys.stderr)
         return 2

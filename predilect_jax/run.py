@@ -88,3 +88,93 @@ def run_training(cfg: TrainConfig, seeds: list[int], out: str | Path, name: str,
           f"{steps_done:,} env steps in {wall:.1f} s ({steps_done / wall:,.0f} steps/s); "
           f"metrics in {run_dir / 'metrics.csv'}")
     return run_dir
+
+
+class SweepDisplay:
+    """Progress of a sweep: a bar over all env steps of the grid (steps/s, ETA) and a live table
+    of the current mean true return per (method, budget). Without a terminal it prints one line
+    per chunk instead; ``quiet`` drops both, but never the messages (resume, skipped
+    checkpoints, batching) nor the final summary."""
+
+    def __init__(self, quiet: bool = False, folder: Path | None = None):
+        self.console = Console(stderr=True, quiet=quiet, soft_wrap=True)
+        self.notes = Console(stderr=True, soft_wrap=True)  # resumes, skipped checkpoints, batching: always shown
+        self.folder = folder
+        self.live = None
+        self.recent: dict[tuple[str, int], dict[str, float]] = {}
+        self.total = 0
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.live is not None:
+            self.live.stop()
+            self.live = None
+
+    def _table(self) -> Table:
+        t = Table(title="mean true return of the latest finished episodes")
+        for col in ("method", "queries", "runs", "return"):
+            t.add_column(col)
+        for (m, q), v in sorted(self.recent.items()):
+            t.add_row(m, str(q or "-"), str(v["runs"]), f"{v['ret']:.2f}")
+        return t
+
+    def __call__(self, event: str, **info):
+        if event == "message":
+            self.notes.print(info["text"])
+        elif event == "start":
+            specs = info["specs"]
+            self.total = info["steps_per_run"] * len(specs)
+            self.console.print(
+                f"sweep: {len(specs)} runs x {info['steps_per_run']:,} env steps on "
+                f"{info['devices']} device(s), {len(info['batches'])} batch(es) of up to "
+                f"{info['batch_size']} runs; folder {self.folder}")
+            self.t0 = time.time()
+            if self.console.is_terminal and not self.console.quiet:
+                from rich.console import Group
+                from rich.live import Live
+
+                columns = (TextColumn("env steps"), BarColumn(), MofNCompleteColumn(),
+                           TextColumn("{task.fields[rate]} steps/s"), TimeElapsedColumn(),
+                           TextColumn("ETA"), TimeRemainingColumn())
+                self.bar = Progress(*columns)
+                self.task = self.bar.add_task("steps", total=self.total, rate="-")
+                self.group = Group(self.bar, self._table())
+                self.live = Live(self.group, console=self.console, refresh_per_second=2)
+                self.live.start()
+        elif event == "chunk":
+            m, specs = info["metrics"], info["specs"]
+            groups: dict[tuple[str, int], list[float]] = {}
+            for r, s in enumerate(specs):
+                v = m["episode_return"][r]
+                v = v[np.isfinite(v)]
+                if v.size:
+                    groups.setdefault((s.method, s.queries), []).append(float(v[-1]))
+            for k, v in groups.items():
+                self.recent[k] = {"runs": len(v), "ret": float(np.mean(v))}
+            done = info["steps_done"]
+            rate = info["steps_this_session"] / max(time.time() - self.t0, 1e-9)
+            if self.live is not None:
+                self.bar.update(self.task, completed=done, rate=f"{rate:,.0f}")
+                self.group.renderables[1] = self._table()
+            else:
+                now = ", ".join(f"{k[0]}/{k[1] or '-'} {v['ret']:.1f}"
+                                for k, v in sorted(self.recent.items()))
+                self.console.print(f"batch {info['batch']} chunk {info['chunk']}: "
+                                   f"{done:,}/{self.total:,} env steps, {rate:,.0f} steps/s; "
+                                   f"return {now}")
+
+    def final(self, summary, timing):
+        t = Table(title="sweep summary (final true return, last 10% of updates)")
+        for col in ("method", "queries", "seeds", "final return", "95% CI", "AUC"):
+            t.add_column(col)
+        f = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
+        for r in summary:
+            t.add_row(r["method"], str(r["queries"] or "-"), str(r["seeds"]),
+                      f(r["final_return_mean"]), "± " + f(r["final_return_ci95"]), f(r["auc"]))
+        Console().print(t)
+        wall = sum(v["wall_seconds"] for v in timing.values())
+        steps = sum(v["env_steps"] for v in timing.values())
+        print(f"{steps:,} env steps in {wall:.1f} s ({steps / max(wall, 1e-9):,.0f} steps/s); "
+              f"results in {self.folder}")

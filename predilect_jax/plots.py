@@ -1,0 +1,120 @@
+"""Figures of a sweep folder: learning curves per budget and final return vs queries.
+
+Reads whatever rows the runs have written, so it works on a sweep that is still running (each
+group's curve stops at its shortest run).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from predilect_jax import sweep as sweep_lib
+
+_COLORS = {"ppo-true": "#444444", "baseline": "#1f77b4", "predilect": "#d62728",
+           "llm-only": "#2ca02c"}
+
+
+def _smooth(x: np.ndarray, k: int) -> np.ndarray:
+    """Trailing moving average over ``k`` updates, ignoring NaN (no episode finished yet)."""
+    ok = np.isfinite(x)
+    v = np.where(ok, x, 0.0)
+    c = np.cumsum(np.insert(v, 0, 0.0))
+    n = np.cumsum(np.insert(ok.astype(float), 0, 0.0))
+    i = np.arange(1, x.size + 1)
+    lo = np.maximum(0, i - k)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (c[i] - c[lo]) / (n[i] - n[lo])
+
+
+def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and 95% CI half-width (Student t) over seeds, per update: curves ``[S, U]``."""
+    from scipy import stats
+
+    mean = np.nanmean(curves, axis=0)
+    n = np.isfinite(curves).sum(0)
+    sd = np.nanstd(curves, axis=0, ddof=1) if curves.shape[0] > 1 else np.zeros_like(mean)
+    t = np.where(n > 1, stats.t.ppf(0.975, np.maximum(n - 1, 1)), 0.0)
+    return mean, t * np.nan_to_num(sd) / np.sqrt(np.maximum(n, 1))
+
+
+def _group_curves(specs, data, method, queries, smooth):
+    runs = [data[s.name] for s in specs
+            if s.method == method and s.queries == queries and s.name in data]
+    if not runs:
+        return None
+    u = min(len(r["episode_return"]) for r in runs)
+    steps = runs[0]["env_steps"][:u]
+    curves = np.stack([_smooth(r["episode_return"][:u], smooth) for r in runs])
+    return steps, curves
+
+
+def plot_sweep(folder: Path, out: Path, smooth: int | None = None) -> list[Path]:
+    """Writes curves.{png,svg} and final_vs_queries.{png,svg} into ``out``; returns the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    meta, specs, data = sweep_lib.load(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    methods = list(dict.fromkeys(s.method for s in specs))
+    budgets = sorted({s.queries for s in specs if s.method != "ppo-true"}) or [0]
+    longest = max((len(d["episode_return"]) for d in data.values()), default=1)
+    k = smooth or max(1, longest // 50)
+
+    fig, axes = plt.subplots(1, len(budgets), figsize=(5 * len(budgets), 4), squeeze=False,
+                             sharey=True)
+    for ax, q in zip(axes[0], budgets):
+        for m in methods:
+            g = _group_curves(specs, data, m, 0 if m == "ppo-true" else q, k)
+            if g is None:
+                continue
+            steps, curves = g
+            mean, half = _band(curves)
+            label = f"{m} (n={curves.shape[0]})"
+            ax.plot(steps, mean, color=_COLORS.get(m), label=label,
+                    linestyle="--" if m == "ppo-true" else "-")
+            ax.fill_between(steps, mean - half, mean + half, color=_COLORS.get(m), alpha=0.2)
+        ax.set_title(f"{meta['env']}: {q} queries" if q else meta["env"])
+        ax.set_xlabel("env steps")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(f"true episode return (moving mean of {k} updates; 95% CI)")
+    axes[0][-1].legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    paths = []
+    for ext in ("png", "svg"):
+        p = out / f"curves.{ext}"
+        fig.savefig(p, dpi=120)
+        paths.append(p)
+    plt.close(fig)
+
+    rows = sweep_lib.summarize(folder)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for m in methods:
+        pts = [r for r in rows if r["method"] == m and r["final_return_mean"] is not None]
+        if not pts:
+            continue
+        if m == "ppo-true":
+            r = pts[0]
+            ax.axhline(r["final_return_mean"], color=_COLORS.get(m), linestyle="--",
+                       label=f"{m} (n={r['seeds']})")
+            continue
+        pts.sort(key=lambda r: r["queries"])
+        x = [r["queries"] for r in pts]
+        y = [r["final_return_mean"] for r in pts]
+        e = [r["final_return_ci95"] or 0.0 for r in pts]
+        ax.errorbar(x, y, yerr=e, marker="o", capsize=3, color=_COLORS.get(m), label=m)
+    ax.set_xlabel("queries (preference budget)")
+    ax.set_ylabel("final true return (mean, 95% CI)")
+    ax.set_title(f"{meta['env']}: return vs queries")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    for ext in ("png", "svg"):
+        p = out / f"final_vs_queries.{ext}"
+        fig.savefig(p, dpi=120)
+        paths.append(p)
+    plt.close(fig)
+    return paths

@@ -1,0 +1,388 @@
+"""Sweeps: a grid of runs (method x budget x seed) as one compiled, vmapped, sharded program.
+
+Every run of the grid differs only in dynamic values (``DynamicParams``), so the whole grid is one
+program with a leading run axis. The run axis is laid out over all devices with a ``Mesh`` and a
+``NamedSharding`` (no ``pmap``); the grid is padded to a multiple of the device count with copies
+of its last run, whose results are dropped. If the program for the whole grid does not fit the
+device memory, the grid runs in as few batches as needed (each batch one compiled program of the
+same shape), and the host says so.
+
+Sweep folder::
+
+  sweep.json                 resolved config, grid, batches, versions, devices, git commit
+  runs/<run>/metrics.csv     one row per PPO update
+  checkpoints/batch-<b>/     orbax checkpoints of the batch's whole train state
+  timing.json                wall time and env steps/s per batch
+  summary.json, summary.md   final true return (mean, 95% CI) and AUC per (method, budget)
+
+Multi-host: call ``jax.distributed.initialize()`` in every process before the sweep
+(``predilect sweep --distributed``); ``jax.devices()`` is then every host's devices and the mesh
+spans them; process 0 writes the folder.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from predilect_jax import results
+from predilect_jax.checkpoint import Checkpoints
+from predilect_jax.ppo import ConfigError
+from predilect_jax.train import (METHODS, DynamicParams, TrainConfig, make_train, stack_params,
+                                 vmap_chunk)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    method: str
+    queries: int
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.method}-q{self.queries}-s{self.seed}"
+
+
+def check_methods(methods: list[str]) -> None:
+    if not methods:
+        raise ConfigError("methods: empty; allowed: " + ", ".join(METHODS))
+    for m in methods:
+        if m not in METHODS:
+            raise ConfigError(f"unknown method {m!r}; allowed: {', '.join(METHODS)}")
+    if len(set(methods)) != len(methods):
+        raise ConfigError(f"methods = {','.join(methods)}: a method is listed twice")
+
+
+def build_grid(methods: list[str], queries: list[int], seeds: int, max_queries: int,
+               first_seed: int = 0) -> list[RunSpec]:
+    """Runs of the grid; ``ppo-true`` does not use queries and runs once per seed (queries 0)."""
+    check_methods(methods)
+    if not seeds > 0:
+        raise ConfigError(f"seeds = {seeds!r}: must be > 0")
+    if any(m != "ppo-true" for m in methods):
+        if not queries:
+            raise ConfigError("queries: empty; give at least one budget")
+        for q in queries:
+            if not 0 < q <= max_queries:
+                raise ConfigError(f"queries = {q}: must be in [1, max_queries = {max_queries}]")
+    specs = []
+    for m in methods:
+        for q in ([0] if m == "ppo-true" else sorted(set(queries))):
+            specs += [RunSpec(m, q, first_seed + s) for s in range(seeds)]
+    return specs
+
+
+def grid_params(cfg: TrainConfig, specs: list[RunSpec]) -> tuple[DynamicParams, jax.Array]:
+    dyn = stack_params([DynamicParams.from_config(cfg, method=s.method, queries=s.queries)
+                        for s in specs])
+    keys = jax.vmap(jax.random.PRNGKey)(jnp.asarray([s.seed for s in specs], jnp.uint32))
+    return dyn, keys
+
+
+# --- memory and batches ----------------------------------------------------------------------
+
+def device_memory_bytes() -> int | None:
+    d = jax.local_devices()[0]
+    try:
+        stats = d.memory_stats()
+    except Exception:  # noqa: BLE001  (not every backend has it)
+        stats = None
+    if stats and "bytes_limit" in stats:
+        return int(stats["bytes_limit"])
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // max(
+            1, jax.local_device_count())
+    except (ValueError, OSError):
+        return None
+
+
+def program_bytes(compiled) -> int | None:
+    try:
+        m = compiled.memory_analysis()
+    except Exception:  # noqa: BLE001
+        return None
+    if m is None:
+        return None
+    return int(m.argument_size_in_bytes + m.output_size_in_bytes + m.temp_size_in_bytes
+               - m.alias_size_in_bytes)
+
+
+# --- the sweep --------------------------------------------------------------------------------
+
+class Sweep:
+    """A sweep folder and the host loop that fills it.
+
+    ``progress(event, **info)`` is called for "start", "chunk", "batch_done" and "message".
+    """
+
+    def __init__(self, cfg: TrainConfig, specs: list[RunSpec], folder: Path, meta: dict[str, Any],
+                 checkpoint_every: int = 10, max_batch: int | None = None,
+                 progress: Callable[..., None] | None = None, time_limit: float | None = None):
+        self.cfg, self.specs, self.folder = cfg, specs, Path(folder)
+        self.meta = meta
+        self.checkpoint_every = checkpoint_every
+        self.max_batch = max_batch
+        self.time_limit = time_limit
+        self.started = time.time()
+        self.progress = progress or (lambda event, **info: None)
+        self.prog = make_train(cfg)
+        devices = np.asarray(jax.devices())
+        self.mesh = Mesh(devices, ("runs",))
+        self.shard = NamedSharding(self.mesh, PartitionSpec("runs"))
+        self.replicated = NamedSharding(self.mesh, PartitionSpec())
+        self.writer = jax.process_index() == 0
+
+    # ------------------------------------------------------------------------------------------
+    @property
+    def num_devices(self) -> int:
+        return self.mesh.devices.size
+
+    def _compile(self, n: int):
+        dyn, keys = grid_params(self.cfg, self.specs[:1] * n)
+        init = jax.jit(jax.vmap(self.prog.init), out_shardings=self.shard)
+        chunk = jax.jit(vmap_chunk(self.prog), in_shardings=(self.shard, self.shard, self.replicated),
+                        out_shardings=(self.shard, self.shard), donate_argnums=0)
+        dyn = jax.device_put(dyn, self.shard)
+        keys = jax.device_put(keys, self.shard)
+        state_shape = jax.eval_shape(init, keys, dyn)
+        compiled = chunk.lower(state_shape, dyn, jnp.int32(0)).compile()
+        return init, compiled
+
+    def plan_batches(self) -> tuple[int, list[list[int]]]:
+        """Batch size (a multiple of the device count) and the run indices of each batch."""
+        n, d = len(self.specs), self.num_devices
+        size = math.ceil(n / d) * d
+        if self.max_batch:
+            size = min(size, max(d, self.max_batch // d * d))
+        limit = device_memory_bytes()
+        while True:
+            init, compiled = self._compile(size)
+            need = program_bytes(compiled)
+            per_device = need / d if need is not None else None
+            if limit is None or per_device is None or per_device <= 0.85 * limit or size <= d:
+                break
+            self.progress("message", text=f"a batch of {size} runs needs "
+                          f"{per_device / 2**30:.1f} GiB per device of {limit / 2**30:.1f}; halving")
+            size = max(d, size // 2 // d * d)
+        self._init, self._chunk = init, compiled
+        batches = [list(range(i, min(i + size, n))) for i in range(0, n, size)]
+        return size, batches
+
+    # ------------------------------------------------------------------------------------------
+    def _run_dir(self, spec: RunSpec) -> Path:
+        return self.folder / "runs" / spec.name
+
+    def _truncate_metrics(self, spec: RunSpec, rows: int) -> None:
+        path = self._run_dir(spec) / "metrics.csv"
+        if not path.exists():
+            return
+        with open(path, newline="") as f:
+            lines = list(csv.reader(f))
+        with open(path.with_suffix(".tmp"), "w", newline="") as f:
+            csv.writer(f).writerows(lines[: rows + 1])
+        os.replace(path.with_suffix(".tmp"), path)
+
+    def _append_metrics(self, spec: RunSpec, metrics: dict[str, np.ndarray], r: int,
+                        first_update: int) -> None:
+        path = self._run_dir(spec) / "metrics.csv"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        names = sorted(metrics)
+        new = not path.exists() or path.stat().st_size == 0
+        with open(path, "a", newline="") as f:
+            w = csv.writer(f)
+            if new:
+                w.writerow(["update", *names])
+            k = np.asarray(metrics[names[0]]).shape[1]
+            for i in range(k):
+                row = [first_update + i]
+                for n in names:
+                    v = float(np.asarray(metrics[n])[r, i])
+                    row.append("" if math.isnan(v) else f"{v:.7g}")
+                w.writerow(row)
+
+    def run(self) -> dict[str, Any]:
+        cfg = self.cfg
+        size, batches = self.plan_batches()
+        if len(batches) > 1:
+            self.progress("message", text=f"the grid of {len(self.specs)} runs does not fit in one "
+                          f"program: {len(batches)} batches of up to {size} runs")
+        timing = json.loads((self.folder / "timing.json").read_text()) if (
+            self.folder / "timing.json").exists() else {}
+        self.progress("start", specs=self.specs, batches=batches, batch_size=size,
+                      steps_per_run=cfg.num_chunks * cfg.steps_per_chunk,
+                      devices=self.num_devices)
+        session_steps = 0
+        for b, idx in enumerate(batches):
+            specs = [self.specs[i] for i in idx]
+            padded = specs + [specs[-1]] * (size - len(specs))
+            dyn, keys = grid_params(cfg, padded)
+            dyn = jax.device_put(dyn, self.shard)
+            keys = jax.device_put(keys, self.shard)
+            ckpt = Checkpoints(self.folder / "checkpoints" / f"batch-{b:03d}",
+                               report=lambda t: self.progress("message", text=t))
+            state = self._init(keys, dyn)
+            start = 0
+            restored = ckpt.restore_latest(state)
+            if restored is not None:
+                start, state = restored
+                self.progress("message", text=f"batch {b}: resuming after chunk {start} "
+                              f"of {cfg.num_chunks}")
+            for s in specs:  # rows written after the checkpoint are dropped and recomputed
+                if start == 0:
+                    path = self._run_dir(s) / "metrics.csv"
+                    if path.exists():
+                        path.unlink()
+                else:
+                    self._truncate_metrics(s, start * cfg.updates_per_chunk)
+            if start >= cfg.num_chunks:
+                self.progress("batch_done", batch=b, skipped=True)
+                continue
+            t0 = time.time()
+            for c in range(start, cfg.num_chunks):
+                state, metrics = self._chunk(state, dyn, jnp.int32(c))
+                metrics = jax.device_get(metrics)
+                if self.writer:
+                    for r, s in enumerate(specs):
+                        self._append_metrics(s, metrics, r, c * cfg.updates_per_chunk)
+                done = c + 1
+                chunk_s = (time.time() - t0) / (done - start)
+                stop = (self.time_limit is not None and done < cfg.num_chunks and
+                        time.time() - self.started + 2 * chunk_s > self.time_limit)
+                if done % self.checkpoint_every == 0 or done == cfg.num_chunks or stop:
+                    ckpt.save(done, state, {"batch": b, "runs": [s.name for s in specs]})
+                session_steps += cfg.steps_per_chunk * len(specs)
+                self.progress("chunk", batch=b, chunk=done, specs=specs,
+                              metrics={k: np.asarray(v)[: len(specs)] for k, v in metrics.items()},
+                              steps_done=(idx[0] * cfg.num_chunks + done * len(specs))
+                              * cfg.steps_per_chunk,
+                              steps_this_session=session_steps)
+                if stop:
+                    break
+            wall = time.time() - t0
+            done_chunks = done
+            steps = (done_chunks - start) * cfg.steps_per_chunk * len(specs)
+            key = f"batch-{b:03d}"
+            parts = timing.get(key, {}).get("parts", []) + [{
+                "chunks": done_chunks - start, "wall_seconds": wall, "env_steps": steps,
+                "device": jax.devices()[0].device_kind, "devices": self.num_devices}]
+            total_wall = sum(p["wall_seconds"] for p in parts)
+            total_steps = sum(p["env_steps"] for p in parts)
+            timing[key] = {
+                "runs": len(specs), "padded_to": size, "chunks": sum(p["chunks"] for p in parts),
+                "wall_seconds": total_wall, "env_steps": total_steps,
+                "env_steps_per_second": total_steps / max(total_wall, 1e-9),
+                "device": jax.devices()[0].device_kind, "devices": self.num_devices,
+                "parts": parts}
+            if self.writer:
+                results.write_json(self.folder / "timing.json", timing)
+            if done_chunks < cfg.num_chunks:
+                self.progress("message", text=f"stopped after chunk {done_chunks} of "
+                              f"{cfg.num_chunks} of batch {b} at the time limit; continue with "
+                              f"predilect sweep --resume {self.folder}")
+                return {"summary": summarize(self.folder) if self.writer else [],
+                        "timing": timing, "batches": batches, "complete": False}
+            self.progress("batch_done", batch=b, skipped=False)
+        summary = summarize(self.folder) if self.writer else []
+        return {"summary": summary, "timing": timing, "batches": batches, "complete": True}
+
+
+# --- results ---------------------------------------------------------------------------------
+
+def read_run(path: Path) -> dict[str, np.ndarray]:
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return {}
+    return {k: np.asarray([float(r[k]) if r[k] != "" else np.nan for r in rows])
+            for k in rows[0]}
+
+
+def ci95(values: np.ndarray) -> float | None:
+    """Half-width of the 95% confidence interval of the mean (Student t); None for n < 2."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if v.size < 2:
+        return None
+    from scipy import stats
+
+    return float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+
+
+def auc(env_steps: np.ndarray, returns: np.ndarray) -> float:
+    """Area under the true-return curve over env steps divided by the steps spanned (the mean
+    return over training, in return units); updates before the first finished episode count
+    as that episode's return."""
+    r = np.asarray(returns, float)
+    ok = np.isfinite(r)
+    if not ok.any():
+        return float("nan")
+    r = np.where(ok, r, r[ok][0])
+    x = np.asarray(env_steps, float)
+    if x.size < 2 or x[-1] == x[0]:
+        return float(r.mean())
+    return float(np.trapezoid(r, x) / (x[-1] - x[0]))
+
+
+def load(folder: Path) -> tuple[dict[str, Any], list[RunSpec], dict[str, dict[str, np.ndarray]]]:
+    """The sweep's metadata, grid and the metrics written so far (runs without rows omitted)."""
+    meta = json.loads((folder / "sweep.json").read_text())
+    specs = [RunSpec(**s) for s in meta["grid"]]
+    data = {}
+    for s in specs:
+        p = folder / "runs" / s.name / "metrics.csv"
+        if p.exists():
+            d = read_run(p)
+            if d:
+                data[s.name] = d
+    return meta, specs, data
+
+
+def summarize(folder: Path) -> list[dict[str, Any]]:
+    """Writes summary.json and summary.md from the runs' metrics; returns the summary rows."""
+    folder = Path(folder)
+    meta, specs, data = load(folder)
+    groups: dict[tuple[str, int], list[RunSpec]] = {}
+    for s in specs:
+        groups.setdefault((s.method, s.queries), []).append(s)
+    rows = []
+    for (method, q), members in groups.items():
+        runs = [data[s.name] for s in members if s.name in data]
+        finals = np.asarray([results.last_returns(r["episode_return"][None])[0] for r in runs])
+        aucs = np.asarray([auc(r["env_steps"], r["episode_return"]) for r in runs])
+        steps = int(min(r["env_steps"][-1] for r in runs)) if runs else 0
+        ok = finals[np.isfinite(finals)] if runs else np.asarray([])
+        rows.append({
+            "env": meta["env"], "method": method, "queries": q, "seeds": len(runs),
+            "env_steps": steps,
+            "final_return_mean": float(ok.mean()) if ok.size else None,
+            "final_return_ci95": ci95(finals) if runs else None,
+            "final_return_per_seed": [None if not np.isfinite(x) else float(x) for x in finals],
+            "auc": float(np.nanmean(aucs)) if np.isfinite(aucs).any() else None,
+            "auc_ci95": ci95(aucs) if runs else None,
+        })
+    results.write_json(folder / "summary.json", rows)
+    fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
+    lines = [f"# Sweep summary: {meta['env']}", "",
+             f"{len(specs)} runs, {meta.get('steps_per_run', 0):,} env steps per run; final "
+             "return = mean true episode return over the last 10% of updates; CI = 95% "
+             "confidence half-width over seeds (Student t); AUC = mean true return over "
+             "training.", "",
+             "| method | queries | seeds | env steps | final return | 95% CI | AUC |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['method']} | {r['queries'] or '-'} | {r['seeds']} | "
+                     f"{r['env_steps']:,} | {fmt(r['final_return_mean'])} | "
+                     f"± {fmt(r['final_return_ci95'])} | {fmt(r['auc'])} |")
+    (folder / "summary.md").write_text("\n".join(lines) + "\n")
+    return rows

@@ -1,0 +1,212 @@
+"""Sweeps end to end on the tiny env: files and counts, exact resume after SIGKILL, corrupt
+checkpoints, sharding over fake CPU devices, batching and bad grid values."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from predilect_jax import cli
+from predilect_jax.checkpoint import CheckpointError, Checkpoints
+
+ROOT = Path(__file__).resolve().parents[1]
+# 2 methods x 2 budgets x 2 seeds + ppo-true x 2 seeds = 10 runs; 6 chunks of 2 updates
+GRID = ["--env", "target", "--preset", "smoke", "--methods", "baseline,predilect,ppo-true",
+        "--queries", "10,40", "--seeds", "2", "--steps", "3072", "--chunk", "2", "--quiet"]
+NUM_RUNS, NUM_UPDATES = 10, 12
+
+
+def sweep_cli(out: Path, *extra: str, env: dict | None = None, prelude: str = "") -> Path:
+    """Runs ``predilect sweep`` in a fresh process; returns the sweep folder."""
+    code = (prelude + "\nimport sys\nfrom predilect_jax import cli\n"
+            f"sys.exit(cli.main({['sweep', *GRID, '--out', str(out), *extra]!r}))")
+    e = {**os.environ, **(env or {})}
+    e.setdefault("JAX_COMPILATION_CACHE_DIR", str(ROOT / ".cache" / "jax"))
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=e, capture_output=True,
+                       text=True, timeout=600)
+    folders = sorted(out.glob("target-sweep-*"))
+    assert folders, p.stderr[-3000:]
+    return folders[-1], p
+
+
+def csvs(folder: Path) -> dict[str, str]:
+    return {p.parent.name: p.read_text() for p in sorted((folder / "runs").glob("*/metrics.csv"))}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    folder, p = sweep_cli(tmp_path_factory.mktemp("ref"))
+    assert p.returncode == 0, p.stderr[-3000:]
+    return folder
+
+
+def test_sweep_writes_runs_summary_and_plots(reference, tmp_path):
+    runs = csvs(reference)
+    assert len(runs) == NUM_RUNS
+    for text in runs.values():
+        assert len(text.strip().splitlines()) == NUM_UPDATES + 1  # header + one row per update
+    summary = json.loads((reference / "summary.json").read_text())
+    assert {(r["method"], r["queries"]) for r in summary} == {
+        ("baseline", 10), ("baseline", 40), ("predilect", 10), ("predilect", 40), ("ppo-true", 0)}
+    for r in summary:
+        assert r["env"] == "target" and r["seeds"] == 2 and r["env_steps"] == 3072
+        for key in ("final_return_mean", "final_return_ci95", "auc"):
+            assert np.isfinite(r[key]), (key, r)
+    meta = json.loads((reference / "sweep.json").read_text())
+    assert len(meta["grid"]) == NUM_RUNS and meta["environment"]["git_commit"]
+    assert "| predilect | 40 | 2 |" in (reference / "summary.md").read_text()
+    assert cli.main(["plot", str(reference), "--out", str(tmp_path)]) == 0
+    for name in ("curves.png", "curves.svg", "final_vs_queries.png", "final_vs_queries.svg"):
+        assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_summary_numbers_match_the_csvs(reference):
+    from predilect_jax import results, sweep
+
+    summary = {(r["method"], r["queries"]): r
+               for r in json.loads((reference / "summary.json").read_text())}
+    finals = [results.last_returns(sweep.read_run(reference / "runs" / f"predilect-q40-s{s}"
+                                                  / "metrics.csv")["episode_return"][None])[0]
+              for s in (0, 1)]
+    np.testing.assert_allclose(summary[("predilect", 40)]["final_return_mean"], np.mean(finals))
+    # half-width of a 2-sample t interval: t(0.975, 1) * sd / sqrt(2)
+    np.testing.assert_allclose(summary[("predilect", 40)]["final_return_ci95"],
+                               12.7062047 * np.std(finals, ddof=1) / np.sqrt(2), rtol=1e-6)
+
+
+KILL_AT_CHUNK_3 = """
+import os, signal
+from predilect_jax import run
+_orig = run.SweepDisplay.__call__
+def _killer(self, event, **info):
+    _orig(self, event, **info)
+    if event == "chunk" and info["chunk"] == 3:
+        os.kill(os.getpid(), signal.SIGKILL)
+run.SweepDisplay.__call__ = _killer
+"""
+
+
+def test_resume_after_sigkill_is_exact(reference, tmp_path):
+    folder, p = sweep_cli(tmp_path, "--checkpoint-every", "2", prelude=KILL_AT_CHUNK_3)
+    assert p.returncode == -9  # killed after chunk 3, i.e. one chunk after the checkpoint at 2
+    partial = csvs(folder)
+    assert all(len(t.strip().splitlines()) == 3 * 2 + 1 for t in partial.values())
+    r = subprocess.run([sys.executable, "-m", "predilect_jax.cli", "sweep", "--resume",
+                        str(folder), "--quiet"], cwd=ROOT, capture_output=True, text=True,
+                       timeout=600, env={**os.environ, "JAX_COMPILATION_CACHE_DIR":
+                                         str(ROOT / ".cache" / "jax")})
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "resuming after chunk 2" in r.stderr
+    assert csvs(folder) == csvs(reference)  # bitwise: same text, every metric, every update
+
+
+def test_corrupt_and_partial_checkpoints_are_reported_and_skipped(tmp_path):
+    messages = []
+    ck = Checkpoints(tmp_path / "ck", report=messages.append)
+    tree = {"a": jnp.arange(6.0), "b": jnp.ones((2, 3), jnp.int32)}
+    ck.save(1, tree)
+    ck.save(2, jax_tree_scale(tree, 2))
+    ck.save(3, jax_tree_scale(tree, 3))
+    (ck.manifests / "3.json").unlink()  # step 3 never finished its manifest
+    victim = max((p for p in (ck.dir / "steps" / "2").rglob("*") if p.is_file()),
+                 key=lambda p: p.stat().st_size)
+    victim.write_bytes(victim.read_bytes()[:-8] + b"corrupt!")
+    step, state = ck.restore_latest(tree)
+    assert step == 1
+    np.testing.assert_array_equal(state["a"], tree["a"])
+    text = "\n".join(messages)
+    assert "did not finish" in text and str(victim) in text and "step 1 instead" in text
+    for m in ck.manifests.glob("*.json"):
+        m.unlink()
+    with pytest.raises(CheckpointError, match="no usable checkpoint"):
+        ck.restore_latest(tree)
+
+
+def jax_tree_scale(tree, k):
+    return {n: v * k for n, v in tree.items()}
+
+
+def test_resume_uses_previous_checkpoint_when_latest_is_corrupt(reference, tmp_path):
+    folder, p = sweep_cli(tmp_path, "--checkpoint-every", "2", prelude=KILL_AT_CHUNK_3.replace(
+        '["chunk"] == 3', '["chunk"] == 5'))
+    assert p.returncode == -9
+    step4 = folder / "checkpoints" / "batch-000" / "steps" / "4"
+    victim = max((q for q in step4.rglob("*") if q.is_file()), key=lambda q: q.stat().st_size)
+    victim.write_bytes(b"\0" * victim.stat().st_size)
+    r = subprocess.run([sys.executable, "-m", "predilect_jax.cli", "sweep", "--resume",
+                        str(folder), "--quiet"], cwd=ROOT, capture_output=True, text=True,
+                       timeout=600, env={**os.environ, "JAX_COMPILATION_CACHE_DIR":
+                                         str(ROOT / ".cache" / "jax")})
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert str(victim) in r.stderr and "resuming after chunk 2" in r.stderr
+    assert csvs(folder) == csvs(reference)
+
+
+def test_sharded_over_four_cpu_devices_equals_one_device(reference, tmp_path):
+    """10 runs over 4 fake devices (padded to 12: 3 per device) equal the same runs on one
+    device, in one batch of 10 and in batches of 3, to float rounding over the first 4 of 12
+    updates. Not bit for bit: XLA's CPU kernels round differently for other shapes and thread
+    layouts, and after a few updates the RL dynamics amplify that, as for vmapped vs single
+    runs; a run mixed up with another or a wrong padding differs from update 0."""
+    folder, p = sweep_cli(tmp_path / "four", env={
+        "XLA_FLAGS": "--xla_force_host_platform_device_count=4"})
+    assert p.returncode == 0, p.stderr[-3000:]
+    timing = json.loads((folder / "timing.json").read_text())["batch-000"]
+    assert timing["devices"] == 4 and timing["padded_to"] == 12
+    same_shape, p = sweep_cli(tmp_path / "one", "--max-batch", "3")
+    assert p.returncode == 0, p.stderr[-3000:]
+    a = csvs(folder)
+    for ref, rows, rtol in ((csvs(same_shape), 4, 1e-4), (csvs(reference), 4, 1e-4)):
+        assert a.keys() == ref.keys()
+        for name in a:
+            x = np.genfromtxt(a[name].splitlines(), delimiter=",", skip_header=1)[:rows]
+            y = np.genfromtxt(ref[name].splitlines(), delimiter=",", skip_header=1)[:rows]
+            np.testing.assert_allclose(x, y, rtol=rtol, atol=1e-4, err_msg=name)
+
+
+def test_max_batch_splits_the_grid_and_says_so(tmp_path):
+    folder, p = sweep_cli(tmp_path, "--max-batch", "4")
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "3 batches of up to 4 runs" in p.stderr
+    assert len(csvs(folder)) == NUM_RUNS
+    assert len(json.loads((folder / "timing.json").read_text())) == 3
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--methods", "baseline,magic"], "unknown method 'magic'; allowed: ppo-true, baseline"),
+    (["--queries", "100,5000"], "queries = 5000: must be in [1, max_queries"),
+    (["--seeds", "0"], "--seeds = 0: must be a positive integer"),
+    (["--queries", "10,x"], "--queries = '10,x': must be integers"),
+    (["--env", "nope"], "--env 'nope' is unknown"),
+])
+def test_bad_grid_values_give_one_line_errors(args, message, capsys, tmp_path):
+    base = ["sweep", "--env", "target", "--preset", "smoke", "--out", str(tmp_path)]
+    assert cli.main(base + args) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+    assert not any(tmp_path.iterdir())  # nothing started
+
+
+def test_resume_of_a_folder_that_is_not_a_sweep_is_refused(tmp_path, capsys):
+    assert cli.main(["sweep", "--resume", str(tmp_path)]) == 2
+    assert "no sweep.json" in capsys.readouterr().err
+
+
+def test_time_limit_stops_cleanly_and_resume_finishes(reference, tmp_path):
+    folder, p = sweep_cli(tmp_path, "--time-limit", "0.001")
+    assert p.returncode == 3, p.stderr[-3000:]
+    assert "stopped after chunk 1 of 6" in p.stderr and "--resume" in p.stderr
+    assert all(len(t.strip().splitlines()) == 2 + 1 for t in csvs(folder).values())
+    r = subprocess.run([sys.executable, "-m", "predilect_jax.cli", "sweep", "--resume",
+                        str(folder), "--quiet"], cwd=ROOT, capture_output=True, text=True,
+                       timeout=600, env={**os.environ, "JAX_COMPILATION_CACHE_DIR":
+                                         str(ROOT / ".cache" / "jax")})
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert csvs(folder) == csvs(reference)
+    timing = json.loads((folder / "timing.json").read_text())["batch-000"]
+    assert timing["chunks"] == 6 and len(timing["parts"]) == 2
