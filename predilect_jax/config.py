@@ -40,7 +40,7 @@ class PrefConfig:
     reward_hidden: Sequence[int] = (256, 256, 256)
     ensemble: int = 1
     eval_pairs: int = 64
-    highlight_length: int = 10
+    highlight_length: int = 5
 
     @property
     def queries_per_session_max(self) -> int:

@@ -90,7 +90,7 @@ _SMOKE = {
 _TABLES = {"paper": _PAPER, "smoke": _SMOKE}
 
 # Highlight defaults (the paper gives none): weight of L+ and L-, and window discount.
-ALPHA = 0.1
+ALPHA = 1.0
 LAMBDA = 0.9
 
 # Explainer thresholds per env: ((low per feature), (high per feature)), in feature units.
