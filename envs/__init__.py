@@ -18,6 +18,7 @@ _REGISTRY: dict[str, tuple[str, str, str]] = {
     "reacher": ("envs.reacher", "Reacher", "ReacherConfig"),
     "halfcheetah": ("envs.halfcheetah", "HalfCheetah", "HalfCheetahConfig"),
     "walker2d": ("envs.walker2d", "Walker2d", "Walker2dConfig"),
+    "social_nav": ("envs.social_nav", "SocialNav", "SocialNavConfig"),
 }
 
 
@@ -29,6 +30,13 @@ def names() -> list[str]:
 def register(name: str, module: str, cls: str, config_cls: str) -> None:
     """Adds an environment defined in ``module`` to the registry."""
     _REGISTRY[name] = (module, cls, config_cls)
+
+
+def module_name(name: str) -> str:
+    """The module that defines environment ``name``."""
+    if name not in _REGISTRY:
+        raise ConfigError(f"unknown env {name!r}; allowed: {', '.join(names())}")
+    return _REGISTRY[name][0]
 
 
 def config_class(name: str) -> type:
@@ -52,4 +60,4 @@ def make(name: str, **overrides: Any):
     return getattr(importlib.import_module(module), cls)(config)
 
 
-__all__ = ["ConfigError", "make", "names", "register", "config_class"]
+__all__ = ["ConfigError", "make", "names", "register", "config_class", "module_name"]

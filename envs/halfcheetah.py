@@ -64,3 +64,31 @@ class HalfCheetah(MjxEnv):
 
     def _get_features(self, data0, data) -> jax.Array:
         return jnp.stack([(data.qpos[0] - data0.qpos[0]) / self.dt])
+
+
+def _language():
+    from predilect_jax.language.registry import LanguageFeature, TaskLanguage
+    from predilect_jax.language.cues import SPEED_HIGH, SPEED_LOW
+
+    return TaskLanguage(
+        task="halfcheetah",
+        context=("You are a two-legged cheetah robot in a simulator that must run forward as "
+                 "fast as possible."),
+        features=(LanguageFeature(
+            "speed", "x_velocity", +1,
+            synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace"),
+            high=SPEED_HIGH + ("moved forward", "went forward", "ran forward", "covered more",
+                               "went far*", "got far*", "further", "farther", "more distance",
+                               "progress*", "sprint*", "gallop*", "bound*", "leap*",
+                               "go anywhere", "went anywhere", "get anywhere", "got anywhere"),
+            low=SPEED_LOW + ("backward*", "went back", "moved back", "in reverse", "reverse*",
+                             "flip*", "upside down", "on its back", "fell over", "flop*",
+                             "in place", "stood still", "standing still", "wiggl*", "wobbl*",
+                             "twitch*", "going nowhere", "got nowhere", "did not move",
+                             "barely mov*", "hardly mov*", "no progress", "went nowhere",
+                             "go nowhere")),
+        ),
+    )
+
+
+LANGUAGE = _language()

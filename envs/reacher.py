@@ -77,3 +77,33 @@ class Reacher(MjxEnv):
 
     def _get_features(self, data) -> jax.Array:
         return jnp.stack([jnp.linalg.norm(self._tip_to_target(data))])
+
+
+def _language():
+    from predilect_jax.language.registry import LanguageFeature, TaskLanguage
+
+    return TaskLanguage(
+        task="reacher",
+        context=("You are a two-jointed robot arm that must move its fingertip to a target "
+                 "point on a table."),
+        features=(LanguageFeature(
+            "distance to target", "fingertip_distance", -1,
+            synonyms=("target distance", "distance to goal", "distance from target",
+                      "fingertip distance", "distance"),
+            high=("far", "farther", "further", "far away", "away from the target",
+                  "away from the goal", "away from the dot", "away from the point",
+                  "off target", "off the target", "missed", "miss*", "overshot", "overshoot*",
+                  "wander*", "nowhere near", "not even close", "wrong direction",
+                  "wrong way", "opposite direction", "strayed", "drifted", "distant",
+                  "spun around", "spinning", "circl*", "flail*"),
+            low=("close", "closer", "closest", "near", "nearer", "nearby", "reach*", "touch*",
+                 "got to", "got there", "made it", "arrived", "on target", "on the target",
+                 "hit the target", "hit the goal", "hit the dot", "hit the point",
+                 "right on", "accurate*", "precise*", "precision", "exactly", "found the",
+                 "went to the target", "went to the goal", "went straight to", "nailed",
+                 "stayed on", "stayed at", "held its position", "pointed at", "landed on")),
+        ),
+    )
+
+
+LANGUAGE = _language()

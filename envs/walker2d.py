@@ -82,3 +82,43 @@ class Walker2d(MjxEnv):
         return jnp.concatenate(
             [self._height(data)[None], data.qpos[2:], jnp.clip(data.qvel, -10.0, 10.0)]
         )
+
+
+def _language():
+    from predilect_jax.language.registry import LanguageFeature, TaskLanguage
+    from predilect_jax.language.cues import SPEED_HIGH, SPEED_LOW
+
+    return TaskLanguage(
+        task="walker2d",
+        context=("You are a two-legged walking robot in a simulator that must walk forward as "
+                 "fast as possible without falling."),
+        features=(
+            LanguageFeature(
+                "speed", "x_velocity", +1,
+                synonyms=("forward velocity", "velocity", "forward speed", "pace"),
+                high=SPEED_HIGH + ("moved forward", "went forward", "walked forward",
+                                   "covered more", "further", "farther", "more distance",
+                                   "progress*", "strid*", "sprint*", "go anywhere",
+                                   "went anywhere", "get anywhere", "got anywhere"),
+                low=SPEED_LOW + ("backward*", "went back", "in place", "stood still",
+                                 "standing still", "did not move", "barely mov*",
+                                 "hardly mov*", "no progress", "going nowhere", "got nowhere",
+                                 "shuffl*", "went nowhere", "go nowhere")),
+            LanguageFeature(
+                "torso height", "torso_height", +1,
+                synonyms=("height", "body height", "posture", "balance", "upright"),
+                high=("upright", "stood up", "stand* up", "stayed up", "kept its balance",
+                      "kept balance", "balanced", "stable", "stead*", "tall", "straight",
+                      "on its feet", "on its legs", "up high", "standing", "stood",
+                      "did not fall"),
+                low=("fell", "fall*", "collaps*", "crouch*", "on the ground", "on the floor",
+                     "hit the ground", "knelt", "knee*", "trip*", "toppl*", "stumbl*",
+                     "tumbl*", "hunch*", "bent over", "slump*", "crawl*", "lying", "lay down",
+                     "face first", "went down", "faceplant*", "low to the ground",
+                     "lost its balance", "lost balance", "unstable", "wobbly", "tip* over",
+                     "tipped", "keel* over", "fell over", "flat on")),
+        ),
+    )
+
+
+LANGUAGE = _language()

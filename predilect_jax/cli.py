@@ -119,6 +119,21 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--distributed", action="store_true",
                    help="call jax.distributed.initialize() first (multi-host runs)")
 
+    ex = sub.add_parser("explain", help="turn an explanation into (feature, sentiment, value) "
+                                       "triples, printed as JSON")
+    ex.add_argument("text", help="the explanation, e.g. \"it avoided the humans but was slow\"")
+    ex.add_argument("--env", default="social_nav", help="task (env name; default: social_nav)")
+    ex.add_argument("--backend", default="offline", help="offline | openai (default: offline)")
+    ex.add_argument("--cache", default=None, metavar="DIR",
+                    help="store and replay answers in DIR (keyed by prompt, model, settings)")
+
+    ev = sub.add_parser("llm-eval", help="score a language backend on labelled explanations")
+    ev.add_argument("--data", required=True, help="JSONL file of labelled explanations")
+    ev.add_argument("--backend", default="offline", help="offline | openai (default: offline)")
+    ev.add_argument("--out", default=None, help="write predictions here (JSONL)")
+    ev.add_argument("--cache", default=None, metavar="DIR", help="answer cache folder")
+    ev.add_argument("--json", action="store_true", help="print the scores as JSON")
+
     pl = sub.add_parser("plot", help="learning curves and return vs queries of a sweep")
     pl.add_argument("sweep_dir", help="a folder made by predilect sweep (may still be running)")
     pl.add_argument("--out", default=None, help="folder for the figures (default: SWEEP_DIR/plots)")
@@ -269,6 +284,65 @@ def cmd_sweep(args) -> int:
     return 0 if out["complete"] else 3
 
 
+def _backend(args):
+    from predilect_jax.language.backends import BACKENDS, make_backend
+
+    if args.backend not in BACKENDS:
+        raise UsageError(f"--backend {args.backend!r} is unknown; allowed: {', '.join(BACKENDS)}")
+    return make_backend(args.backend, cache_dir=args.cache)
+
+
+def cmd_explain(args) -> int:
+    import json
+
+    import envs
+    from predilect_jax.language.registry import task_language
+
+    if args.env not in envs.names():
+        raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
+    try:
+        task = task_language(args.env)
+    except KeyError as e:
+        raise UsageError(str(e.args[0])) from None
+    triples, diag = _backend(args).explain(args.text, task)
+    print(json.dumps({"task": args.env, "text": args.text,
+                      "triples": [t.as_dict() for t in triples], "diagnostics": diag}, indent=2))
+    return 0
+
+
+def cmd_llm_eval(args) -> int:
+    import json
+
+    from predilect_jax.language.evaluate import evaluate
+
+    path = Path(args.data)
+    if not path.is_file():
+        raise UsageError(f"--data {args.data!r}: no such file")
+    backend = _backend(args)
+    with open(path, encoding="utf-8", errors="replace") as f:
+        scores, preds, errors = evaluate(f, backend)
+    for e in errors:
+        print(f"{path}:{e['line']}: skipped: {e['reason']}", file=sys.stderr)
+    if args.out:
+        with open(args.out, "w") as f:
+            for p in preds:
+                f.write(json.dumps(p) + "\n")
+    if args.json:
+        print(json.dumps({**scores, "skipped_lines": errors}, indent=2))
+    else:
+        pct = lambda v: "-" if v is None else f"{100 * v:.2f}%"  # noqa: E731
+        print(f"{scores['lines']} explanations scored ({len(errors)} lines skipped), "
+              f"backend {args.backend}")
+        print("| feature accuracy | feature false positives | sentiment accuracy | "
+              "magnitude accuracy | exact-triple recall |")
+        print("|---|---|---|---|---|")
+        print(f"| {pct(scores['feature_accuracy'])} | "
+              f"{pct(scores['feature_false_positive_rate'])} | "
+              f"{pct(scores['sentiment_accuracy'])} | {pct(scores['magnitude_accuracy'])} | "
+              f"{pct(scores['exact_triple_recall'])} |")
+    return 0 if scores["lines"] else 1
+
+
 def cmd_plot(args) -> int:
     folder = Path(args.sweep_dir)
     if not (folder / "sweep.json").is_file():
@@ -289,7 +363,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
-        return {"train": cmd_train, "sweep": cmd_sweep, "plot": cmd_plot}[args.command](args)
+        return {"train": cmd_train, "sweep": cmd_sweep, "plot": cmd_plot, "explain": cmd_explain,
+                "llm-eval": cmd_llm_eval}[args.command](args)
     except UsageError as e:
         print(f"predilect: error: {e}", file=sys.stderr)
         return 2

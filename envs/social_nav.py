@@ -1,0 +1,411 @@
+"""Social navigation in a corridor, in pure JAX (the paper's Unity scene, section 5.3, in 2D).
+
+A holonomic robot in a closed corridor ``[0, length] x [0, width]`` collects stars (one at a time,
+re-spawned once collected, ``num_goals`` per episode; collecting the last ends the episode) while
+``num_humans`` humans walk to and fro between the corridor's ends under the social force model
+(Helbing & Molnar 1995): relaxation towards their desired velocity plus exponential repulsion
+from each other, from the walls and from the robot. The robot follows the same model: its
+velocity is its motion command plus ``gain`` times the social force it feels, and its third
+action raises or lowers that gain.
+
+action ``[3]`` in [-1, 1]: desired velocity (x, y) as a fraction of ``robot_speed``; change of the
+social-force gain (``gain_rate`` per second at +-1), the gain kept in ``[0, gain_max]``.
+obs ``[5 + 4 * num_rays]``: goal offset / length (2), robot velocity / robot_speed (2),
+gain / gain_max (1), then per lidar ray its distance / ray_range and a one-hot of what it hit
+(wall, human, goal; all zero when nothing is in range).
+reward: ``progress_weight`` x (decrease of the distance to the star) + ``goal_reward`` per star
+- ``collision_cost`` per step touching a human - ``wall_cost`` per step touching a wall
+- ``intrusion_cost`` x (depth into a human's personal space / personal_space) - ``time_cost``.
+A good episode returns about 0.6-0.9, as the paper's curves.
+features: ``goal_distance``, ``human_distance`` (nearest human, surface to surface), ``speed``;
+``info["social_gain"]`` logs the gain every step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+from brax.envs.base import Env, State
+
+from envs.base import ConfigError, check_positive
+
+
+@dataclasses.dataclass(frozen=True)
+class SocialNavConfig:
+    episode_length: int = 300
+    length: float = 12.0  # corridor, m
+    width: float = 4.0
+    num_humans: int = 3
+    num_goals: int = 2
+    num_rays: int = 16
+    ray_range: float = 5.0
+    dt: float = 0.1
+    robot_radius: float = 0.3
+    human_radius: float = 0.25
+    goal_radius: float = 0.4
+    robot_speed: float = 1.2  # m/s at full command
+    human_speed: float = 1.0  # desired walking speed
+    human_tau: float = 0.5  # relaxation time, s
+    social_a: float = 2.0  # repulsion strength between bodies, m/s^2
+    social_b: float = 0.3  # repulsion range, m
+    wall_a: float = 5.0
+    wall_b: float = 0.1
+    gain_max: float = 2.0
+    gain_rate: float = 2.0
+    gain_init: float = 0.5
+    personal_space: float = 0.8  # m, surface to surface
+    progress_weight: float = 0.04
+    goal_reward: float = 0.3
+    collision_cost: float = 0.05
+    wall_cost: float = 0.01
+    intrusion_cost: float = 0.01
+    time_cost: float = 0.0005
+
+    def validate(self) -> None:
+        name = type(self).__name__
+        check_positive(name, episode_length=self.episode_length, length=self.length,
+                       width=self.width, num_goals=self.num_goals, num_rays=self.num_rays,
+                       ray_range=self.ray_range, dt=self.dt, robot_radius=self.robot_radius,
+                       human_radius=self.human_radius, goal_radius=self.goal_radius,
+                       robot_speed=self.robot_speed, human_speed=self.human_speed,
+                       human_tau=self.human_tau, social_b=self.social_b, wall_b=self.wall_b,
+                       gain_max=self.gain_max)
+        for field in ("num_humans", "social_a", "wall_a", "gain_rate", "personal_space",
+                      "progress_weight", "goal_reward", "collision_cost", "wall_cost",
+                      "intrusion_cost", "time_cost"):
+            if getattr(self, field) < 0:
+                raise ConfigError(f"{name}.{field} = {getattr(self, field)!r}: must be >= 0")
+        if not 0 <= self.gain_init <= self.gain_max:
+            raise ConfigError(f"{name}.gain_init = {self.gain_init!r}: must be in "
+                              f"[0, gain_max = {self.gain_max}]")
+        body = 2 * max(self.robot_radius, self.human_radius, self.goal_radius)
+        if self.width <= body:
+            raise ConfigError(f"{name}.width = {self.width!r}: must exceed {body} (the largest "
+                              "body's diameter)")
+        # humans are spawned on a grid of cells of 4 radii, one per cell, robot cell excluded
+        cell = 4 * self.human_radius
+        capacity = int(self.length // cell) * int(self.width // cell) - 2
+        if self.num_humans > capacity:
+            raise ConfigError(f"{name}.num_humans = {self.num_humans}: the corridor holds at "
+                              f"most {max(capacity, 0)} humans of radius {self.human_radius}")
+
+
+@jax.tree_util.register_pytree_node_class
+@dataclasses.dataclass
+class SocialNavPipeline:
+    """Physical state: robot position/velocity/gain, humans, goal, counters, PRNG key."""
+
+    robot: jax.Array  # [2]
+    robot_vel: jax.Array  # [2]
+    gain: jax.Array  # []
+    humans: jax.Array  # [H, 2]
+    human_vel: jax.Array  # [H, 2]
+    human_goal: jax.Array  # [H, 2]
+    goal: jax.Array  # [2]
+    collected: jax.Array  # [] stars collected this episode
+    rng: jax.Array
+
+    def tree_flatten(self):
+        return (self.robot, self.robot_vel, self.gain, self.humans, self.human_vel,
+                self.human_goal, self.goal, self.collected, self.rng), None
+
+    @classmethod
+    def tree_unflatten(cls, aux, children):
+        return cls(*children)
+
+
+WALL, HUMAN, GOAL = 0, 1, 2
+
+
+def ray_hits(origin, directions, walls_lo, walls_hi, circles, radii, kinds, max_range):
+    """Distance and kind of the first hit of each ray.
+
+    origin ``[2]``; directions ``[N, 2]`` unit vectors; the box ``[walls_lo, walls_hi]`` (``[2]``
+    each) seen from inside; circles ``[C, 2]`` with radii ``[C]`` and kinds ``[C]``.
+    Returns distance ``[N]`` (``max_range`` when nothing is closer) and kind ``[N]`` (-1 for none).
+    """
+    d = directions
+    safe = jnp.where(jnp.abs(d) < 1e-9, 1e-9, d)
+    t_lo = (walls_lo - origin) / safe
+    t_hi = (walls_hi - origin) / safe
+    t_wall = jnp.where(d > 0, t_hi, t_lo)  # [N, 2]: the wall each axis is heading to
+    t_wall = jnp.where(jnp.abs(d) < 1e-9, jnp.inf, t_wall).min(-1)
+    rel = origin[None, :] - circles  # [C, 2]
+    b = d @ rel.T  # [N, C]
+    c = (rel**2).sum(-1) - radii**2  # [C]
+    disc = b**2 - c[None, :]
+    t_c = -b - jnp.sqrt(jnp.maximum(disc, 0.0))
+    t_c = jnp.where((disc >= 0) & (t_c >= 0), t_c, jnp.inf)
+    t_c = jnp.where(c[None, :] < 0, 0.0, t_c)  # origin inside a circle: hit at 0
+    all_t = jnp.concatenate([t_wall[:, None], t_c], axis=1)  # [N, 1 + C]
+    all_k = jnp.concatenate([jnp.asarray([WALL]), kinds])
+    i = jnp.argmin(all_t, axis=1)
+    t = all_t[jnp.arange(d.shape[0]), i]
+    hit = t < max_range
+    return jnp.where(hit, t, max_range), jnp.where(hit, all_k[i], -1)
+
+
+def social_force(pos, radius, others, other_radii, a, b):
+    """Repulsion on a body at ``pos`` from bodies ``others`` ``[K, 2]``: sum of
+    a exp((r + r_k - d_k) / b) along the unit vector from each other body (Helbing & Molnar)."""
+    rel = pos[None, :] - others
+    dist = jnp.sqrt((rel**2).sum(-1) + 1e-12)
+    mag = a * jnp.exp((radius + other_radii - dist) / b)
+    return (mag[:, None] * rel / dist[:, None]).sum(0)
+
+
+def wall_force(pos, radius, length, width, a, b):
+    """Repulsion from the four walls of the corridor box."""
+    gaps = jnp.stack([pos[0], length - pos[0], pos[1], width - pos[1]]) - radius
+    normals = jnp.asarray([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    return (a * jnp.exp(-gaps / b)[:, None] * normals).sum(0)
+
+
+class SocialNav(Env):
+    feature_names = ("goal_distance", "human_distance", "speed")
+    feature_directions = (-1, 1, 0)  # closer to the star is better; farther from humans; speed: neither
+
+    def __init__(self, config: SocialNavConfig = SocialNavConfig()):
+        config.validate()
+        self.config = config
+        n = config.num_rays
+        ang = jnp.arange(n) * (2 * jnp.pi / n)
+        self._rays = jnp.stack([jnp.cos(ang), jnp.sin(ang)], axis=1)
+
+    @property
+    def observation_size(self) -> int:
+        return 5 + 4 * self.config.num_rays
+
+    @property
+    def action_size(self) -> int:
+        return 3
+
+    @property
+    def backend(self) -> str:
+        return "jax"
+
+    @property
+    def episode_length(self) -> int:
+        return self.config.episode_length
+
+    # ------------------------------------------------------------------------------------------
+    def _sample_goal(self, rng):
+        c = self.config
+        m = c.goal_radius + 0.2
+        lo = jnp.asarray([c.length * 0.3, m])
+        hi = jnp.asarray([c.length - m, c.width - m])
+        return jax.random.uniform(rng, (2,), minval=lo, maxval=hi)
+
+    def _human_targets(self, rng, h):
+        c = self.config
+        m = c.human_radius + 0.3
+        ends = jnp.where(jax.random.bernoulli(rng, 0.5, (h,)), m, c.length - m)
+        ys = jax.random.uniform(jax.random.fold_in(rng, 1), (h,), minval=m, maxval=c.width - m)
+        return jnp.stack([ends, ys], axis=1)
+
+    def reset(self, rng: jax.Array) -> State:
+        c = self.config
+        k_robot, k_h, k_hg, k_goal, k_next = jax.random.split(rng, 5)
+        robot = jnp.asarray([0.8, c.width / 2]) + jax.random.uniform(
+            k_robot, (2,), minval=-0.2, maxval=0.2)
+        # humans on distinct cells of a grid (no overlap at the start), away from the robot
+        cell = 4 * c.human_radius
+        nx, ny = int(c.length // cell), int(c.width // cell)
+        centres = jnp.stack(jnp.meshgrid((jnp.arange(nx) + 0.5) * (c.length / nx),
+                                         (jnp.arange(ny) + 0.5) * (c.width / ny)),
+                            -1).reshape(-1, 2)
+        far = jnp.sqrt(((centres - robot) ** 2).sum(-1)) > 2.0
+        score = jnp.where(far, jax.random.uniform(k_h, (nx * ny,)), -1.0)
+        humans = centres[jnp.argsort(-score)[: c.num_humans]]
+        p = SocialNavPipeline(
+            robot=robot, robot_vel=jnp.zeros(2), gain=jnp.asarray(c.gain_init, jnp.float32),
+            humans=humans, human_vel=jnp.zeros((c.num_humans, 2)),
+            human_goal=self._human_targets(k_hg, c.num_humans), goal=self._sample_goal(k_goal),
+            collected=jnp.zeros((), jnp.int32), rng=k_next)
+        zero = jnp.zeros(())
+        feats = self.features(p)
+        metrics = {"goals": zero, "collisions": zero, "social_gain": p.gain}
+        info = {"features": feats, "true_reward": zero, "termination": zero,
+                "social_gain": p.gain}
+        return State(pipeline_state=p, obs=self.observation(p), reward=zero, done=zero,
+                     metrics=metrics, info=info)
+
+    # ------------------------------------------------------------------------------------------
+    def _gaps(self, p):
+        """Surface distances robot-human ``[H]``."""
+        c = self.config
+        d = jnp.sqrt(((p.humans - p.robot) ** 2).sum(-1) + 1e-12)
+        return d - c.robot_radius - c.human_radius
+
+    def features(self, p) -> jax.Array:
+        goal_d = jnp.sqrt(((p.goal - p.robot) ** 2).sum())
+        gaps = self._gaps(p)
+        human_d = jnp.maximum(gaps.min(), 0.0) if self.config.num_humans else jnp.asarray(
+            self.config.length)
+        return jnp.stack([goal_d, human_d, jnp.sqrt((p.robot_vel**2).sum())]).astype(jnp.float32)
+
+    def lidar(self, p):
+        c = self.config
+        circles = jnp.concatenate([p.humans, p.goal[None]], axis=0)
+        radii = jnp.concatenate([jnp.full((c.num_humans,), c.human_radius),
+                                 jnp.asarray([c.goal_radius])])
+        kinds = jnp.concatenate([jnp.full((c.num_humans,), HUMAN), jnp.asarray([GOAL])])
+        return ray_hits(p.robot, self._rays, jnp.zeros(2), jnp.asarray([c.length, c.width]),
+                        circles, radii, kinds, c.ray_range)
+
+    def observation(self, p) -> jax.Array:
+        c = self.config
+        dist, kind = self.lidar(p)
+        onehot = jax.nn.one_hot(kind, 3) * (kind >= 0)[:, None]
+        rays = jnp.concatenate([(dist / c.ray_range)[:, None], onehot], axis=1).ravel()
+        return jnp.concatenate([(p.goal - p.robot) / c.length, p.robot_vel / c.robot_speed,
+                                (p.gain / c.gain_max)[None], rays]).astype(jnp.float32)
+
+    def step(self, state: State, action: jax.Array) -> State:
+        c = self.config
+        p = state.pipeline_state
+        a = jnp.clip(action, -1.0, 1.0)
+        h = c.num_humans
+        hr = jnp.full((h,), c.human_radius)
+
+        # humans: social force model
+        def human_accel(i):
+            pos, vel = p.humans[i], p.human_vel[i]
+            to_goal = p.human_goal[i] - pos
+            e = to_goal / (jnp.sqrt((to_goal**2).sum()) + 1e-9)
+            drive = (c.human_speed * e - vel) / c.human_tau
+            others = jnp.where((jnp.arange(h) == i)[:, None], pos + 1e3, p.humans)
+            rep = social_force(pos, c.human_radius, others, hr, c.social_a, c.social_b)
+            rep_robot = social_force(pos, c.human_radius, p.robot[None],
+                                     jnp.asarray([c.robot_radius]), c.social_a, c.social_b)
+            walls = wall_force(pos, c.human_radius, c.length, c.width, c.wall_a, c.wall_b)
+            return drive + rep + rep_robot + walls
+
+        acc = jax.vmap(human_accel)(jnp.arange(h)) if h else jnp.zeros((0, 2))
+        hv = p.human_vel + c.dt * acc
+        speed = jnp.sqrt((hv**2).sum(-1, keepdims=True) + 1e-12)
+        hv = hv * jnp.minimum(1.0, 1.3 * c.human_speed / speed)
+        hp = jnp.clip(p.humans + c.dt * hv, c.human_radius, jnp.asarray(
+            [c.length - c.human_radius, c.width - c.human_radius]))
+        arrived = jnp.sqrt(((p.human_goal - hp) ** 2).sum(-1)) < 0.5
+        flipped = p.human_goal.at[:, 0].set(c.length - p.human_goal[:, 0])
+        hg = jnp.where(arrived[:, None], flipped, p.human_goal)
+
+        # robot: command plus gain x the social force it feels
+        gain = jnp.clip(p.gain + a[2] * c.gain_rate * c.dt, 0.0, c.gain_max)
+        force = wall_force(p.robot, c.robot_radius, c.length, c.width, c.wall_a, c.wall_b)
+        if h:
+            force = force + social_force(p.robot, c.robot_radius, p.humans, hr, c.social_a,
+                                         c.social_b)
+        vel = c.robot_speed * a[:2] + gain * force * c.dt
+        vmax = 1.5 * c.robot_speed
+        vel = vel * jnp.minimum(1.0, vmax / jnp.sqrt((vel**2).sum() + 1e-12))
+        raw = p.robot + c.dt * vel
+        lo = jnp.full(2, c.robot_radius)
+        hi = jnp.asarray([c.length - c.robot_radius, c.width - c.robot_radius])
+        robot = jnp.clip(raw, lo, hi)
+        wall_hit = jnp.any(raw != robot)
+        vel = (robot - p.robot) / c.dt
+
+        # goals
+        old_d = jnp.sqrt(((p.goal - p.robot) ** 2).sum())
+        new_d = jnp.sqrt(((p.goal - robot) ** 2).sum())
+        got = new_d < c.goal_radius + c.robot_radius
+        rng, k_goal = jax.random.split(p.rng)
+        goal = jnp.where(got, self._sample_goal(k_goal), p.goal)
+        collected = p.collected + got.astype(jnp.int32)
+        q = SocialNavPipeline(robot=robot, robot_vel=vel, gain=gain, humans=hp, human_vel=hv,
+                              human_goal=hg, goal=goal, collected=collected, rng=rng)
+
+        gaps = self._gaps(q)
+        collisions = (gaps < 0).sum().astype(jnp.float32)
+        intrusion = jnp.clip((c.personal_space - gaps) / c.personal_space, 0.0, 1.0).sum()
+        # progress is measured to the star chased this step (no jump when a new one spawns)
+        reward = (c.progress_weight * (old_d - new_d) + c.goal_reward * got
+                  - c.collision_cost * collisions - c.wall_cost * wall_hit
+                  - c.intrusion_cost * intrusion - c.time_cost)
+        done = (collected >= c.num_goals).astype(jnp.float32)
+        feats = self.features(q)
+        metrics = {**state.metrics, "goals": collected.astype(jnp.float32),
+                   "collisions": state.metrics["collisions"] + collisions, "social_gain": gain}
+        info = {**state.info, "features": feats, "true_reward": reward.astype(jnp.float32),
+                "termination": done, "social_gain": gain}
+        return state.replace(pipeline_state=q, obs=self.observation(q),
+                             reward=reward.astype(jnp.float32), done=done, metrics=metrics,
+                             info=info)
+
+
+def _language():
+    from predilect_jax.language.cues import SPEED_HIGH, SPEED_LOW
+    from predilect_jax.language.registry import LanguageFeature, TaskLanguage
+
+    return TaskLanguage(
+        task="social_nav",
+        context=("You are a robot navigating a corridor with humans walking around trying to "
+                 "reach the goal/star."),
+        features=(
+            LanguageFeature(
+                "distance to goal", "goal_distance", -1,
+                synonyms=("goal distance", "distance to star", "distance to the goal",
+                          "distance from goal", "g dist", "g.dist", "goal", "star"),
+                low=("reached the goal", "reach* the star*", "reach* the goal", "reach* it",
+                     "got the star*", "get the star*", "got both", "got all", "got two",
+                     "got 2", "get both", "collect*", "pick* up", "grabbed", "grab*",
+                     "took the star*", "captured", "made it to", "went to the star*",
+                     "went to the goal", "went for the star*", "went straight",
+                     "closer to the goal", "closer to the star*", "close to the goal",
+                     "close to the star*", "near the goal", "near the star*", "toward* the goal",
+                     "toward* the star*", "directly", "direct route", "direct path",
+                     "shortest", "efficient path", "found the star*", "found the goal",
+                     "hit the star*", "touched the star*", "completed", "finished",
+                     "accomplished", "achieved", "task done", "did the task", "scored",
+                     "stars", "star", "goal", "goals", "focused", "on track"),
+                high=("missed the star*", "miss* the goal", "miss* the star*", "far from the goal",
+                      "far from the star*", "away from the goal", "away from the star*",
+                      "lost", "wander*", "aimless*", "ignored the star*", "ignored the goal",
+                      "wrong way", "wrong direction", "went backwards", "turned back",
+                      "detour*", "roundabout", "circl*", "got distracted", "distracted",
+                      "never got", "no star*", "zero star*", "no goal*", "off course",
+                      "strayed", "went past", "passed the star*", "overshot")),
+            LanguageFeature(
+                "distance to human", "human_distance", +1,
+                synonyms=("human distance", "distance to humans", "distance to people",
+                          "distance from human", "distance from humans", "h dist", "h.dist",
+                          "distance to person", "personal space", "safety", "safe distance"),
+                high=("avoid*", "kept its distance", "kept distance", "kept a distance",
+                      "kept away", "kept clear", "stayed away", "stayed clear", "steer* clear",
+                      "gave space", "gave them space", "gave room", "gave way", "made way",
+                      "enough space", "enough room", "more space", "more room", "far from", "away from people", "away from humans",
+                      "away from them", "respect*", "polite*", "courteous*", "considerate",
+                      "safe*", "careful*", "cautious*", "went around", "walked around",
+                      "moved around", "around them", "around people", "around the human*",
+                      "dodg*", "evad*", "yield*", "waited", "let them pass", "let them go",
+                      "let people pass", "no collision*", "collision free", "collision-free",
+                      "without hitting", "wide berth", "berth", "gap", "clearance",
+                      "maneuver*", "manoeuvr*", "navigat* around", "swerv*", "sidestep*",
+                      "out of the way", "out of their way", "longer distance"),
+                low=("hit*", "bump*", "collid*", "collision*", "crash*", "ran into", "run into",
+                     "runs into", "running into", "walked into", "went into", "drove into",
+                     "bashed", "smash*", "knocked", "struck", "touch* a human", "touch* people",
+                     "touch* someone", "touch* the human*", "brush*", "close to people",
+                     "close to humans", "close to the human*", "close to someone",
+                     "close to a human", "close to them", "near people", "near humans",
+                     "near the human*", "closer to the human*", "closer to people",
+                     "too close", "so close", "very close", "got close", "invad*", "intrud*",
+                     "rude*", "aggressive*", "pushed", "push*", "shov*",
+                     "cut off", "cut in front", "cutting", "in the way", "in their way",
+                     "blocked", "block*", "unsafe", "dangerous*", "reckless*", "scar*",
+                     "almost hit", "nearly hit", "grazed", "clipped", "rammed", "plowed",
+                     "bulldoz*", "tailgat*", "ran over", "run over", "running over")),
+            LanguageFeature(
+                "speed", "speed", 0,
+                synonyms=("velocity", "pace", "movement speed"),
+                high=SPEED_HIGH + ("quick route",),
+                low=SPEED_LOW + ("took a while", "took long", "waited too long")),
+        ),
+    )
+
+
+LANGUAGE = _language()

@@ -1,0 +1,58 @@
+"""Shared cue phrases, and the words the offline rules treat as modifiers.
+
+Phrases are lower-case word sequences; a trailing ``*`` makes the last word a prefix.
+"""
+
+SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quickly", "rapid*",
+              "speedy", "speedier", "speeded", "sped", "high speed", "higher speed",
+              "full speed", "top speed", "great speed", "good speed", "more speed", "zoom*",
+              "rush*", "hurr*", "dash*", "race*", "racing", "swift*", "brisk*", "energetic*",
+              "in a hurry", "ran", "running", "run", "speed up", "sped up", "accelerat*",
+              "high pace", "faster pace", "quick pace", "fast pace", "high velocity",
+              "more velocity", "bolt*", "flew", "flying", "blast*")
+SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "creep*",
+             "low speed", "lower speed", "less speed", "slow pace", "slower pace",
+             "low pace", "leisurely", "took its time", "taking its time", "took forever",
+             "taking forever", "took ages", "stall*", "stuck", "stopp*", "stop", "stops",
+             "halt*", "paus*", "froze", "frozen", "hesitat*", "dawdl*", "lazy", "lazily",
+             "slowed", "slow down", "slowed down", "snail", "low velocity", "not moving",
+             "idle", "idling", "gentle", "gently", "cautious*", "careful pace", "calm*")
+
+# words that invert the value of a cue that follows them in the same clause
+NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
+            "avoided", "avoiding", "avoids", "prevent", "prevented", "prevents", "preventing",
+            "dodged", "dodge", "dodging", "dodges", "evaded", "evade", "evading", "steered",
+            "refused", "failed", "fail", "fails", "failing", "zero", "nothing",
+            "none", "nobody", "lack", "lacked", "lacking", "instead")
+# comparative words that invert ("less close" = farther) or keep ("more careful") a cue
+INVERTERS = ("less", "fewer", "lower")
+# words that mark a clause about the option that was not chosen
+OTHER = ("other", "another", "rejected", "second", "alternative", "worse", "loser", "b")
+# clause connectors that contrast (sentiment flips across them) and ones that join
+CONTRAST = ("but", "although", "though", "however", "whereas", "while", "yet", "except",
+            "despite", "unlike", "whilst", "albeit", "nonetheless", "nevertheless", "still")
+JOIN = ("and", "also", "plus", "then", "as well", "too")
+# explicit evaluation
+NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible", "awful",
+            "unfortunately", "sadly", "annoying", "annoyingly", "problem", "issue", "wish",
+            "should have", "could have", "would have", "dislike", "disliked", "hate", "hated",
+            "horrible", "dangerous", "dangerously", "unsafe", "scary", "risky", "reckless",
+            "recklessly", "overly", "excessive", "excessively", "way too", "meh", "weird", "weirdly", "odd", "oddly",
+            "awkward", "awkwardly", "clumsy", "clumsily", "sloppy", "pointless", "useless",
+            "wasted", "waste", "downside", "drawback", "only problem", "not great", "not good",
+            "could be", "needs to", "need to", "lacks", "flaw", "forever", "ages", "painfully",
+            "frustrating", "frustratingly", "boring", "disappointing", "unacceptable")
+POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excellent", "liked",
+            "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
+            "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
+            "awesome", "cool", "happy", "glad", "appreciate", "appreciated", "reasonable",
+            "appropriate", "appropriately", "sensible", "thankfully", "luckily", "properly",
+            "correctly", "decent", "solid", "ok", "okay", "fantastic", "amazing", "brilliant",
+            "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully")
+
+# words that, next to a feature's name, say its value ("higher velocity", "less speed")
+HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "bigger", "larger",
+          "lots of", "plenty of", "max", "maximum", "good", "great", "nice", "better",
+          "excellent", "decent", "impressive")
+LOWER = ("low", "lower", "lowest", "less", "reduced", "smaller", "little", "min", "minimum",
+         "bad", "poor", "worse", "terrible", "lacking")

@@ -1,0 +1,319 @@
+"""The offline backend: rules over the registry's cue phrases. No network, no model files.
+
+Steps, per explanation:
+
+1. normalise (lower case, contractions expanded, misspelt words mapped to the closest word of
+   the task's vocabulary), split into clauses at punctuation and connectors, remembering whether
+   a clause is joined to the previous one by contrast ("but", "although", ...) or not;
+2. per clause, decide whom it is about: the chosen option (default) or the other one ("the other
+   one almost hit someone"); a clause without a subject inherits the previous clause's;
+3. find cue phrases; a cue's value (high / low) is inverted by a negator before it in the clause
+   ("did not hit", "avoided hitting") and by a comparative inverter ("less close");
+4. sentiment: explicit evaluation in the clause ("too fast", "nicely") wins; else the feature's
+   preferred direction (a closer goal is good); for a feature without a direction, a clause in
+   contrast with an evaluated clause takes the opposite sentiment, one joined to it the same,
+   and a lone statement about the chosen option is positive (it is a reason for the choice);
+5. a statement about the other option becomes one about the chosen option with value and
+   sentiment inverted ("the other was faster" -> the chosen one was slow, which the user liked);
+6. one triple per feature: statements about the chosen option beat ones about the other; the
+   first statement wins among equals.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import re
+from functools import lru_cache
+
+from predilect_jax.language import cues
+from predilect_jax.language.parse import Triple
+from predilect_jax.language.registry import TaskLanguage
+
+_CONTRACTIONS = [
+    (r"\bwon't\b", "will not"), (r"\bcan't\b", "can not"), (r"\bcannot\b", "can not"),
+    (r"n't\b", " not"), (r"\bwont\b", "will not"), (r"\bdont\b", "do not"),
+    (r"\bdidnt\b", "did not"), (r"\bdoesnt\b", "does not"), (r"\bwasnt\b", "was not"),
+    (r"\bisnt\b", "is not"), (r"\bwerent\b", "were not"), (r"\bcouldnt\b", "could not"),
+    (r"\bhasnt\b", "has not"), (r"\bhadnt\b", "had not"), (r"\bnever\b", "never"),
+    (r"'s\b", ""), (r"'re\b", " are"), (r"'ve\b", " have"), (r"'d\b", " would"),
+    (r"'ll\b", " will"), (r"\bw/o\b", "without"), (r"\bw/\b", "with"), (r"&", " and "),
+    (r"\bppl\b", "people"), (r"\bu\b", "you"), (r"\bthx\b", "thanks"), (r"\btho\b", "though"),
+    (r"\bcuz\b", "because"), (r"\bcoz\b", "because"), (r"\bbc\b", "because"),
+    (r"\bb/c\b", "because"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
+]
+_SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
+_HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
+           "someone", "somebody", "anyone", "anybody", "man", "woman", "men", "women", "guy",
+           "guys", "individual", "individuals", "walker", "walkers", "crowd", "folks", "them",
+           "anything", "everything", "obstacle", "obstacles", "wall", "walls")
+_SELF = ("it", "this", "this one", "mine", "a", "the robot", "robot", "he", "she", "chosen",
+         "selected", "picked", "first")
+_FILLER = {"the", "a", "an", "was", "were", "is", "it", "its", "to", "of", "in", "on", "at",
+           "and", "but", "that", "this", "one", "robot", "video", "very", "really", "so",
+           "much", "more", "got", "get", "did", "do", "does", "had", "has", "have", "be",
+           "been", "with", "for", "by", "from", "as", "than", "then", "there", "which", "who",
+           "i", "me", "my", "you", "we", "they", "he", "she", "just", "quite", "pretty", "bit",
+           "lot", "all", "also", "too", "like", "liked", "because", "since", "way", "kept",
+           "keep", "keeps", "stayed", "stay", "stays", "remained", "went", "go", "goes",
+           "moved", "move", "moves", "managed", "seemed", "seems", "looked", "looks", "felt",
+           "almost", "nearly", "both", "each", "every", "some", "any"}
+
+
+@dataclasses.dataclass
+class Statement:
+    feature: str
+    value: str  # "high" | "low"
+    about_other: bool
+    explicit: int  # +1 / -1 explicit evaluation in the clause, 0 none
+    clause: int
+    position: int
+    length: int = 0  # characters of the cue phrase: within a clause, the most specific wins
+
+
+def _phrase_regex(phrase: str) -> str:
+    words = phrase.split()
+    parts = []
+    for w in words:
+        if w.endswith("*"):
+            parts.append(re.escape(w[:-1]) + r"\w*")
+        else:
+            parts.append(re.escape(w) + r"(?:s|es|ed|ing)?")
+    # filler words may sit between the words of a phrase ("hit the target", "hit a human")
+    return r"\b" + r"(?:\s+\w+){0,2}?\s+".join(parts) + r"\b"
+
+
+@lru_cache(maxsize=64)
+def _compiled(task: TaskLanguage):
+    """Cue regexes per feature (longest first) and the task's vocabulary for spelling."""
+    table = []
+    vocab = set(_FILLER) | set(cues.NEGATORS) | set(cues.INVERTERS) | set(_HUMANS)
+    for group in (cues.OTHER, cues.CONTRAST, cues.JOIN, cues.NEGATIVE, cues.POSITIVE):
+        for p in group:
+            vocab.update(p.split())
+    for f in task.features:
+        for value, phrases in (("high", f.high), ("low", f.low)):
+            for p in phrases:
+                table.append((len(p.replace("*", "")), f.name, value,
+                              re.compile(_phrase_regex(p))))
+                vocab.update(w.rstrip("*") for w in p.split() if len(w.rstrip("*")) > 2)
+        # a mention of the feature by name says nothing about its value; names still count as
+        # vocabulary for spelling correction
+        for alias in (f.name, *f.synonyms):
+            vocab.update(alias.split())
+    table.sort(key=lambda t: -t[0])
+    prefixes = sorted({w[:-1] for f in task.features for p in (*f.high, *f.low)
+                       for w in p.split() if w.endswith("*") and len(w) > 4})
+    return table, sorted(vocab), tuple(prefixes)
+
+
+@lru_cache(maxsize=8192)
+def _correct(word: str, vocab: tuple[str, ...], prefixes: tuple[str, ...]) -> str:
+    if len(word) < 3 or word in vocab or not word.isalpha():
+        return word
+    if any(word.startswith(p) for p in prefixes):
+        return word  # an inflection of a prefix cue ("falling" for "fall*")
+    for suffix in ("s", "es", "ed", "d", "ing", "ly"):
+        if word.endswith(suffix) and word[: -len(suffix)] in vocab:
+            return word
+    match = difflib.get_close_matches(word, vocab, n=1, cutoff=0.84 if len(word) > 3 else 0.85)
+    return match[0] if match else word
+
+
+def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = ()) -> str:
+    t = " " + text.lower().replace("’", "'").replace("`", "'") + " "
+    for pat, rep in _CONTRACTIONS:
+        t = re.sub(pat, rep, t)
+    t = re.sub(r"(\w)\1{2,}", r"\1\1", t)  # "soooo" -> "soo"
+    words = re.findall(r"[a-z]+|[^a-z\s]+", t)
+    vocab_t = tuple(vocab)
+    return " ".join(_correct(w, vocab_t, prefixes) if w.isalpha() else w for w in words)
+
+
+def _clauses(text: str) -> list[tuple[str, str]]:
+    """(connector kind, clause text): kind "contrast", "join" or "start"."""
+    out = []
+    for sent_i, sentence in enumerate(_SPLIT.split(text)):
+        pieces = re.split(r"\b(" + "|".join(cues.CONTRAST + ("and", "also", "plus", "then"))
+                          + r")\b", sentence)
+        kind = "join" if sent_i and out else "start"
+        buf = pieces[0]
+        if buf.strip():
+            out.append((kind, buf.strip()))
+            kind = "join"
+        for j in range(1, len(pieces), 2):
+            conn, body = pieces[j], pieces[j + 1] if j + 1 < len(pieces) else ""
+            k = "contrast" if conn in cues.CONTRAST else "join"
+            if body.strip():
+                out.append((k, body.strip()))
+            elif k == "contrast":
+                kind = "contrast"
+        del kind
+    return out
+
+
+def _has(words: str, group) -> int:
+    """Index of the first phrase of ``group`` in ``words``, or -1."""
+    best = -1
+    for p in group:
+        m = re.search(r"\b" + re.escape(p) + r"\b", words)
+        if m and (best < 0 or m.start() < best):
+            best = m.start()
+    return best
+
+
+_VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit|reached|"
+          "not|never|seemed|looked|made|just|also|then|only|managed|could|would|walked|"
+          "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
+_COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus) (the|that) "
+                       r"(other|second|rejected|first)( one| video| robot| option| clip)?\b|"
+                       r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b")
+
+
+def _about_other(clause: str) -> bool | None:
+    clause = _COMPARED.sub(" ", clause)  # "faster than the other one" is about the chosen one
+    if re.match(r"\s*(option |video |robot )?b\b", clause):
+        return True
+    if re.match(r"\s*(option |video |robot )a\b|\s*a\s*$|\s*a (" + _VERBS + r")\b", clause):
+        return False
+    if re.search(r"\b(the|that) (other|second|rejected|alternative|first)\b|\b(other|another) "
+                 r"(one|video|robot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
+                 r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b", clause):
+        return True
+    if re.search(r"\b(it|this one|this robot|this video|mine|option a|video a|the chosen|"
+                 r"the one i (chose|picked|preferred)|the selected)\b", clause):
+        return False
+    return None
+
+
+def statements(text: str, task: TaskLanguage) -> list[Statement]:
+    table, vocab, prefixes = _compiled(task)
+    norm = normalise(text, vocab, prefixes)
+    out = []
+    subject_other = False
+    for ci, (kind, clause) in enumerate(_clauses(norm)):
+        about = _about_other(clause)
+        if about is None:
+            about = subject_other if kind != "contrast" else False
+        subject_other = about
+        neg = _has(clause, cues.NEGATIVE)
+        pos = _has(clause, cues.POSITIVE)
+        explicit = -1 if neg >= 0 and (pos < 0 or neg <= pos or _has(clause, ("too",)) >= 0) \
+            else (1 if pos >= 0 else 0)
+        taken = []  # character spans already used by a longer cue
+        for length, name, value, rx in table:
+            for m in rx.finditer(clause):
+                if any(m.start() < b and a < m.end() for a, b in taken):
+                    continue
+                taken.append((m.start(), m.end()))
+                before = clause[: m.start()].split()[-5:]
+                flips = sum(w in cues.NEGATORS for w in before)
+                flips += sum(w in cues.INVERTERS for w in before[-2:])
+                v = ("low" if value == "high" else "high") if flips % 2 else value
+                out.append(Statement(name, v, about, explicit, ci, m.start(), length))
+        found = {st.feature for st in out if st.clause == ci}
+        out += _name_mentions(clause, task, found, taken, about, explicit, ci)
+        if not any(st.clause == ci for st in out) and len(clause.split()) <= 5 and re.search(
+                r"\b(not|never|no)\b", clause):
+            # "the other hit people, this one did not": the previous clause, negated
+            prev = [st for st in out if st.clause == ci - 1]
+            for st in prev:
+                out.append(dataclasses.replace(
+                    st, value="low" if st.value == "high" else "high", about_other=about,
+                    explicit=0, clause=ci))
+    return out
+
+
+def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Statement]:
+    """A feature named with a magnitude or evaluation next to it: "higher velocity", "speed
+    was good". For an evaluation the value is the good extreme (the high one for features
+    without a direction)."""
+    out = []
+    good = {"good", "great", "nice", "better", "excellent", "decent", "impressive"}
+    bad = {"bad", "poor", "worse", "terrible", "lacking"}
+    for f in task.features:
+        if f.name in found:
+            continue
+        for alias in sorted((f.name, *f.synonyms), key=len, reverse=True):
+            m = re.search(r"\b" + re.escape(alias) + r"s?\b", clause)
+            if not m or any(m.start() < b and a < m.end() for a, b in taken):
+                continue
+            near = clause[max(0, m.start() - 25): m.end() + 25]
+            words = set(re.findall(r"[a-z]+", near))
+            phrases = [p for p in cues.HIGHER + cues.LOWER if " " in p and p in near]
+            hit_hi = [w for w in cues.HIGHER if w in words or w in phrases]
+            hit_lo = [w for w in cues.LOWER if w in words or w in phrases]
+            if bool(hit_hi) == bool(hit_lo):
+                break
+            word = (hit_hi or hit_lo)[0]
+            if word in good or word in bad:
+                ok = word in good
+                value = ("high" if f.direction >= 0 else "low") if ok else (
+                    "low" if f.direction >= 0 else "high")
+                expl = 1 if ok else -1
+            else:
+                value, expl = ("high" if hit_hi else "low"), explicit
+            before = clause[: m.start()].split()[-4:]
+            if sum(w in cues.NEGATORS for w in before) % 2:
+                value = "low" if value == "high" else "high"
+            out.append(Statement(f.name, value, about, expl, ci, m.start(), len(alias)))
+            taken.append((m.start(), m.end()))
+            break
+    return out
+
+
+def _sentiment(value: str, direction: int) -> int:
+    if direction == 0:
+        return 0
+    return 1 if (value == "high") == (direction > 0) else -1
+
+
+def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
+    """Triples for ``text`` and diagnostics (the statements found, per clause)."""
+    if not isinstance(text, str) or not text.strip():
+        return [], {"backend": "offline", "statements": [], "note": "empty text"}
+    st = statements(text, task)
+    clauses = _clauses(normalise(text, *_compiled(task)[1:]))
+    # sentiment of each statement, as a property of the option it is about
+    sent = []
+    for s in st:
+        d = task.feature(s.feature).direction
+        if s.explicit:
+            sent.append(s.explicit)
+        elif d:
+            sent.append(_sentiment(s.value, d))
+        else:
+            sent.append(0)
+    # features without a direction: take the sentiment of the nearest evaluated clause
+    for i, s in enumerate(st):
+        if sent[i]:
+            continue
+        anchor = None
+        for j, o in enumerate(st):
+            if j != i and sent[j] and o.about_other == s.about_other:
+                if anchor is None or abs(o.clause - s.clause) < abs(st[anchor].clause - s.clause):
+                    anchor = j
+        if anchor is not None and st[anchor].clause != s.clause:
+            lo, hi = sorted((st[anchor].clause, s.clause))
+            contrasts = sum(clauses[c][0] == "contrast" for c in range(lo + 1, hi + 1))
+            sent[i] = sent[anchor] * (-1 if contrasts % 2 else 1)
+        else:
+            # a lone statement: about the chosen option it is a reason for the choice;
+            # about the other option, a reason against it
+            sent[i] = -1 if s.about_other else 1
+    best: dict[str, tuple[tuple, Triple]] = {}
+    for s, v in zip(st, sent):
+        value, sentiment = s.value, v
+        if s.about_other:
+            value = "low" if value == "high" else "high"
+            sentiment = -sentiment
+        t = Triple(s.feature, "positive" if sentiment > 0 else "negative", value)
+        rank = (s.about_other, s.clause, -s.length, s.position)
+        if s.feature not in best or rank < best[s.feature][0]:
+            best[s.feature] = (rank, t)
+    order = [f.name for f in task.features]
+    triples = [best[n][1] for n in order if n in best]
+    diag = {"backend": "offline",
+            "statements": [dict(feature=s.feature, value=s.value, about_other=s.about_other,
+                                explicit=s.explicit, clause=s.clause) for s in st]}
+    return triples, diag

@@ -1,0 +1,136 @@
+"""A strict, tolerant parser of ``[feature: X, sentiment: positive|negative, value: high|low]``.
+
+Tolerant of layout: case, spacing, quotes, markdown, missing or other brackets, JSON-like keys,
+``=`` or ``-`` for ``:``, ``magnitude`` for ``value``, plurals and the registry's synonyms of
+feature names. Strict on content: an item whose feature is not one of the task's, or whose
+sentiment / value is not one of the allowed words, is rejected with a reason, never guessed.
+``parse`` never raises.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+from predilect_jax.language.registry import TaskLanguage
+
+SENTIMENTS = ("positive", "negative")
+VALUES = ("high", "low")
+
+
+@dataclasses.dataclass(frozen=True)
+class Triple:
+    feature: str
+    sentiment: str  # "positive" | "negative"
+    value: str  # "high" | "low"
+
+    def as_dict(self) -> dict[str, str]:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass
+class ParseResult:
+    triples: list[Triple]
+    rejected: list[dict[str, str]]  # {"item": text, "reason": why}
+
+
+_KEY = re.compile(r"\bfeatures?\b\s*[:=\-]", re.I)
+_FIELD = {
+    "feature": re.compile(r"\bfeatures?\b\s*[:=\-]\s*(.*?)(?=[,;\]\)\}\n|]|\bsentiment\b|\bvalue\b|"
+                          r"\bmagnitude\b|$)", re.I | re.S),
+    "sentiment": re.compile(r"\bsentiments?\b\s*[:=\-]\s*(.*?)(?=[,;\]\)\}\n|]|\bvalue\b|"
+                            r"\bmagnitude\b|\bfeatures?\b|$)", re.I | re.S),
+    "value": re.compile(r"\b(?:value|magnitude)s?\b\s*[:=\-]\s*(.*?)(?=[,;\]\)\}\n|]|"
+                        r"\bsentiment\b|\bfeatures?\b|$)", re.I | re.S),
+}
+_JUNK = re.compile(r"[\"'`*_#\[\]{}()<>|]+")
+
+
+def _clean(s: str) -> str:
+    s = _JUNK.sub(" ", s)
+    return re.sub(r"\s+", " ", s).strip().strip(".:,;-").strip().lower()
+
+
+def _singular(word: str) -> str:
+    if len(word) > 3 and word.endswith("ies"):
+        return word[:-3] + "y"
+    if len(word) > 3 and word.endswith("es") and word[-3] in "sxz":
+        return word[:-2]
+    if len(word) > 3 and word.endswith("s") and not word.endswith("ss"):
+        return word[:-1]
+    return word
+
+
+def normalize_name(s: str) -> str:
+    return " ".join(_singular(w) for w in re.split(r"[\s\-_./]+", _clean(s)) if w)
+
+
+def feature_index(task: TaskLanguage) -> dict[str, str]:
+    """Normalised name or synonym -> the feature's registry name."""
+    out = {}
+    for f in task.features:
+        for alias in (f.name, *f.synonyms):
+            out.setdefault(normalize_name(alias), f.name)
+    return out
+
+
+def parse(output, task: TaskLanguage) -> ParseResult:
+    """Triples in ``output`` (any object; non-strings give no triples) for ``task``."""
+    try:
+        return _parse(output if isinstance(output, str) else "", task,
+                      None if isinstance(output, str) else type(output).__name__)
+    except Exception as e:  # noqa: BLE001  (the contract is: never raise)
+        return ParseResult([], [{"item": "", "reason": f"parser error {type(e).__name__}: {e}"}])
+
+
+def _parse(text: str, task: TaskLanguage, bad_type: str | None) -> ParseResult:
+    if bad_type is not None:
+        return ParseResult([], [{"item": "", "reason": f"model output is a {bad_type}, not text"}])
+    names = feature_index(task)
+    starts = [m.start() for m in _KEY.finditer(text)]
+    triples, rejected, seen = [], [], set()
+    for i, start in enumerate(starts):
+        item = text[start: starts[i + 1] if i + 1 < len(starts) else len(text)]
+        shown = item.strip()[:200]
+        fields = {}
+        for key, rx in _FIELD.items():
+            m = rx.search(item)
+            fields[key] = _clean(m.group(1)) if m else None
+        feat, sent, val = fields["feature"], fields["sentiment"], fields["value"]
+        if not feat:
+            rejected.append({"item": shown, "reason": "no feature name"})
+            continue
+        name = names.get(normalize_name(feat))
+        if name is None:
+            rejected.append({"item": shown, "reason": f"unknown feature {feat!r}; allowed: "
+                             f"{', '.join(task.names)}"})
+            continue
+        if sent is None:
+            rejected.append({"item": shown, "reason": f"no sentiment for {name!r}"})
+            continue
+        sent = sent.split(" ")[0] if sent else sent
+        if sent not in SENTIMENTS:
+            rejected.append({"item": shown, "reason": f"sentiment {sent!r} for {name!r}: "
+                             "allowed: positive, negative"})
+            continue
+        if val is None:
+            rejected.append({"item": shown, "reason": f"no value for {name!r}"})
+            continue
+        val = val.split(" ")[0] if val else val
+        if val not in VALUES:
+            rejected.append({"item": shown, "reason": f"value {val!r} for {name!r}: allowed: "
+                             "high, low"})
+            continue
+        if name in seen:
+            rejected.append({"item": shown, "reason": f"feature {name!r} given twice; the first "
+                             "is kept"})
+            continue
+        seen.add(name)
+        triples.append(Triple(name, sent, val))
+    return ParseResult(triples, rejected)
+
+
+def format_triples(triples: list[Triple]) -> str:
+    """Triples in the prompt's output format, one per line."""
+    return "\n".join(f"[feature: {t.feature}, sentiment: {t.sentiment}, value: {t.value}]"
+                     for t in triples)
