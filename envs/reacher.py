@@ -95,13 +95,15 @@ def _language():
                   "off target", "off the target", "missed", "miss*", "overshot", "overshoot*",
                   "wander*", "nowhere near", "not even close", "wrong direction",
                   "wrong way", "opposite direction", "strayed", "drifted", "distant",
-                  "spun around", "spinning", "circl*", "flail*"),
+                  "spun around", "spinning", "circl*", "flail*", "off by", "way off"),
             low=("close", "closer", "closest", "near", "nearer", "nearby", "reach*", "touch*",
                  "got to", "got there", "made it", "arrived", "on target", "on the target",
                  "hit the target", "hit the goal", "hit the dot", "hit the point",
                  "right on", "accurate*", "precise*", "precision", "exactly", "found the",
                  "went to the target", "went to the goal", "went straight to", "nailed",
-                 "stayed on", "stayed at", "held its position", "pointed at", "landed on")),
+                 "stayed on", "stayed at", "held its position", "pointed at", "landed on",
+                 "toward* the target", "toward* the goal", "toward* the dot",
+                 "toward* the point", "to the target", "to the dot", "to the point")),
         ),
     )
 

@@ -69,10 +69,9 @@ class SocialNavConfig:
                        width=self.width, num_goals=self.num_goals, num_rays=self.num_rays,
                        ray_range=self.ray_range, dt=self.dt, robot_radius=self.robot_radius,
                        human_radius=self.human_radius, goal_radius=self.goal_radius,
-                       robot_speed=self.robot_speed, human_speed=self.human_speed,
-                       human_tau=self.human_tau, social_b=self.social_b, wall_b=self.wall_b,
+                       robot_speed=self.robot_speed, human_tau=self.human_tau, social_b=self.social_b, wall_b=self.wall_b,
                        gain_max=self.gain_max)
-        for field in ("num_humans", "social_a", "wall_a", "gain_rate", "personal_space",
+        for field in ("num_humans", "human_speed", "social_a", "wall_a", "gain_rate", "personal_space",
                       "progress_weight", "goal_reward", "collision_cost", "wall_cost",
                       "intrusion_cost", "time_cost"):
             if getattr(self, field) < 0:
@@ -381,7 +380,7 @@ def _language():
                       "away from them", "respect*", "polite*", "courteous*", "considerate",
                       "safe*", "careful*", "cautious*", "went around", "walked around",
                       "moved around", "around them", "around people", "around the human*",
-                      "dodg*", "evad*", "yield*", "waited", "let them pass", "let them go",
+                      "dodg*", "evad*", "yield*", "waited", "let them pass", "let them go", "let through", "let pass",
                       "let people pass", "no collision*", "collision free", "collision-free",
                       "without hitting", "wide berth", "berth", "gap", "clearance",
                       "maneuver*", "manoeuvr*", "navigat* around", "swerv*", "sidestep*",
@@ -398,7 +397,9 @@ def _language():
                      "cut off", "cut in front", "cutting", "in the way", "in their way",
                      "blocked", "block*", "unsafe", "dangerous*", "reckless*", "scar*",
                      "almost hit", "nearly hit", "grazed", "clipped", "rammed", "plowed",
-                     "bulldoz*", "tailgat*", "ran over", "run over", "running over")),
+                     "bulldoz*", "tailgat*", "straight through", "through the crowd",
+                     "through a crowd", "through people", "through the people", "through them",
+                     "through the humans", "in way", "ran over", "run over", "running over")),
             LanguageFeature(
                 "speed", "speed", 0,
                 synonyms=("velocity", "pace", "movement speed"),
@@ -409,3 +410,78 @@ def _language():
 
 
 LANGUAGE = _language()
+
+
+# --- rendering -----------------------------------------------------------------------------
+def render_frames(states, config: SocialNavConfig = SocialNavConfig(), scale: int = 40,
+                  rays: bool = True):
+    """Top-down frames of a sequence of ``SocialNavPipeline`` states (leading time axis, or a
+    list): corridor, humans (blue), robot (orange, its social gain as the ring width), star
+    (yellow) and optionally the lidar rays. Returns uint8 ``[T, H, W, 3]``."""
+    import numpy as np
+    from PIL import Image, ImageDraw
+
+    if isinstance(states, (list, tuple)):
+        states = jax.tree.map(lambda *x: np.stack(x), *states)
+    s = jax.tree.map(np.asarray, states)
+    c = config
+    env = SocialNav(c)
+    w, h = int(round(c.length * scale)), int(round(c.width * scale))
+    pad = 8
+    frames = []
+    n = s.robot.shape[0]
+    lidar = jax.jit(jax.vmap(env.lidar))(states) if rays else None
+    to_px = lambda p: (pad + p[0] * scale, pad + (c.width - p[1]) * scale)  # noqa: E731
+    for t in range(n):
+        img = Image.new("RGB", (w + 2 * pad, h + 2 * pad), (245, 245, 240))
+        d = ImageDraw.Draw(img)
+        d.rectangle([pad, pad, pad + w, pad + h], outline=(60, 60, 60), width=3)
+        robot = s.robot[t]
+        if rays:
+            dist = np.asarray(lidar[0][t])
+            for k in range(c.num_rays):
+                end = robot + dist[k] * np.asarray(env._rays[k])
+                d.line([to_px(robot), to_px(end)], fill=(200, 200, 200), width=1)
+        gx, gy = to_px(s.goal[t])
+        r = c.goal_radius * scale
+        star = [(gx + (r if i % 2 == 0 else r / 2.2) * np.sin(i * np.pi / 5),
+                 gy - (r if i % 2 == 0 else r / 2.2) * np.cos(i * np.pi / 5)) for i in range(10)]
+        d.polygon(star, fill=(245, 200, 20), outline=(150, 110, 0))
+        for p in s.humans[t]:
+            x, y = to_px(p)
+            rr = c.human_radius * scale
+            d.ellipse([x - rr, y - rr, x + rr, y + rr], fill=(50, 100, 210))
+        x, y = to_px(robot)
+        rr = c.robot_radius * scale
+        ring = 1 + int(3 * float(s.gain[t]) / c.gain_max)
+        d.ellipse([x - rr, y - rr, x + rr, y + rr], fill=(240, 130, 30), outline=(120, 50, 0),
+                  width=ring)
+        frames.append(np.asarray(img))
+    return np.stack(frames)
+
+
+def save_video(frames, path, fps: int = 10) -> None:
+    """Writes frames ``[T, H, W, 3]`` to ``path``: .gif or .webp with Pillow; .mp4 / .webm need
+    ``imageio`` with its ffmpeg plugin (``pip install imageio[ffmpeg]``)."""
+    from pathlib import Path
+
+    import numpy as np
+    from PIL import Image
+
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext in (".gif", ".webp"):
+        imgs = [Image.fromarray(np.asarray(f, np.uint8)) for f in frames]
+        imgs[0].save(path, save_all=True, append_images=imgs[1:], duration=int(1000 / fps),
+                     loop=0)
+        return
+    if ext in (".mp4", ".webm"):
+        try:
+            import imageio.v3 as iio
+        except ImportError:
+            raise RuntimeError(f"writing {ext} needs imageio with ffmpeg (pip install "
+                               "'imageio[ffmpeg]'); .gif and .webp work without it") from None
+        iio.imwrite(path, np.asarray(frames, np.uint8), fps=fps)
+        return
+    raise ValueError(f"video file {str(path)!r}: unknown extension {ext!r}; allowed: .gif, "
+                     ".webp, .mp4, .webm")

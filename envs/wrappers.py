@@ -77,6 +77,8 @@ class BatchedAutoReset(Wrapper):
 
         ps, obs = jax.lax.cond(jnp.any(done > 0), do_reset, no_reset, None)
         new_info = dict(info)
+        # the env's own per-step entries (e.g. social_nav's gain), as of this step
+        new_info.update({k: v for k, v in nstate.info.items() if k in info})
         new_info.update(
             features=nstate.info["features"],
             true_reward=nstate.info["true_reward"],

@@ -100,7 +100,7 @@ THRESHOLDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
     "halfcheetah": ((-0.5,), (1.0,)),  # x_velocity, m/s
     "reacher": ((0.05,), (0.3,)),  # fingertip_distance, m
     "walker2d": ((-0.5, 0.9), (1.0, 1.3)),  # x_velocity m/s, torso_height m
-    "social_nav": ((), ()),
+    "social_nav": ((0.7, 0.3, 0.0), (6.0, 3.0, 0.0)),  # goal m, human m, speed (never)
     "target": ((0.1,), (0.5,)),  # target_error
 }
 

@@ -66,8 +66,9 @@ class OpenAIBackend(Backend):
         self.timeout, self.retries, self.backoff = timeout, retries, backoff
 
     def settings(self):
-        return {"backend": self.name, "model": self.model, "base_url": self.base_url,
-                "temperature": 0}
+        # not the URL: the same model answers the same wherever it is served, so a cache
+        # made against a hosted endpoint replays offline or against a local copy
+        return {"backend": self.name, "model": self.model, "temperature": 0}
 
     def complete(self, prompt: str) -> tuple[str | None, dict[str, Any]]:
         """The model's reply text, or None and why."""

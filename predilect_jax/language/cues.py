@@ -56,3 +56,18 @@ HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "bigger",
           "excellent", "decent", "impressive")
 LOWER = ("low", "lower", "lowest", "less", "reduced", "smaller", "little", "min", "minimum",
          "bad", "poor", "worse", "terrible", "lacking")
+
+# common words the spelling correction must leave alone (it only maps unknown words)
+COMMON = tuple("""
+super very really extremely totally so pretty kinda sorta quite lot lots little bit
+always often sometimes usually rarely constantly whole entire time times start end
+first second last next before after during until while when where what why how who
+went came made took gave found left right straight through across along around over
+under into onto towards toward about above below behind ahead beside between near
+think thought feel felt seemed looks looked watched saw see seeing video videos clip
+choose chose chosen pick picked option alternative prefer preferred better best
+way ways path route line direction corridor room hallway hall area place spot
+people person human humans man woman lady guy kid child someone anyone everyone nobody
+just even still already also only almost nearly maybe probably definitely clearly
+much many more most less least enough too quite rather somewhat slightly
+""".split())

@@ -87,7 +87,8 @@ def _phrase_regex(phrase: str) -> str:
 def _compiled(task: TaskLanguage):
     """Cue regexes per feature (longest first) and the task's vocabulary for spelling."""
     table = []
-    vocab = set(_FILLER) | set(cues.NEGATORS) | set(cues.INVERTERS) | set(_HUMANS)
+    vocab = (set(_FILLER) | set(cues.NEGATORS) | set(cues.INVERTERS) | set(_HUMANS)
+             | set(cues.COMMON))
     for group in (cues.OTHER, cues.CONTRAST, cues.JOIN, cues.NEGATIVE, cues.POSITIVE):
         for p in group:
             vocab.update(p.split())
@@ -209,6 +210,8 @@ def statements(text: str, task: TaskLanguage) -> list[Statement]:
                 before = clause[: m.start()].split()[-5:]
                 flips = sum(w in cues.NEGATORS for w in before)
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
+                after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
+                flips += any(w in ("less", "fewer") for w in after)
                 v = ("low" if value == "high" else "high") if flips % 2 else value
                 out.append(Statement(name, v, about, explicit, ci, m.start(), length))
         found = {st.feature for st in out if st.clause == ci}

@@ -87,6 +87,7 @@ def _parse(text: str, task: TaskLanguage, bad_type: str | None) -> ParseResult:
     if bad_type is not None:
         return ParseResult([], [{"item": "", "reason": f"model output is a {bad_type}, not text"}])
     names = feature_index(task)
+    text = re.sub(r"[*`\"'\u2018\u2019\u201c\u201d]+", "", text).replace("_", " ")
     starts = [m.start() for m in _KEY.finditer(text)]
     triples, rejected, seen = [], [], set()
     for i, start in enumerate(starts):
