@@ -1,0 +1,59 @@
+"""Env steps/s of the batched environments under random actions (auto-reset included).
+
+  python benchmarks/env_throughput.py --env social_nav --batch 256,4096 --steps 200
+
+For each batch size: one jitted ``lax.scan`` of ``steps`` batched steps, timed after a warm-up
+call. The pure-JAX ``target`` env runs in the same process as a baseline of the wrapper's cost.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+
+import envs  # noqa: E402
+from envs.wrappers import wrap  # noqa: E402
+
+
+def rate(name: str, batch: int, steps: int) -> float:
+    w = wrap(envs.make(name))
+    a = w.action_size
+
+    @jax.jit
+    def run(s, k):
+        def one(s, k):
+            return w.step(s, jax.random.uniform(k, (batch, a), minval=-1, maxval=1)), None
+        return jax.lax.scan(one, s, jax.random.split(k, steps))[0]
+
+    s = jax.jit(w.reset)(jax.random.split(jax.random.PRNGKey(0), batch))
+    s = run(s, jax.random.PRNGKey(1))
+    jax.block_until_ready(s.obs)
+    t0 = time.perf_counter()
+    s = run(s, jax.random.PRNGKey(2))
+    jax.block_until_ready(s.obs)
+    return batch * steps / (time.perf_counter() - t0)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--env", default="social_nav")
+    p.add_argument("--batch", default="256,4096")
+    p.add_argument("--steps", type=int, default=200)
+    a = p.parse_args()
+    print(f"device: {jax.devices()[0].device_kind}")
+    print("| env | parallel envs | env steps/s |")
+    print("|---|---|---|")
+    for b in [int(x) for x in a.batch.split(",")]:
+        for name in (a.env, "target"):
+            print(f"| {name} | {b} | {rate(name, b, a.steps):,.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
