@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 
 import envs  # noqa: E402
 from predilect_jax import results  # noqa: E402
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params  # noqa: E402
+from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train  # noqa: E402
 
 
 def main():
@@ -59,7 +59,7 @@ def main():
     dyn = stack_params([DynamicParams.from_config(cfg)] * a.our_seeds)
     keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(a.our_seeds))
     t0 = time.perf_counter()
-    _, m = jax.jit(jax.vmap(prog.train))(keys, dyn)
+    _, m = jax.jit(vmap_train(prog))(keys, dyn)
     ours = results.last_returns(np.asarray(m["episode_return"]))
     print(f"ours: {time.perf_counter() - t0:.1f} s incl. compile; final returns "
           f"{np.round(ours, 1).tolist()}", flush=True)

@@ -165,6 +165,7 @@ def wall_force(pos, radius, length, width, a, b):
 class SocialNav(Env):
     feature_names = ("goal_distance", "human_distance", "speed")
     feature_directions = (-1, 1, 0)  # closer to the star is better; farther from humans; speed: neither
+    logged_info = ("social_gain",)  # per-step info entries the trainer logs (mean per update)
 
     def __init__(self, config: SocialNavConfig = SocialNavConfig()):
         config.validate()
@@ -217,7 +218,7 @@ class SocialNav(Env):
                             -1).reshape(-1, 2)
         far = jnp.sqrt(((centres - robot) ** 2).sum(-1)) > 2.0
         score = jnp.where(far, jax.random.uniform(k_h, (nx * ny,)), -1.0)
-        humans = centres[jnp.argsort(-score)[: c.num_humans]]
+        humans = centres[jnp.argsort(-score)[: c.num_humans]].astype(jnp.float32)
         p = SocialNavPipeline(
             robot=robot, robot_vel=jnp.zeros(2), gain=jnp.asarray(c.gain_init, jnp.float32),
             humans=humans, human_vel=jnp.zeros((c.num_humans, 2)),

@@ -29,11 +29,15 @@ def _where(done: jax.Array, x: jax.Array, y: jax.Array) -> jax.Array:
 class BatchedAutoReset(Wrapper):
     """Vmaps ``env`` over a leading batch axis, adds a time limit and automatic resets."""
 
-    def __init__(self, env: Env, episode_length: int):
+    def __init__(self, env: Env, episode_length: int, run_axis: str | None = None):
         super().__init__(env)
         self.episode_length = int(episode_length)
+        # when batches of envs are themselves vmapped over runs with this axis name, the reset
+        # branch is taken if any run needs it (else vmap turns it into a select: a reset per step)
+        self.run_axis = run_axis
         self.feature_names = getattr(env, "feature_names", ())
         self.feature_directions = getattr(env, "feature_directions", ())
+        self.logged_info = getattr(env, "logged_info", ())
 
     def reset(self, rng: jax.Array) -> State:
         keys = jax.vmap(jax.random.split)(rng)
@@ -75,7 +79,10 @@ class BatchedAutoReset(Wrapper):
         def no_reset(_):
             return nstate.pipeline_state, nstate.obs
 
-        ps, obs = jax.lax.cond(jnp.any(done > 0), do_reset, no_reset, None)
+        need = jnp.any(done > 0)
+        if self.run_axis is not None:
+            need = jax.lax.psum(need.astype(jnp.int32), self.run_axis) > 0
+        ps, obs = jax.lax.cond(need, do_reset, no_reset, None)
         new_info = dict(info)
         # the env's own per-step entries (e.g. social_nav's gain), as of this step
         new_info.update({k: v for k, v in nstate.info.items() if k in info})
@@ -94,6 +101,7 @@ class BatchedAutoReset(Wrapper):
         return nstate.replace(pipeline_state=ps, obs=obs, done=done, info=new_info)
 
 
-def wrap(env: Env, episode_length: int | None = None) -> BatchedAutoReset:
+def wrap(env: Env, episode_length: int | None = None,
+         run_axis: str | None = None) -> BatchedAutoReset:
     """Batched env with time limit ``episode_length`` (default: the env's own)."""
-    return BatchedAutoReset(env, episode_length or env.episode_length)
+    return BatchedAutoReset(env, episode_length or env.episode_length, run_axis)

@@ -24,7 +24,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 from predilect_jax import results, sweep  # noqa: E402
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params  # noqa: E402
+from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train  # noqa: E402
 
 
 def floats(text):
@@ -65,7 +65,7 @@ def main():
                                                         **changes))
                 keys.append(s)
         t0 = time.time()
-        _, m = jax.jit(jax.vmap(prog.train))(jax.vmap(jax.random.PRNGKey)(jnp.asarray(keys)),
+        _, m = jax.jit(vmap_train(prog))(jax.vmap(jax.random.PRNGKey)(jnp.asarray(keys)),
                                              stack_params(params))
         m = jax.tree.map(np.asarray, m)
         finals = results.last_returns(m["episode_return"]).reshape(len(combos), a.seeds)

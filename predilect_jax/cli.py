@@ -81,6 +81,9 @@ def _add_run_options(t, multi: bool) -> None:
                    help="parallel envs per run (default: the preset's)")
     t.add_argument("--chunk", type=_positive_int("--chunk"), default=None,
                    help="PPO updates per compiled chunk (progress is drawn between chunks)")
+    t.add_argument("--explain-features", type=_csv(str, "--explain-features"), default=None,
+                   help="env features the simulated explainer may mention, comma-separated "
+                        "(default: all)")
     t.add_argument("--max-queries", type=_positive_int("--max-queries"), default=None,
                    help="size of the query buffer, the largest allowed budget (default: the "
                         "preset's)")
@@ -137,6 +140,9 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="learning curves and return vs queries of a sweep")
     pl.add_argument("sweep_dir", help="a folder made by predilect sweep (may still be running)")
     pl.add_argument("--out", default=None, help="folder for the figures (default: SWEEP_DIR/plots)")
+    pl.add_argument("--metric", default="episode_return",
+                    help="metrics.csv column to draw (default: episode_return, the true return; "
+                         "e.g. social_gain, reward_accuracy)")
     pl.add_argument("--smooth", type=_positive_int("--smooth"), default=None,
                     help="moving-average window in updates (default: 2%% of the run)")
     return p
@@ -182,6 +188,9 @@ def build_config(args, method: str, default_queries: int | None):
                            ("highlight_lambda", "highlight_lambda")):
             if getattr(args, opt) is not None:
                 cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
+        if args.explain_features:
+            cfg = dataclasses.replace(cfg, explain_features=tuple(args.explain_features))
+            cfg.explainer_mask()
         if args.steps:
             cfg = dataclasses.replace(cfg, total_steps=args.steps)
         if args.num_envs:
@@ -218,7 +227,7 @@ def cmd_train(args) -> int:
 _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
-               "max_queries")
+               "max_queries", "explain_features")
 
 
 def cmd_sweep(args) -> int:
@@ -349,8 +358,11 @@ def cmd_plot(args) -> int:
         raise UsageError(f"{args.sweep_dir!r}: no sweep.json there (not a sweep folder)")
     from predilect_jax import plots
 
-    written = plots.plot_sweep(folder, Path(args.out) if args.out else folder / "plots",
-                               smooth=args.smooth)
+    try:
+        written = plots.plot_sweep(folder, Path(args.out) if args.out else folder / "plots",
+                                   smooth=args.smooth, metric=args.metric)
+    except KeyError as e:
+        raise UsageError(str(e.args[0])) from None
     for p in written:
         print(p)
     return 0

@@ -39,19 +39,21 @@ def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return mean, t * np.nan_to_num(sd) / np.sqrt(np.maximum(n, 1))
 
 
-def _group_curves(specs, data, method, queries, smooth):
+def _group_curves(specs, data, method, queries, smooth, metric="episode_return"):
     runs = [data[s.name] for s in specs
             if s.method == method and s.queries == queries and s.name in data]
     if not runs:
         return None
-    u = min(len(r["episode_return"]) for r in runs)
+    u = min(len(r[metric]) for r in runs)
     steps = runs[0]["env_steps"][:u]
-    curves = np.stack([_smooth(r["episode_return"][:u], smooth) for r in runs])
+    curves = np.stack([_smooth(r[metric][:u], smooth) for r in runs])
     return steps, curves
 
 
-def plot_sweep(folder: Path, out: Path, smooth: int | None = None) -> list[Path]:
-    """Writes curves.{png,svg} and final_vs_queries.{png,svg} into ``out``; returns the paths."""
+def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
+               metric: str = "episode_return") -> list[Path]:
+    """Writes curves.{png,svg} and final_vs_queries.{png,svg} into ``out``; returns the paths.
+    Another ``metric`` (a metrics.csv column) draws its curves as ``curves_<metric>.*`` only."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -62,13 +64,16 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None) -> list[Path]
     methods = list(dict.fromkeys(s.method for s in specs))
     budgets = sorted({s.queries for s in specs if s.method != "ppo-true"}) or [0]
     longest = max((len(d["episode_return"]) for d in data.values()), default=1)
+    if data and metric not in next(iter(data.values())):
+        raise KeyError(f"metric {metric!r} is not a column of the runs' metrics.csv; allowed: "
+                       f"{', '.join(sorted(next(iter(data.values()))))}")
     k = smooth or max(1, longest // 50)
 
     fig, axes = plt.subplots(1, len(budgets), figsize=(5 * len(budgets), 4), squeeze=False,
                              sharey=True)
     for ax, q in zip(axes[0], budgets):
         for m in methods:
-            g = _group_curves(specs, data, m, 0 if m == "ppo-true" else q, k)
+            g = _group_curves(specs, data, m, 0 if m == "ppo-true" else q, k, metric)
             if g is None:
                 continue
             steps, curves = g
@@ -80,15 +85,20 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None) -> list[Path]
         ax.set_title(f"{meta['env']}: {q} queries" if q else meta["env"])
         ax.set_xlabel("env steps")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(f"true episode return (moving mean of {k} updates; 95% CI)")
+    label = "true episode return" if metric == "episode_return" else metric
+    axes[0][0].set_ylabel(f"{label} (mean, 95% CI)")
+    fig.suptitle(f"moving mean over {k} updates", fontsize="small")
     axes[0][-1].legend(loc="best", fontsize="small")
     fig.tight_layout()
     paths = []
+    stem = "curves" if metric == "episode_return" else f"curves_{metric}"
     for ext in ("png", "svg"):
-        p = out / f"curves.{ext}"
+        p = out / f"{stem}.{ext}"
         fig.savefig(p, dpi=120)
         paths.append(p)
     plt.close(fig)
+    if metric != "episode_return":
+        return paths
 
     rows = sweep_lib.summarize(folder)
     fig, ax = plt.subplots(figsize=(5, 4))

@@ -182,6 +182,7 @@ class Transition:
     episode_return: jax.Array
     episode_done: jax.Array
     restart: jax.Array  # 1.0 where obs is the first observation of a new episode
+    logged: dict  # the env's ``logged_info`` entries per step (e.g. social_nav's gain)
 
 
 @struct.dataclass
@@ -322,6 +323,7 @@ class PPO:
                 next_obs=next_obs, features=info["features"],
                 episode_return=info["episode_return"], episode_done=nstate.done,
                 restart=env_state.done,
+                logged={k: info[k] for k in getattr(self.env, "logged_info", ())},
             )
             return (nstate, rng), tr
 

@@ -76,6 +76,8 @@ class ExplainerParams:
         random sentiment and value.
       sentiment_flip, value_flip: probabilities that a produced triple's sentiment / value is
         inverted.
+      feature_mask: ``[F]``, 1 where the explainer may mention the feature (0 silences it,
+        hallucinations included).
     """
 
     threshold_high: jax.Array
@@ -84,13 +86,16 @@ class ExplainerParams:
     hallucination: jax.Array
     sentiment_flip: jax.Array
     value_flip: jax.Array
+    feature_mask: jax.Array
 
     @classmethod
     def create(cls, threshold_high, threshold_low, omission=0.0, hallucination=0.0,
-               sentiment_flip=0.0, value_flip=0.0):
+               sentiment_flip=0.0, value_flip=0.0, feature_mask=None):
         f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
-        return cls(f(threshold_high), f(threshold_low), f(omission), f(hallucination),
-                   f(sentiment_flip), f(value_flip))
+        high = f(threshold_high)
+        mask = jnp.ones_like(high) if feature_mask is None else f(feature_mask)
+        return cls(high, f(threshold_low), f(omission), f(hallucination),
+                   f(sentiment_flip), f(value_flip), mask)
 
 
 # Noise rates of the paper's LLM against a human labeller (Table 4): features missed
@@ -134,7 +139,7 @@ def explain(rng: jax.Array, features: jax.Array, directions, p: ExplainerParams)
     rand_high = jax.random.bernoulli(jax.random.fold_in(k[4], 1), 0.5, shape)
     flip_s = u(2) < p.sentiment_flip
     flip_v = u(3) < p.value_flip
-    present = jnp.where(e.present, ~omit, add)
+    present = jnp.where(e.present, ~omit, add) & (p.feature_mask > 0)
     sentiment = jnp.where(e.present, jnp.where(flip_s, -e.sentiment, e.sentiment), rand_sent)
     high = jnp.where(e.present, e.high ^ flip_v, rand_high)
     return Explanation(present=present, sentiment=sentiment, high=high)

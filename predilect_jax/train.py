@@ -62,6 +62,8 @@ class TrainConfig:
         (``teacher.EXPLAINER_NOISE``: "none" or "llm").
       thresholds: explainer thresholds ((low per feature), (high per feature)); None takes
         ``presets.THRESHOLDS`` of the env.
+      explain_features: env features the explainer may mention (None: all), e.g. only the
+        safety feature ``("human_distance",)`` for the paper's H2 experiment.
     """
 
     env: str = "reacher"
@@ -78,6 +80,18 @@ class TrainConfig:
     highlight_lambda: float = presets.LAMBDA
     explainer_noise: str = "none"
     thresholds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    explain_features: tuple[str, ...] | None = None
+
+    def explainer_mask(self) -> tuple[float, ...]:
+        """1.0 for each env feature the explainer may mention (``explain_features``; all if None)."""
+        names = envs.make(self.env, **dict(self.env_overrides)).feature_names
+        if self.explain_features is None:
+            return tuple(1.0 for _ in names)
+        bad = [n for n in self.explain_features if n not in names]
+        if bad:
+            raise ConfigError(f"explain_features: unknown feature {bad[0]!r}; allowed: "
+                              f"{', '.join(names)}")
+        return tuple(1.0 if n in self.explain_features else 0.0 for n in names)
 
     @classmethod
     def from_preset(cls, env: str, preset: str = "smoke", **changes) -> TrainConfig:
@@ -200,13 +214,14 @@ class DynamicParams:
             raise ConfigError(f"unknown explainer noise {noise!r}; allowed: "
                               f"{', '.join(teacher.EXPLAINER_NOISE)}")
         low, high = cfg.resolved_thresholds()
+        mask = cfg.explainer_mask()
         uses_highlights = method in ("predilect", "llm-only")
         f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
         out = cls(
             ppo=PPOParams.from_config(cfg.ppo),
             teacher=teacher.TeacherParams.create(error_rate=error_rate),
             explainer=teacher.ExplainerParams.create(
-                high, low, **teacher.EXPLAINER_NOISE[noise]),
+                high, low, feature_mask=mask, **teacher.EXPLAINER_NOISE[noise]),
             budget=jnp.asarray(queries if method != "ppo-true" else 0, jnp.int32),
             reward_lr=f(3e-4),
             use_learned_reward=f(0.0 if method == "ppo-true" else 1.0),
@@ -246,6 +261,23 @@ class TrainProgram:
     ppo: PPO
     reward_model: RewardMLP
     schedule: tuple[tuple[int, int], ...]
+    run_axis: str | None = None  # vmap axis name of the runs, when vmapped with one
+
+    def any_run(self, x: jax.Array) -> jax.Array:
+        """``x`` (a per-run bool) made true for all runs if it is true for any.
+
+        A ``lax.cond`` whose predicate differs between vmapped runs becomes a select that runs
+        both branches for every run; with the predicate made the same for all runs, it stays a
+        branch and the work is skipped when no run needs it.
+        """
+        if self.run_axis is None:
+            return x
+        return jax.lax.psum(x.astype(jnp.int32), self.run_axis) > 0
+
+    def with_run_axis(self, name: str | None) -> TrainProgram:
+        prog = dataclasses.replace(self, run_axis=name)
+        ppo = PPO(wrap(self.env, run_axis=name), self.config.ppo, prog.learned_reward_fn)
+        return dataclasses.replace(prog, ppo=ppo)
 
     # ------------------------------------------------------------------------------------------
     def reward_optimizer(self, lr) -> optax.GradientTransformation:
@@ -327,7 +359,9 @@ class TrainProgram:
                     upd, o2 = tx.update(g, c2[1], c2[0])
                     return optax.apply_updates(c2[0], upd), o2
 
-                return jax.lax.cond(batch.valid.any(), do, lambda c2: c2, (prm, ost)), None
+                mine = batch.valid.any()
+                new = jax.lax.cond(self.any_run(mine), do, lambda c2: c2, (prm, ost))
+                return jax.tree.map(lambda n, o: jnp.where(mine, n, o), new, (prm, ost)), None
 
             (params, opt_state), _ = jax.lax.scan(sgd, (params, opt_state), (idx, real))
             return params, opt_state, rng
@@ -421,6 +455,10 @@ class TrainProgram:
         metrics["learned_return"] = jnp.mean(state.learned_episode_return)
         metrics["queries_used"] = state.queries_used
         metrics["labelled_queries"] = state.queries.valid.sum()
+        for i, name in enumerate(self.env.feature_names):
+            metrics[f"feature_{name}"] = traj.features[..., i].mean()
+        for name, v in traj.logged.items():
+            metrics[name] = v.mean()
         metrics["explained_queries"] = (
             state.queries.valid & state.queries.explanation.present.any(-1)).sum()
         return state, metrics
@@ -479,6 +517,16 @@ def stack_params(params: list[DynamicParams]) -> DynamicParams:
     return jax.tree.map(lambda *xs: jnp.stack(xs), *params)
 
 
+RUN_AXIS = "runs"
+
+
 def vmap_chunk(prog: TrainProgram):
     """``step_chunk`` over a leading run axis; the chunk index stays shared (unbatched)."""
-    return jax.vmap(prog.step_chunk, in_axes=(0, 0, None))
+    p = prog.with_run_axis(RUN_AXIS)
+    return jax.vmap(p.step_chunk, in_axes=(0, 0, None), axis_name=RUN_AXIS)
+
+
+def vmap_train(prog: TrainProgram):
+    """``train`` over a leading run axis of (rng, dyn)."""
+    p = prog.with_run_axis(RUN_AXIS)
+    return jax.vmap(p.train, axis_name=RUN_AXIS)

@@ -9,7 +9,7 @@ import pytest
 
 from predilect_jax.normalize import RunningStats
 from predilect_jax.ppo import ConfigError, PPOConfig, compute_gae
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params
+from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train
 
 
 def gae_reference(r, v, nv, term, trunc, gamma, lam):
@@ -74,7 +74,7 @@ def test_vmapped_seeds_equal_single_runs():
     prog = make_train(cfg)
     dyn = DynamicParams.from_config(cfg)
     keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(3))
-    _, batched = jax.jit(jax.vmap(prog.train))(keys, stack_params([dyn] * 3))
+    _, batched = jax.jit(vmap_train(prog))(keys, stack_params([dyn] * 3))
     for i in range(3):
         _, single = jax.jit(prog.train)(keys[i], dyn)
         np.testing.assert_allclose(batched["episode_return"][i], single["episode_return"],

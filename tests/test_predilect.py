@@ -168,3 +168,16 @@ def test_predilect_run_explains_queries_and_llm_only_trains_without_ce(program):
     # the highlight terms change the learned reward: same seed, different reward CE
     assert out["predilect"]["reward_ce"][-1] != out["baseline"]["reward_ce"][-1]
     assert out["llm-only"]["reward_ce"][-1] != out["predilect"]["reward_ce"][-1]
+
+
+def test_explainer_feature_mask_silences_features_hallucinations_included():
+    feats = jnp.full((500, 4, 2), 5.0)  # both features cross their high threshold
+    p = params([1.0, 1.0], [-1.0, -1.0], hallucination=1.0, feature_mask=[0.0, 1.0])
+    e = teacher.explain(jax.random.PRNGKey(0), feats, (1, 1), p)
+    assert not np.asarray(e.present[:, 0]).any() and np.asarray(e.present[:, 1]).all()
+    cfg = TrainConfig.from_preset("social_nav", "smoke", explain_features=("human_distance",))
+    assert cfg.explainer_mask() == (0.0, 1.0, 0.0)
+    np.testing.assert_array_equal(
+        DynamicParams.from_config(cfg, method="predilect").explainer.feature_mask, [0, 1, 0])
+    with pytest.raises(Exception, match="unknown feature 'wall'"):
+        TrainConfig.from_preset("social_nav", "smoke", explain_features=("wall",)).explainer_mask()

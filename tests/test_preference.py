@@ -11,7 +11,7 @@ from predilect_jax import segments, teacher
 from predilect_jax.losses import preference_cross_entropy
 from predilect_jax.ppo import ConfigError
 from predilect_jax.train import (DynamicParams, TrainConfig, make_train,
-                                 stack_params, vmap_chunk)
+                                 stack_params, vmap_chunk, vmap_train)
 
 
 # --- Bradley-Terry ---------------------------------------------------------------------------
@@ -181,7 +181,7 @@ def test_budget_is_respected_and_sessions_follow_schedule(small_program):
     cfg, prog = small_program
     dyns = [DynamicParams.from_config(cfg, queries=q) for q in (40, 15, 0)]
     keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(3))
-    _, m = jax.jit(jax.vmap(prog.train))(keys, stack_params(dyns))
+    _, m = jax.jit(vmap_train(prog))(keys, stack_params(dyns))
     used = np.asarray(m["queries_used"])
     np.testing.assert_array_equal(used[:, -1], [40, 15, 0])
     first_u = prog.schedule[0][0]
@@ -195,7 +195,7 @@ def test_vmapped_runs_equal_runs_one_by_one(small_program):
             for q, e in ((40, 0.1), (20, 0.0), (0, 0.1))]
     dyns[2] = DynamicParams.from_config(cfg, method="ppo-true")
     keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(3))
-    _, batched = jax.jit(jax.vmap(prog.train))(keys, stack_params(dyns))
+    _, batched = jax.jit(vmap_train(prog))(keys, stack_params(dyns))
     train = jax.jit(prog.train)
     # Batched matmuls sum in another order than unbatched ones; over many SGD steps the float
     # differences grow (they show from about update 6 on here). Early updates must agree to

@@ -151,5 +151,15 @@ def test_ppo_program_builds_and_runs_on_social_nav():
     cfg = TrainConfig.from_preset("social_nav", "smoke", method="predilect", total_steps=512,
                                   updates_per_chunk=2)
     prog = make_train(cfg)
-    _, m = jax.jit(prog.train)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg))
+    dyn = DynamicParams.from_config(cfg)
+    # the state keeps its types across a chunk (one compilation, and a sweep's compiled chunk
+    # accepts its own output)
+    state = jax.jit(prog.init)(jax.random.PRNGKey(0), dyn)
+    after, _ = jax.jit(prog.step_chunk)(state, dyn, jnp.int32(0))
+    assert jax.tree.map(lambda x: (x.shape, x.dtype, x.weak_type), state) == jax.tree.map(
+        lambda x: (x.shape, x.dtype, x.weak_type), after)
+    _, m = jax.jit(prog.train)(jax.random.PRNGKey(0), dyn)
     assert np.isfinite(np.asarray(m["policy_loss"])).all()
+    g = np.asarray(m["social_gain"])
+    assert g.shape == (cfg.num_updates,) and ((g >= 0) & (g <= 2.0)).all()
+    assert np.isfinite(np.asarray(m["feature_human_distance"])).all()

@@ -147,18 +147,20 @@ def test_resume_uses_previous_checkpoint_when_latest_is_corrupt(reference, tmp_p
     assert csvs(folder) == csvs(reference)
 
 
-def test_sharded_over_four_cpu_devices_equals_one_device(reference, tmp_path):
-    """10 runs over 4 fake devices (padded to 12: 3 per device) equal the same runs on one
-    device, in one batch of 10 and in batches of 3, to float rounding over the first 4 of 12
-    updates. Not bit for bit: XLA's CPU kernels round differently for other shapes and thread
+@pytest.mark.parametrize("devices", [4, 8])
+def test_sharded_over_fake_cpu_devices_equals_one_device(reference, tmp_path, devices):
+    """10 runs over 4 (8) fake devices, padded to 12 (16), equal the same runs on one device,
+    in one batch of 10 and in batches of the per-device size, to float rounding over the first 4
+    of 12 updates. Not bit for bit: XLA's CPU kernels round differently for other shapes and thread
     layouts, and after a few updates the RL dynamics amplify that, as for vmapped vs single
     runs; a run mixed up with another or a wrong padding differs from update 0."""
-    folder, p = sweep_cli(tmp_path / "four", env={
-        "XLA_FLAGS": "--xla_force_host_platform_device_count=4"})
+    per_device = -(-NUM_RUNS // devices)
+    folder, p = sweep_cli(tmp_path / "many", env={
+        "XLA_FLAGS": f"--xla_force_host_platform_device_count={devices}"})
     assert p.returncode == 0, p.stderr[-3000:]
     timing = json.loads((folder / "timing.json").read_text())["batch-000"]
-    assert timing["devices"] == 4 and timing["padded_to"] == 12
-    same_shape, p = sweep_cli(tmp_path / "one", "--max-batch", "3")
+    assert timing["devices"] == devices and timing["padded_to"] == per_device * devices
+    same_shape, p = sweep_cli(tmp_path / "one", "--max-batch", str(per_device))
     assert p.returncode == 0, p.stderr[-3000:]
     a = csvs(folder)
     for ref, rows, rtol in ((csvs(same_shape), 4, 1e-4), (csvs(reference), 4, 1e-4)):
