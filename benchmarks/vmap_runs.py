@@ -1,11 +1,13 @@
 """Throughput of R vmapped runs vs 1 run of the whole preference-learning update.
 
-  python benchmarks/vmap_runs.py --env halfcheetah --preset paper --runs 1,32 --updates 20
+  python benchmarks/vmap_runs.py --env halfcheetah --preset paper --runs 1,32 --updates 20 \
+      [--sgd-unroll 1,8]
 
 Each row: R runs (baseline method, budget 400, distinct seeds) as one program; one chunk of
 ``--updates`` PPO updates is compiled, run once to warm up, then timed. The chunk contains the
 first feedback session (200 reward-model epochs) only if it falls in it; the timed chunk is the
 second one, which has none for the default settings (the steady state between sessions).
+``--sgd-unroll`` repeats each row with PPO's minibatch loop unrolled that many steps.
 """
 
 from __future__ import annotations
@@ -30,13 +32,19 @@ def main():
     p.add_argument("--preset", default="paper")
     p.add_argument("--runs", default="1,32")
     p.add_argument("--updates", type=int, default=20)
+    p.add_argument("--sgd-unroll", default="1")
     a = p.parse_args()
-    cfg = TrainConfig.from_preset(a.env, a.preset, method="baseline", updates_per_chunk=a.updates)
-    prog = make_train(cfg)
+    base_cfg = TrainConfig.from_preset(a.env, a.preset, method="baseline",
+                                       updates_per_chunk=a.updates)
     print(f"device: {jax.devices()[0].device_kind}; env {a.env}, preset {a.preset}, "
-          f"{cfg.ppo.num_envs} envs per run, {a.updates} updates per chunk", flush=True)
+          f"{base_cfg.ppo.num_envs} envs per run, {a.updates} updates per chunk", flush=True)
     rows = []
-    for r in (int(x) for x in a.runs.split(",")):
+    grid = [(r, u) for u in (int(x) for x in a.sgd_unroll.split(","))
+            for r in (int(x) for x in a.runs.split(","))]
+    for r, unroll in grid:
+        cfg = dataclasses.replace(base_cfg, ppo=dataclasses.replace(base_cfg.ppo,
+                                                                    sgd_unroll=unroll))
+        prog = make_train(cfg)
         dyn = stack_params([DynamicParams.from_config(cfg)] * r)
         state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(r)), dyn)
         chunk = jax.jit(vmap_chunk(prog), donate_argnums=0)
@@ -49,14 +57,16 @@ def main():
         jax.block_until_ready(m)
         dt = time.perf_counter() - t0
         sps = r * a.updates * cfg.ppo.batch_size / dt
-        rows.append((r, sps, first))
-        print(f"runs={r}: {sps:,.0f} env steps/s (first chunk incl. compile {first:.1f} s)", flush=True)
-    base = rows[0][1]
+        rows.append((r, unroll, sps, first))
+        print(f"runs={r} sgd_unroll={unroll}: {sps:,.0f} env steps/s (first chunk incl. "
+              f"compile {first:.1f} s)", flush=True)
+    base = rows[0][2]
     print()
-    print("| runs vmapped | env steps/s (all runs) | speed-up vs first row |")
-    print("|---|---|---|")
-    for r, sps, _ in rows:
-        print(f"| {r} | {sps:,.0f} | {sps / base:.1f}x |")
+    print("| runs vmapped | sgd unroll | env steps/s (all runs) | speed-up vs first row | "
+          "first chunk (compile) s |")
+    print("|---|---|---|---|---|")
+    for r, u, sps, first in rows:
+        print(f"| {r} | {u} | {sps:,.0f} | {sps / base:.1f}x | {first:.1f} |")
 
 
 if __name__ == "__main__":

@@ -47,6 +47,9 @@ class PPOConfig:
         VecNormalize); the value function then learns scaled returns.
       max_grad_norm: global gradient-norm clip.
       learning_rate, gamma, gae_lambda, clip_eps, ent_coef, vf_coef: defaults of PPOParams.
+      sgd_unroll: minibatch steps unrolled per loop iteration of the SGD scan (1: none). Fewer
+        loop iterations cut per-step launch latency on a GPU at the price of compile time;
+        results are the same.
     """
 
     num_envs: int = 16
@@ -67,6 +70,7 @@ class PPOConfig:
     clip_eps: float = 0.2
     ent_coef: float = 0.0
     vf_coef: float = 0.5
+    sgd_unroll: int = 1
 
     @property
     def batch_size(self) -> int:
@@ -78,7 +82,7 @@ class PPOConfig:
 
     def validate(self) -> None:
         for name in ("num_envs", "unroll_length", "minibatch_size", "update_epochs",
-                     "learning_rate", "max_grad_norm"):
+                     "learning_rate", "max_grad_norm", "sgd_unroll"):
             value = getattr(self, name)
             if not value > 0:
                 raise ConfigError(f"ppo.{name} = {value!r}: must be > 0")
@@ -376,7 +380,8 @@ class PPO:
                 lambda x: x[perm].reshape((cfg.num_minibatches, cfg.minibatch_size) + x.shape[1:]),
                 data,
             )
-            return jax.lax.scan(sgd_step, carry, shuffled)
+            return jax.lax.scan(sgd_step, carry, shuffled,
+                                unroll=min(cfg.sgd_unroll, cfg.num_minibatches))
 
         rng, k = jax.random.split(state.rng)
         (params, opt_state), aux = jax.lax.scan(

@@ -112,3 +112,14 @@ def test_learned_reward_params_are_an_argument_not_a_constant():
     _, m2, _ = update(state, hp, jnp.float32(-3.0))
     assert float(m1["reward_mean"]) == 2.0 and float(m2["reward_mean"]) == -3.0
     assert update._cache_size() == 1
+
+
+def test_unrolled_sgd_loop_gives_the_same_run():
+    cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2)
+    out = []
+    for unroll in (1, 4):
+        c = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, sgd_unroll=unroll))
+        prog = make_train(c)
+        _, m = jax.jit(prog.train)(jax.random.PRNGKey(0), DynamicParams.from_config(c))
+        out.append(np.asarray(m["policy_loss"]))
+    np.testing.assert_allclose(out[0], out[1], rtol=1e-4, atol=1e-6)
