@@ -65,6 +65,20 @@ class MjxEnvConfig:
             )
 
 
+class JaxEnv(Env):
+    """Base of the pure-JAX envs: ``config.episode_length`` and the "jax" backend."""
+
+    config: Any
+
+    @property
+    def backend(self) -> str:
+        return "jax"
+
+    @property
+    def episode_length(self) -> int:
+        return self.config.episode_length
+
+
 class MjxEnv(Env):
     """An environment stepping an MJX model ``n_frames`` physics steps per action.
 

@@ -27,9 +27,9 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
-from brax.envs.base import Env, State
+from brax.envs.base import State
 
-from envs.base import ConfigError, check_positive
+from envs.base import ConfigError, JaxEnv, check_positive
 
 
 @dataclasses.dataclass(frozen=True)
@@ -162,7 +162,7 @@ def wall_force(pos, radius, length, width, a, b):
     return (a * jnp.exp(-gaps / b)[:, None] * normals).sum(0)
 
 
-class SocialNav(Env):
+class SocialNav(JaxEnv):
     feature_names = ("goal_distance", "human_distance", "speed")
     feature_directions = (-1, 1, 0)  # closer to the star is better; farther from humans; speed: neither
     logged_info = ("social_gain",)  # per-step info entries the trainer logs (mean per update)
@@ -182,13 +182,6 @@ class SocialNav(Env):
     def action_size(self) -> int:
         return 3
 
-    @property
-    def backend(self) -> str:
-        return "jax"
-
-    @property
-    def episode_length(self) -> int:
-        return self.config.episode_length
 
     # ------------------------------------------------------------------------------------------
     def _sample_goal(self, rng):

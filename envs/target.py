@@ -14,9 +14,9 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
-from brax.envs.base import Env, State
+from brax.envs.base import State
 
-from envs.base import ConfigError, check_positive
+from envs.base import ConfigError, JaxEnv, check_positive
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,7 +51,7 @@ class TargetPipeline:
         return cls(*children)
 
 
-class Target(Env):
+class Target(JaxEnv):
     feature_names = ("target_error",)
     feature_directions = (-1,)  # smaller error is better
 
@@ -67,13 +67,6 @@ class Target(Env):
     def action_size(self) -> int:
         return 1
 
-    @property
-    def backend(self) -> str:
-        return "jax"
-
-    @property
-    def episode_length(self) -> int:
-        return self.config.episode_length
 
     def optimal_return(self) -> float:
         return float(self.config.episode_length)

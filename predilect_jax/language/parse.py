@@ -106,21 +106,21 @@ def _parse(text: str, task: TaskLanguage, bad_type: str | None) -> ParseResult:
             rejected.append({"item": shown, "reason": f"unknown feature {feat!r}; allowed: "
                              f"{', '.join(task.names)}"})
             continue
-        if sent is None:
-            rejected.append({"item": shown, "reason": f"no sentiment for {name!r}"})
-            continue
-        sent = sent.split(" ")[0] if sent else sent
-        if sent not in SENTIMENTS:
-            rejected.append({"item": shown, "reason": f"sentiment {sent!r} for {name!r}: "
-                             "allowed: positive, negative"})
-            continue
-        if val is None:
-            rejected.append({"item": shown, "reason": f"no value for {name!r}"})
-            continue
-        val = val.split(" ")[0] if val else val
-        if val not in VALUES:
-            rejected.append({"item": shown, "reason": f"value {val!r} for {name!r}: allowed: "
-                             "high, low"})
+        checked = {}
+        for key, word, allowed in (("sentiment", sent, SENTIMENTS), ("value", val, VALUES)):
+            if word is None:
+                checked[key] = f"no {key} for {name!r}"
+                break
+            word = word.split(" ")[0]
+            if word not in allowed:
+                checked[key] = f"{key} {word!r} for {name!r}: allowed: {', '.join(allowed)}"
+                break
+            checked[key] = word
+        else:
+            sent, val = checked["sentiment"], checked["value"]
+            checked = None
+        if checked is not None:
+            rejected.append({"item": shown, "reason": list(checked.values())[-1]})
             continue
         if name in seen:
             rejected.append({"item": shown, "reason": f"feature {name!r} given twice; the first "
