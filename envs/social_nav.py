@@ -16,7 +16,7 @@ gain / gain_max (1), then per lidar ray its distance / ray_range and a one-hot o
 reward: ``progress_weight`` x (decrease of the distance to the star) + ``goal_reward`` per star
 - ``collision_cost`` per step touching a human - ``wall_cost`` per step touching a wall
 - ``intrusion_cost`` x (depth into a human's personal space / personal_space) - ``time_cost``.
-A good episode returns about 0.6-0.9, as the paper's curves.
+PPO on it reaches about 1.2 per episode in 500k steps (docs/design.md).
 features: ``goal_distance``, ``human_distance`` (nearest human, surface to surface), ``speed``;
 ``info["social_gain"]`` logs the gain every step.
 """
@@ -56,7 +56,7 @@ class SocialNavConfig:
     gain_rate: float = 2.0
     gain_init: float = 0.5
     personal_space: float = 0.8  # m, surface to surface
-    progress_weight: float = 0.04
+    progress_weight: float = 0.1  # 0.04 left PPO without a signal (docs/design.md)
     goal_reward: float = 0.3
     collision_cost: float = 0.05
     wall_cost: float = 0.01
