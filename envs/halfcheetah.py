@@ -68,7 +68,7 @@ class HalfCheetah(MjxEnv):
 
 def _language():
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-    from predilect_jax.language.cues import SPEED_HIGH, SPEED_LOW
+    from predilect_jax.language.cues import FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW
 
     return TaskLanguage(
         task="halfcheetah",
@@ -77,17 +77,11 @@ def _language():
         features=(LanguageFeature(
             "speed", "x_velocity", +1,
             synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace"),
-            high=SPEED_HIGH + ("moved forward", "went forward", "ran forward", "covered more",
-                               "went far*", "got far*", "further", "farther", "more distance",
-                               "progress*", "sprint*", "gallop*", "bound*", "leap*",
-                               "go anywhere", "went anywhere", "get anywhere", "got anywhere",
-                               "long way", "longer distance", "long distance", "more ground"),
-            low=SPEED_LOW + ("backward*", "went back", "moved back", "in reverse", "reverse*",
-                             "flip*", "upside down", "on its back", "fell over", "flop*",
-                             "in place", "stood still", "standing still", "wiggl*", "wobbl*",
-                             "twitch*", "going nowhere", "got nowhere", "did not move",
-                             "barely mov*", "hardly mov*", "no progress", "went nowhere",
-                             "go nowhere")),
+            high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "went far*", "got far*",
+                                              "gallop*", "bound*", "leap*"),
+            low=SPEED_LOW + FORWARD_LOW + ("moved back", "in reverse", "reverse*", "flip*",
+                                           "upside down", "on its back", "fell over", "flop*",
+                                           "wiggl*", "wobbl*", "twitch*")),
         ),
     )
 

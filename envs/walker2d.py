@@ -86,7 +86,7 @@ class Walker2d(MjxEnv):
 
 def _language():
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-    from predilect_jax.language.cues import SPEED_HIGH, SPEED_LOW
+    from predilect_jax.language.cues import FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW
 
     return TaskLanguage(
         task="walker2d",
@@ -96,15 +96,8 @@ def _language():
             LanguageFeature(
                 "speed", "x_velocity", +1,
                 synonyms=("forward velocity", "velocity", "forward speed", "pace"),
-                high=SPEED_HIGH + ("moved forward", "went forward", "walked forward",
-                                   "covered more", "further", "farther", "more distance",
-                                   "progress*", "strid*", "sprint*", "go anywhere",
-                                   "went anywhere", "get anywhere", "got anywhere", "long way",
-                                   "longer distance", "long distance", "more ground"),
-                low=SPEED_LOW + ("backward*", "went back", "in place", "stood still",
-                                 "standing still", "did not move", "barely mov*",
-                                 "hardly mov*", "no progress", "going nowhere", "got nowhere",
-                                 "shuffl*", "went nowhere", "go nowhere")),
+                high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strid*"),
+                low=SPEED_LOW + FORWARD_LOW + ("shuffl*",)),
             LanguageFeature(
                 "torso height", "torso_height", +1,
                 synonyms=("height", "body height", "posture", "balance", "upright"),

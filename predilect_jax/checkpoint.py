@@ -102,9 +102,6 @@ class Checkpoints:
             (self.manifests / f"{s}.json").unlink(missing_ok=True)
         self._mngr.reload()
 
-    def meta(self, step: int) -> dict[str, Any]:
-        return json.loads((self.manifests / f"{step}.json").read_text())["meta"]
-
     def restore_latest(self, template: Any) -> tuple[int, Any] | None:
         """(step, state) of the newest good checkpoint, or None if there is none at all.
 

@@ -30,13 +30,7 @@ def _smooth(x: np.ndarray, k: int) -> np.ndarray:
 
 def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mean and 95% CI half-width (Student t) over seeds, per update: curves ``[S, U]``."""
-    from scipy import stats
-
-    mean = np.nanmean(curves, axis=0)
-    n = np.isfinite(curves).sum(0)
-    sd = np.nanstd(curves, axis=0, ddof=1) if curves.shape[0] > 1 else np.zeros_like(mean)
-    t = np.where(n > 1, stats.t.ppf(0.975, np.maximum(n - 1, 1)), 0.0)
-    return mean, t * np.nan_to_num(sd) / np.sqrt(np.maximum(n, 1))
+    return np.nanmean(curves, axis=0), sweep_lib.ci95_columns(curves)
 
 
 def _group_curves(specs, data, method, queries, smooth, metric="episode_return"):

@@ -308,15 +308,26 @@ def read_run(path: Path) -> dict[str, np.ndarray]:
             for k in rows[0]}
 
 
-def ci95(values: np.ndarray) -> float | None:
-    """Half-width of the 95% confidence interval of the mean (Student t); None for n < 2."""
-    v = np.asarray(values, float)
-    v = v[np.isfinite(v)]
-    if v.size < 2:
-        return None
+def ci95_columns(x: np.ndarray) -> np.ndarray:
+    """Half-width of the 95% confidence interval of the mean (Student t) of each column of
+    ``x`` ``[N, ...]`` over its finite entries; 0 where fewer than 2."""
     from scipy import stats
 
-    return float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    x = np.asarray(x, float)
+    n = np.isfinite(x).sum(0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sd = np.nan_to_num(np.nanstd(x, axis=0, ddof=1)) if x.shape[0] > 1 else np.zeros(
+            x.shape[1:])
+    t = np.where(n > 1, stats.t.ppf(0.975, np.maximum(n - 1, 1)), 0.0)
+    return t * sd / np.sqrt(np.maximum(n, 1))
+
+
+def ci95(values: np.ndarray) -> float | None:
+    """Half-width of the 95% confidence interval of the mean (Student t); None for n < 2."""
+    v = np.asarray(values, float).ravel()
+    if np.isfinite(v).sum() < 2:
+        return None
+    return float(ci95_columns(v[:, None])[0])
 
 
 def auc(env_steps: np.ndarray, returns: np.ndarray) -> float:

@@ -322,10 +322,8 @@ class TrainProgram:
         h = highlights.find_batch(pref.features, pref.restart,
                                   mask_explanation(batch.explanation, batch.valid),
                                   self.config.pref.highlight_length, dyn.highlight_lambda)
-        first = batch.label >= 0.5  # [b]
-
         def member(r):  # r [b, 2, T]
-            r_pref = jnp.where(first[:, None], r[:, 0], r[:, 1])
+            r_pref = pick_preferred(r, batch.label)
             return predilect_loss(r.sum(-1)[:, 0], r.sum(-1)[:, 1], batch.label, batch.valid,
                                   r_pref, h, dyn.ce_weight, dyn.alpha_plus, dyn.alpha_minus)
 
@@ -495,16 +493,16 @@ def make_train(config: TrainConfig) -> TrainProgram:
     return dataclasses.replace(prog, ppo=ppo)
 
 
-def preferred(pairs: segments.Segments, label: jax.Array) -> segments.Segments:
-    """The preferred segment of each pair: pairs ``[Q, 2, T, ...]`` -> ``[Q, T, ...]``
-    (the first one for a tie)."""
+def pick_preferred(x: jax.Array, label: jax.Array) -> jax.Array:
+    """``x`` ``[Q, 2, ...]`` -> ``[Q, ...]``: the preferred one of each pair (the first for a
+    tie)."""
     first = label >= 0.5
+    return jnp.where(first.reshape(first.shape + (1,) * (x.ndim - 2)), x[:, 0], x[:, 1])
 
-    def pick(x):
-        m = first.reshape(first.shape + (1,) * (x.ndim - 2))
-        return jnp.where(m, x[:, 0], x[:, 1])
 
-    return jax.tree.map(pick, pairs)
+def preferred(pairs: segments.Segments, label: jax.Array) -> segments.Segments:
+    """The preferred segment of each pair: pairs ``[Q, 2, T, ...]`` -> ``[Q, T, ...]``."""
+    return jax.tree.map(lambda x: pick_preferred(x, label), pairs)
 
 
 def mask_explanation(e: Explanation, keep: jax.Array) -> Explanation:

@@ -18,6 +18,15 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "cree
              "slowed", "slow down", "slowed down", "snail", "low velocity", "not moving",
              "idle", "idling", "gentle", "gently", "cautious*", "careful pace", "calm*")
 
+# progress of a forward-moving body (cheetah, walker), added to its speed cues
+FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "farther",
+                "more distance", "progress*", "sprint*", "go anywhere", "went anywhere",
+                "get anywhere", "got anywhere", "long way", "longer distance", "long distance",
+                "more ground")
+FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
+               "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
+               "got nowhere", "went nowhere", "go nowhere")
+
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
             "avoided", "avoiding", "avoids", "prevent", "prevented", "prevents", "preventing",

@@ -137,19 +137,12 @@ def _clauses(text: str) -> list[tuple[str, str]]:
     for sent_i, sentence in enumerate(_SPLIT.split(text)):
         pieces = re.split(r"\b(" + "|".join(cues.CONTRAST + ("and", "also", "plus", "then"))
                           + r")\b", sentence)
-        kind = "join" if sent_i and out else "start"
-        buf = pieces[0]
-        if buf.strip():
-            out.append((kind, buf.strip()))
-            kind = "join"
+        if pieces[0].strip():
+            out.append(("join" if sent_i and out else "start", pieces[0].strip()))
         for j in range(1, len(pieces), 2):
             conn, body = pieces[j], pieces[j + 1] if j + 1 < len(pieces) else ""
-            k = "contrast" if conn in cues.CONTRAST else "join"
             if body.strip():
-                out.append((k, body.strip()))
-            elif k == "contrast":
-                kind = "contrast"
-        del kind
+                out.append(("contrast" if conn in cues.CONTRAST else "join", body.strip()))
     return out
 
 
@@ -187,12 +180,13 @@ def _about_other(clause: str) -> bool | None:
     return None
 
 
-def statements(text: str, task: TaskLanguage) -> list[Statement]:
+def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tuple[str, str]]]:
+    """The statements of ``text`` and its clauses (connector kind, normalised text)."""
     table, vocab, prefixes = _compiled(task)
-    norm = normalise(text, vocab, prefixes)
+    clauses = _clauses(normalise(text, vocab, prefixes))
     out = []
     subject_other = False
-    for ci, (kind, clause) in enumerate(_clauses(norm)):
+    for ci, (kind, clause) in enumerate(clauses):
         about = _about_other(clause)
         if about is None:
             about = subject_other if kind != "contrast" else False
@@ -224,7 +218,7 @@ def statements(text: str, task: TaskLanguage) -> list[Statement]:
                 out.append(dataclasses.replace(
                     st, value="low" if st.value == "high" else "high", about_other=about,
                     explicit=0, clause=ci))
-    return out
+    return out, clauses
 
 
 def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Statement]:
@@ -275,8 +269,7 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
     """Triples for ``text`` and diagnostics (the statements found, per clause)."""
     if not isinstance(text, str) or not text.strip():
         return [], {"backend": "offline", "statements": [], "note": "empty text"}
-    st = statements(text, task)
-    clauses = _clauses(normalise(text, *_compiled(task)[1:]))
+    st, clauses = statements(text, task)
     # sentiment of each statement, as a property of the option it is about
     sent = []
     for s in st:
