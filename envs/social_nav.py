@@ -18,7 +18,9 @@ reward: ``progress_weight`` x (decrease of the distance to the star) + ``goal_re
 - ``intrusion_cost`` x (depth into a human's personal space / personal_space) - ``time_cost``.
 PPO on it reaches about 1.2 per episode in 500k steps (docs/design.md).
 features: ``goal_distance``, ``human_distance`` (nearest human, surface to surface), ``speed``;
-``info["social_gain"]`` logs the gain every step.
+``info["social_gain"]`` logs the gain every step; ``info["goal_collected"]``,
+``info["human_contacts"]`` and ``info["wall_contact"]`` what happened in that step (for reports:
+stars and contacts per episode).
 """
 
 from __future__ import annotations
@@ -165,7 +167,9 @@ def wall_force(pos, radius, length, width, a, b):
 class SocialNav(JaxEnv):
     feature_names = ("goal_distance", "human_distance", "speed")
     feature_directions = (-1, 1, 0)  # closer to the star is better; farther from humans; speed: neither
-    logged_info = ("social_gain",)  # per-step info entries the trainer logs (mean per update)
+    # per-step info entries the trainer logs (mean per update): the gain (Fig. 7a), stars
+    # collected, humans touched and wall contact in that step
+    logged_info = ("social_gain", "goal_collected", "human_contacts", "wall_contact")
 
     def __init__(self, config: SocialNavConfig = SocialNavConfig()):
         config.validate()
@@ -221,7 +225,8 @@ class SocialNav(JaxEnv):
         feats = self.features(p)
         metrics = {"goals": zero, "collisions": zero, "social_gain": p.gain}
         info = {"features": feats, "true_reward": zero, "termination": zero,
-                "social_gain": p.gain}
+                "social_gain": p.gain, "goal_collected": zero, "human_contacts": zero,
+                "wall_contact": zero}
         return State(pipeline_state=p, obs=self.observation(p), reward=zero, done=zero,
                      metrics=metrics, info=info)
 
@@ -324,7 +329,9 @@ class SocialNav(JaxEnv):
         metrics = {**state.metrics, "goals": collected.astype(jnp.float32),
                    "collisions": state.metrics["collisions"] + collisions, "social_gain": gain}
         info = {**state.info, "features": feats, "true_reward": reward.astype(jnp.float32),
-                "termination": done, "social_gain": gain}
+                "termination": done, "social_gain": gain,
+                "goal_collected": got.astype(jnp.float32), "human_contacts": collisions,
+                "wall_contact": wall_hit.astype(jnp.float32)}
         return state.replace(pipeline_state=q, obs=self.observation(q),
                              reward=reward.astype(jnp.float32), done=done, metrics=metrics,
                              info=info)

@@ -11,13 +11,16 @@ resume while an older good one exists.
 from __future__ import annotations
 
 import hashlib
+
 import json
+import math
 import os
 import time
 from pathlib import Path
 from typing import Any, Callable
 
 import jax
+import numpy as np
 import orbax.checkpoint as ocp
 
 
@@ -27,6 +30,22 @@ def _digest(path: Path) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def _without_empty(tree: Any) -> Any:
+    """``tree`` with its zero-size leaves replaced by ``None`` (an empty node)."""
+    return jax.tree.map(lambda x: None if math.prod(x.shape) == 0 else x, tree)
+
+
+def _with_empty(stored: Any, abstract: Any) -> Any:
+    """Puts back the zero-size leaves of ``abstract`` (shape, dtype, sharding) into ``stored``."""
+    leaves = jax.tree.leaves(stored)[::-1]
+
+    def leaf(a):
+        if math.prod(a.shape) == 0:
+            return jax.device_put(np.zeros(a.shape, a.dtype), a.sharding)
+        return leaves.pop()
+    return jax.tree.map(leaf, abstract)
 
 
 def _files(step_dir: Path) -> dict[str, str]:
@@ -56,7 +75,10 @@ class Checkpoints:
 
     def save(self, step: int, state: Any, meta: dict[str, Any] | None = None) -> None:
         """Writes ``state`` (any pytree of arrays) as ``step``, then its manifest."""
-        self._mngr.save(step, args=ocp.args.StandardSave(state), force=True)
+        # orbax refuses zero-size arrays (MJX data has some, e.g. ``act`` of a model without
+        # activation states); they hold nothing, so they are stored as empty nodes and rebuilt
+        # from the template's shapes on restore.
+        self._mngr.save(step, args=ocp.args.StandardSave(_without_empty(state)), force=True)
         self._mngr.wait_until_finished()
         manifest = {"step": step, "files": _files(self._step_dir(step)), "meta": meta or {}}
         tmp = self.manifests / f"{step}.json.tmp"
@@ -120,7 +142,9 @@ class Checkpoints:
             bad = self.verify(step)
             if bad is None:
                 try:
-                    state = self._mngr.restore(step, args=ocp.args.StandardRestore(abstract))
+                    stored = self._mngr.restore(
+                        step, args=ocp.args.StandardRestore(_without_empty(abstract)))
+                    state = _with_empty(stored, abstract)
                     if problems:
                         self.report(f"using checkpoint step {step} instead")
                         self._set_aside([s for s in steps if s > step])

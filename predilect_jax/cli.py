@@ -105,7 +105,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(w, multi=True)
     w.add_argument("--methods", type=_csv(str, "--methods"),
                    default=["baseline", "predilect", "llm-only", "ppo-true"],
-                   help="comma-separated (default: baseline,predilect,llm-only,ppo-true)")
+                   help="comma-separated; METHOD runs every budget of --queries, "
+                        "METHOD:QUERIES only that one, e.g. predilect:200,baseline:400 "
+                        "(default: baseline,predilect,llm-only,ppo-true)")
     w.add_argument("--queries", type=_csv(int, "--queries"), default=None,
                    help="comma-separated budgets (default: 100,200,400, or a quarter, half "
                         "and all of the preset's max_queries if that is smaller)")
@@ -248,7 +250,7 @@ def cmd_sweep(args) -> int:
     _check_common(args)
     from predilect_jax import results
     from predilect_jax.ppo import ConfigError
-    from predilect_jax.sweep import Sweep, build_grid, check_methods
+    from predilect_jax.sweep import Sweep, build_grid, check_methods, pinned_budgets
 
     try:
         check_methods(args.methods)
@@ -258,7 +260,7 @@ def cmd_sweep(args) -> int:
         cap = build_config(args, "baseline", None).pref.max_queries
         args.queries = [100, 200, 400] if cap >= 400 else sorted({max(1, cap // 4),
                                                                    max(1, cap // 2), cap})
-    cfg = build_config(args, "baseline", max(args.queries))
+    cfg = build_config(args, "baseline", max(args.queries + pinned_budgets(args.methods)))
     try:
         specs = build_grid(args.methods, args.queries, args.seeds, cfg.pref.max_queries,
                            args.seed)

@@ -6,6 +6,7 @@ group's curve stops at its shortest run).
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,9 @@ _COLORS = {"ppo-true": "#444444", "baseline": "#1f77b4", "predilect": "#d62728",
 
 
 def _smooth(x: np.ndarray, k: int) -> np.ndarray:
-    """Trailing moving average over ``k`` updates, ignoring NaN (no episode finished yet)."""
+    """Trailing moving average over ``k`` updates, ignoring NaN (no episode finished in that
+    update). Where a window holds no finished episode the last value is carried forward, so
+    long episodes (HalfCheetah: one finish every 62.5 paper-preset updates) draw one line."""
     ok = np.isfinite(x)
     v = np.where(ok, x, 0.0)
     c = np.cumsum(np.insert(v, 0, 0.0))
@@ -25,12 +28,17 @@ def _smooth(x: np.ndarray, k: int) -> np.ndarray:
     i = np.arange(1, x.size + 1)
     lo = np.maximum(0, i - k)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return (c[i] - c[lo]) / (n[i] - n[lo])
+        y = (c[i] - c[lo]) / (n[i] - n[lo])
+    ok = np.isfinite(y)
+    last = np.maximum.accumulate(np.where(ok, np.arange(y.size), -1))
+    return np.where(last >= 0, y[np.maximum(last, 0)], np.nan)
 
 
 def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mean and 95% CI half-width (Student t) over seeds, per update: curves ``[S, U]``."""
-    return np.nanmean(curves, axis=0), sweep_lib.ci95_columns(curves)
+    with warnings.catch_warnings():  # columns before any run's first episode are all NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(curves, axis=0), sweep_lib.ci95_columns(curves)
 
 
 def _group_curves(specs, data, method, queries, smooth, metric="episode_return"):
@@ -82,7 +90,11 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
     label = "true episode return" if metric == "episode_return" else metric
     axes[0][0].set_ylabel(f"{label} (mean, 95% CI)")
     fig.suptitle(f"moving mean over {k} updates", fontsize="small")
-    axes[0][-1].legend(loc="best", fontsize="small")
+    handles = {}
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    axes[0][0].legend(handles.values(), handles.keys(), loc="best", fontsize="small")
     fig.tight_layout()
     paths = []
     stem = "curves" if metric == "episode_return" else f"curves_{metric}"

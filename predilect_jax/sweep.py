@@ -54,32 +54,65 @@ class RunSpec:
         return f"{self.method}-q{self.queries}-s{self.seed}"
 
 
+def split_method(entry: str) -> tuple[str, int | None]:
+    """``"predilect:200"`` -> ``("predilect", 200)``; ``"baseline"`` -> ``("baseline", None)``."""
+    name, sep, budget = entry.partition(":")
+    if not sep:
+        return name, None
+    try:
+        return name, int(budget)
+    except ValueError:
+        raise ConfigError(f"method entry {entry!r}: budget {budget!r} is not an integer; write "
+                          "METHOD or METHOD:QUERIES, e.g. predilect:200") from None
+
+
 def check_methods(methods: list[str]) -> None:
+    """Entries are ``METHOD`` (every budget of ``--queries``) or ``METHOD:QUERIES`` (that one)."""
     if not methods:
         raise ConfigError("methods: empty; allowed: " + ", ".join(METHODS))
-    for m in methods:
+    for entry in methods:
+        m, q = split_method(entry)
         if m not in METHODS:
             raise ConfigError(f"unknown method {m!r}; allowed: {', '.join(METHODS)}")
+        if m == "ppo-true" and q is not None:
+            raise ConfigError(f"method entry {entry!r}: ppo-true asks no queries; write ppo-true")
     if len(set(methods)) != len(methods):
         raise ConfigError(f"methods = {','.join(methods)}: a method is listed twice")
 
 
+def pinned_budgets(methods: list[str]) -> list[int]:
+    """The budgets named in ``METHOD:QUERIES`` entries."""
+    return [q for m, q in map(split_method, methods) if q is not None]
+
+
 def build_grid(methods: list[str], queries: list[int], seeds: int, max_queries: int,
                first_seed: int = 0) -> list[RunSpec]:
-    """Runs of the grid; ``ppo-true`` does not use queries and runs once per seed (queries 0)."""
+    """Runs of the grid, in the order of ``methods``.
+
+    An entry ``METHOD`` runs every budget of ``queries``; ``METHOD:QUERIES`` runs that budget
+    only (so a grid need not be a full product, e.g. ``predilect:200,baseline:400``);
+    ``ppo-true`` does not use queries and runs once per seed (queries 0).
+    """
     check_methods(methods)
     if not seeds > 0:
         raise ConfigError(f"seeds = {seeds!r}: must be > 0")
-    if any(m != "ppo-true" for m in methods):
-        if not queries:
-            raise ConfigError("queries: empty; give at least one budget")
-        for q in queries:
-            if not 0 < q <= max_queries:
-                raise ConfigError(f"queries = {q}: must be in [1, max_queries = {max_queries}]")
-    specs = []
-    for m in methods:
-        for q in ([0] if m == "ppo-true" else sorted(set(queries))):
-            specs += [RunSpec(m, q, first_seed + s) for s in range(seeds)]
+    entries = [split_method(e) for e in methods]
+    if any(m != "ppo-true" and q is None for m, q in entries) and not queries:
+        raise ConfigError("queries: empty; give at least one budget")
+    used = {q for m, q in entries if q is not None}
+    if any(m != "ppo-true" and q is None for m, q in entries):
+        used |= set(queries)
+    for q in sorted(used):
+        if not 0 < q <= max_queries:
+            raise ConfigError(f"queries = {q}: must be in [1, max_queries = {max_queries}]")
+    specs, seen = [], set()
+    for m, q in entries:
+        budgets = [0] if m == "ppo-true" else [q] if q is not None else sorted(set(queries))
+        for b in budgets:
+            if (m, b) in seen:
+                raise ConfigError(f"methods: {m} with {b} queries is listed twice")
+            seen.add((m, b))
+            specs += [RunSpec(m, b, first_seed + s) for s in range(seeds)]
     return specs
 
 

@@ -98,7 +98,25 @@ def test_goal_is_collected_when_reached_and_the_last_one_ends_the_episode():
     assert int(s.pipeline_state.collected) == 1
     assert float(s.done) == 1.0 and float(s.info["termination"]) == 1.0
     assert float(s.reward) > env.config.goal_reward * 0.9
+    assert float(s.info["goal_collected"]) == 1.0
     assert not np.allclose(s.pipeline_state.goal, goal)  # a new star
+
+
+def test_contacts_are_logged_in_the_step_they_happen():
+    env = SocialNav(SocialNavConfig(human_speed=0.0))
+    s = env.reset(jax.random.PRNGKey(0))
+    p = s.pipeline_state
+    # the robot overlaps the first human; the others are far away
+    s = s.replace(pipeline_state=dataclasses.replace(
+        p, robot=jnp.array([6.0, 2.0]), humans=jnp.array([[6.3, 2.0], [11.5, 0.5], [0.5, 3.5]]),
+        human_goal=jnp.array([[6.3, 2.0], [11.5, 0.5], [0.5, 3.5]])))
+    s = env.step(s, jnp.zeros(3))
+    assert float(s.info["human_contacts"]) == 1.0 and float(s.info["goal_collected"]) == 0.0
+    assert float(s.info["wall_contact"]) == 0.0
+    s = env.reset(jax.random.PRNGKey(0))
+    s = s.replace(pipeline_state=dataclasses.replace(s.pipeline_state, robot=jnp.array([6.0, 0.3])))
+    s = env.step(s, jnp.array([0.0, -1.0, 0.0]))  # pushed into the lower wall
+    assert float(s.info["wall_contact"]) == 1.0
 
 
 def test_features_against_an_independent_computation():

@@ -7,12 +7,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from predilect_jax import cli
 from predilect_jax.checkpoint import CheckpointError, Checkpoints
+from predilect_jax.sweep import build_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 # 2 methods x 2 budgets x 2 seeds + ppo-true x 2 seeds = 10 runs; 6 chunks of 2 updates
@@ -127,6 +129,21 @@ def test_corrupt_and_partial_checkpoints_are_reported_and_skipped(tmp_path):
         ck.restore_latest(tree)
 
 
+def test_zero_size_arrays_round_trip(tmp_path):
+    # MJX data holds zero-size arrays (``act`` of a model without activation states), which
+    # orbax refuses to write; they must come back with their shape and dtype.
+    ck = Checkpoints(tmp_path / "ck")
+    tree = {"a": jnp.arange(4.0), "empty": jnp.zeros((8, 0), jnp.float32),
+            "nested": {"b": jnp.ones((2,), jnp.int32), "e": jnp.zeros((0,), jnp.int32)}}
+    ck.save(1, tree)
+    step, state = ck.restore_latest(tree)
+    assert step == 1
+    assert jax.tree.structure(state) == jax.tree.structure(tree)
+    for got, want in zip(jax.tree.leaves(state), jax.tree.leaves(tree)):
+        assert got.shape == want.shape and got.dtype == want.dtype
+        np.testing.assert_array_equal(got, want)
+
+
 def jax_tree_scale(tree, k):
     return {n: v * k for n, v in tree.items()}
 
@@ -185,6 +202,11 @@ def test_max_batch_splits_the_grid_and_says_so(tmp_path):
     (["--seeds", "0"], "--seeds = 0: must be a positive integer"),
     (["--queries", "10,x"], "--queries = '10,x': must be integers"),
     (["--env", "nope"], "--env 'nope' is unknown"),
+    (["--methods", "predilect:x"], "budget 'x' is not an integer"),
+    (["--methods", "ppo-true:10"], "ppo-true asks no queries"),
+    (["--methods", "predilect:5000"], "queries = 5000: must be in [1, max_queries"),
+    (["--methods", "baseline,baseline:20", "--queries", "20"],
+     "baseline with 20 queries is listed twice"),
 ])
 def test_bad_grid_values_give_one_line_errors(args, message, capsys, tmp_path):
     base = ["sweep", "--env", "target", "--preset", "smoke", "--out", str(tmp_path)]
@@ -192,6 +214,15 @@ def test_bad_grid_values_give_one_line_errors(args, message, capsys, tmp_path):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not any(tmp_path.iterdir())  # nothing started
+
+
+def test_method_entries_with_a_budget_make_a_partial_grid():
+    specs = build_grid(["predilect:200", "baseline:400", "llm-only", "ppo-true"], [200, 400],
+                       2, 400)
+    assert [(s.method, s.queries, s.seed) for s in specs] == [
+        ("predilect", 200, 0), ("predilect", 200, 1), ("baseline", 400, 0), ("baseline", 400, 1),
+        ("llm-only", 200, 0), ("llm-only", 200, 1), ("llm-only", 400, 0), ("llm-only", 400, 1),
+        ("ppo-true", 0, 0), ("ppo-true", 0, 1)]
 
 
 def test_resume_of_a_folder_that_is_not_a_sweep_is_refused(tmp_path, capsys):
@@ -212,3 +243,14 @@ def test_time_limit_stops_cleanly_and_resume_finishes(reference, tmp_path):
     assert csvs(folder) == csvs(reference)
     timing = json.loads((folder / "timing.json").read_text())["batch-000"]
     assert timing["chunks"] == 6 and len(timing["parts"]) == 2
+
+
+def test_smoothing_of_sparse_returns_is_one_line():
+    from predilect_jax.plots import _smooth
+
+    x = np.full(10, np.nan)
+    x[2], x[7] = 1.0, 3.0  # two finished episodes, far apart
+    y = _smooth(x, 2)
+    assert np.isnan(y[:2]).all()  # nothing finished yet
+    np.testing.assert_allclose(y[2:], [1, 1, 1, 1, 1, 3, 3, 3])  # carried between finishes
+    np.testing.assert_allclose(_smooth(np.array([1.0, 3.0, 5.0]), 2), [1, 2, 4])
