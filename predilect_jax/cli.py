@@ -124,6 +124,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--distributed", action="store_true",
                    help="call jax.distributed.initialize() first (multi-host runs)")
 
+    from predilect_jax.feedback.cli import add_commands
+
+    add_commands(sub, _positive_int)
+
     ex = sub.add_parser("explain", help="turn an explanation into (feature, sentiment, value) "
                                        "triples, printed as JSON")
     ex.add_argument("text", help="the explanation, e.g. \"it avoided the humans but was slow\"")
@@ -370,6 +374,12 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def cmd_feedback(args) -> int:
+    from predilect_jax.feedback.cli import run
+
+    return run(args, UsageError)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -378,13 +388,16 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_help()
             return 2
         return {"train": cmd_train, "sweep": cmd_sweep, "plot": cmd_plot, "explain": cmd_explain,
-                "llm-eval": cmd_llm_eval}[args.command](args)
+                "llm-eval": cmd_llm_eval, "feedback": cmd_feedback}[args.command](args)
     except UsageError as e:
         print(f"predilect: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("predilect: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -39,8 +39,8 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from predilect_jax import results
 from predilect_jax.checkpoint import Checkpoints
 from predilect_jax.ppo import ConfigError
-from predilect_jax.train import (METHODS, DynamicParams, TrainConfig, make_train, stack_params,
-                                 vmap_chunk)
+from predilect_jax.train import (METHODS, DynamicParams, TrainConfig, TrainProgram, make_train,
+                                 stack_params, vmap_chunk)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,7 +161,8 @@ class Sweep:
 
     def __init__(self, cfg: TrainConfig, specs: list[RunSpec], folder: Path, meta: dict[str, Any],
                  checkpoint_every: int = 10, max_batch: int | None = None,
-                 progress: Callable[..., None] | None = None, time_limit: float | None = None):
+                 progress: Callable[..., None] | None = None, time_limit: float | None = None,
+                 prog: TrainProgram | None = None):
         self.cfg, self.specs, self.folder = cfg, specs, Path(folder)
         self.meta = meta
         self.checkpoint_every = checkpoint_every
@@ -169,7 +170,7 @@ class Sweep:
         self.time_limit = time_limit
         self.started = time.time()
         self.progress = progress or (lambda event, **info: None)
-        self.prog = make_train(cfg)
+        self.prog = prog or make_train(cfg)
         devices = np.asarray(jax.devices())
         self.mesh = Mesh(devices, ("runs",))
         self.shard = NamedSharding(self.mesh, PartitionSpec("runs"))

@@ -1,0 +1,116 @@
+"""``predilect feedback ...``: queries, serve, train, export, report."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def add_commands(sub, positive_int) -> None:
+    fb = sub.add_parser("feedback", help="human feedback: query videos, labelling server, "
+                                         "training from answers")
+    fs = fb.add_subparsers(dest="feedback_command", parser_class=type(fb))
+
+    q = fs.add_parser("queries", help="sample segment pairs and render them to videos")
+    q.add_argument("--out", required=True, help="new folder for queries.json, segments and videos")
+    q.add_argument("--env", default="social_nav", help="task (default: social_nav)")
+    q.add_argument("--pairs", type=positive_int("--pairs"), default=20,
+                   help="query pairs (default: 20, the paper's per participant)")
+    q.add_argument("--segment-length", type=positive_int("--segment-length"), default=50,
+                   help="steps per segment (default: 50)")
+    q.add_argument("--policy", default="mixed", help="mixed (towards the star with per-segment "
+                   "noise) | random (default: mixed)")
+    q.add_argument("--format", default="gif", help="gif | webp (default: gif)")
+    q.add_argument("--seed", type=int, default=0)
+
+    s = fs.add_parser("serve", help="the labelling web app")
+    s.add_argument("--queries", required=True, help="query folder (from `feedback queries`)")
+    s.add_argument("--answers", default=None,
+                   help="SQLite answer database (default: QUERIES/answers.db)")
+    s.add_argument("--host", default="127.0.0.1", help="bind address (default: 127.0.0.1)")
+    s.add_argument("--port", type=positive_int("--port"), default=8000)
+    s.add_argument("--attention-check", action="store_true",
+                   help="add one pair showing the same video twice (expected answer: none)")
+
+    t = fs.add_parser("train", help="train a reward model once on the answers, then PPO on it")
+    t.add_argument("--answers", required=True, help="SQLite answer database")
+    t.add_argument("--queries", required=True, help="the query folder the answers refer to")
+    t.add_argument("--run", required=True, metavar="DIR", help="folder for the run folder")
+    t.add_argument("--method", default="predilect", help="predilect | baseline | llm-only")
+    t.add_argument("--preset", default="paper", help="paper | smoke (default: paper)")
+    t.add_argument("--steps", type=positive_int("--steps"), default=None,
+                   help="PPO env steps (default: the preset's, 500k for social_nav)")
+    t.add_argument("--seeds", type=positive_int("--seeds"), default=1)
+    t.add_argument("--none", default="tie", help="what a 'none' answer becomes: tie | drop")
+    t.add_argument("--backend", default="offline", help="offline | openai (default: offline)")
+    t.add_argument("--cache", default=None, metavar="DIR",
+                   help="language cache (default: beside the answer database)")
+
+    e = fs.add_parser("export", help="write every answer as CSV")
+    e.add_argument("--answers", required=True)
+    e.add_argument("--out", default=None, help="CSV file (default: standard output)")
+
+    r = fs.add_parser("report", help="counts like the paper's and, with labels, LLM metrics")
+    r.add_argument("--answers", required=True)
+    r.add_argument("--queries", default=None, help="query folder (needed with --labels)")
+    r.add_argument("--labels", default=None, metavar="CSV",
+                   help="a labeller's triples: participant,query_id,feature,sentiment,value")
+    r.add_argument("--backend", default="offline")
+    r.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def run(args, usage_error) -> int:
+    from predilect_jax.feedback.store import AnswerError
+    from predilect_jax.ppo import ConfigError
+
+    cmd = args.feedback_command
+    if cmd is None:
+        raise usage_error("feedback: give a command: queries, serve, train, export, report")
+    try:
+        if cmd == "queries":
+            from predilect_jax.feedback import queries
+
+            out = queries.export(args.out, args.env, args.pairs, args.segment_length, args.seed,
+                                 args.policy, args.format)
+            print(f"{args.pairs} query pairs in {out}")
+            return 0
+        if cmd == "serve":
+            from predilect_jax.feedback import server
+
+            db = args.answers or str(Path(args.queries) / "answers.db")
+            server.serve(args.queries, db, args.host, args.port, args.attention_check)
+            return 0
+        from predilect_jax.feedback import study
+
+        if cmd == "export":
+            n = study.export_csv(args.answers, args.out or sys.stdout)
+            if args.out:
+                print(f"{n} answers written to {args.out}")
+            return 0
+        if cmd == "report":
+            backend = None
+            if args.labels:
+                from predilect_jax.language.backends import BACKENDS, make_backend
+
+                if args.backend not in BACKENDS:
+                    raise usage_error(f"--backend {args.backend!r} is unknown; allowed: "
+                                      f"{', '.join(BACKENDS)}")
+                backend = make_backend(args.backend)
+            rep = study.report(args.answers, args.queries, args.labels, backend)
+            print(json.dumps(rep, indent=2) if args.json else study.report_markdown(rep))
+            return 0
+        if cmd == "train":
+            from predilect_jax.run import SweepDisplay
+
+            display = SweepDisplay(quiet=False, folder=Path(args.run))
+            with display:
+                out = study.train(args.queries, args.answers, args.run, args.method,
+                                  args.preset, args.steps, args.seeds, args.none, args.backend,
+                                  args.cache, progress=display)
+            display.final(out["summary"], out["timing"])
+            print(f"run folder: {out['folder']} (plot it with `predilect plot {out['folder']}`)")
+            return 0
+    except (AnswerError, ConfigError, ValueError) as e:
+        raise usage_error(str(e)) from None
+    raise usage_error(f"feedback: unknown command {cmd!r}")

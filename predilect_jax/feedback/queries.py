@@ -1,0 +1,133 @@
+"""Query pairs for a study: segments from a policy, rendered to small videos, stored exactly.
+
+A query folder holds ``queries.json`` (env, segment length, feature names, and per pair its id
+and the two video files), ``segments.npz`` (the pairs' arrays, so answers join back exactly:
+obs ``[N, 2, L, O]``, action ``[N, 2, L, A]``, true_reward ``[N, 2, L]``, features
+``[N, 2, L, F]``, restart ``[N, 2, L]``) and ``media/`` with one video per segment.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import envs
+from envs.wrappers import wrap
+from predilect_jax.ppo import ConfigError
+
+POLICIES = ("mixed", "random")
+VIDEO_FORMATS = ("gif", "webp")
+
+
+def _policy_action(env, obs, rng, noise):
+    """``mixed``: towards the star with per-segment noise (0 = greedy, 1 = random), gain random."""
+    c = env.config
+    goal = obs[..., :2] * c.length
+    direction = goal / (jnp.linalg.norm(goal, axis=-1, keepdims=True) + 1e-6)
+    rand = jax.random.uniform(rng, obs.shape[:-1] + (3,), minval=-1.0, maxval=1.0)
+    greedy = jnp.concatenate([direction, rand[..., 2:]], axis=-1)
+    return (1.0 - noise[..., None]) * greedy + noise[..., None] * rand
+
+
+def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int = 0,
+                 policy: str = "mixed", max_warmup: int = 100) -> tuple[dict[str, np.ndarray], Any]:
+    """``num_pairs`` pairs of segments of ``segment_length`` steps; returns (arrays, states).
+
+    Each segment comes from its own env, started after a random number of warm-up steps in
+    ``[0, max_warmup]``; ``states`` holds the env's pipeline states ``[N, 2, L, ...]`` for
+    rendering.
+    """
+    if num_pairs < 1:
+        raise ConfigError(f"pairs = {num_pairs!r}: must be a positive integer")
+    if policy not in POLICIES:
+        raise ConfigError(f"policy {policy!r} is unknown; allowed: {', '.join(POLICIES)}")
+    if env_name != "social_nav":
+        raise ConfigError(f"env {env_name!r}: query videos are rendered for social_nav only "
+                          "(the MJX envs need MuJoCo's offscreen renderer, not wired in yet)")
+    env = envs.make(env_name)
+    benv = wrap(env)
+    n = 2 * num_pairs
+    rng = jax.random.PRNGKey(seed)
+    k_reset, k_warm, k_noise, k_run = jax.random.split(rng, 4)
+    warm = jax.random.randint(k_warm, (n,), 0, max_warmup + 1)
+    noise = jax.random.uniform(k_noise, (n,)) if policy == "mixed" else jnp.ones(n)
+    total = max_warmup + segment_length
+
+    def step(carry, k):
+        state = carry
+        action = _policy_action(env, state.obs, k, noise)
+        nxt = benv.step(state, action)
+        out = dict(obs=state.obs, action=action, true_reward=nxt.info["true_reward"],
+                   features=nxt.info["features"], restart=state.done)
+        return nxt, (out, nxt.pipeline_state)
+
+    @jax.jit
+    def run(k_reset, k_run):
+        state = benv.reset(jax.random.split(k_reset, n))
+        _, (traj, ps) = jax.lax.scan(step, state, jax.random.split(k_run, total))
+        idx = warm[None, :] + jnp.arange(segment_length)[:, None]  # [L, n]
+        take = lambda x: jnp.take_along_axis(  # noqa: E731  [T, n, ...] -> [n, L, ...]
+            x, idx.reshape(idx.shape + (1,) * (x.ndim - 2)), axis=0).swapaxes(0, 1)
+        return jax.tree.map(take, traj), jax.tree.map(take, ps)
+
+    traj, ps = run(k_reset, k_run)
+    pair = lambda x: np.array(x).reshape((num_pairs, 2) + x.shape[1:])  # noqa: E731
+    arrays = {k: pair(v) for k, v in traj.items()}
+    arrays["restart"][:, :, 0] = 0.0  # a segment's first step is its start, not a restart
+    return arrays, (jax.tree.map(pair, ps), env.config)
+
+
+def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
+           segment_length: int = 50, seed: int = 0, policy: str = "mixed",
+           video_format: str = "gif", scale: int = 24, fps: int = 10) -> Path:
+    """Writes a query folder (see the module docstring); refuses a folder that already has one."""
+    from envs.social_nav import render_frames, save_video
+
+    if video_format not in VIDEO_FORMATS:
+        raise ConfigError(f"video format {video_format!r} is unknown; allowed: "
+                          f"{', '.join(VIDEO_FORMATS)}")
+    out = Path(out)
+    if (out / "queries.json").exists():
+        raise ConfigError(f"{out}: already holds queries.json; choose a new folder (answers "
+                          "refer to these queries by id)")
+    arrays, (states, config) = sample_pairs(env_name, num_pairs, segment_length, seed, policy)
+    media = out / "media"
+    media.mkdir(parents=True, exist_ok=True)
+    pairs = []
+    for i in range(num_pairs):
+        qid = f"q{i:03d}"
+        files = {}
+        for j, side in enumerate("ab"):
+            seg = jax.tree.map(lambda x: x[i, j], states)
+            name = f"{qid}_{side}.{video_format}"
+            save_video(render_frames(seg, config, scale=scale), media / name, fps=fps)
+            files[side] = f"media/{name}"
+        pairs.append({"id": qid, **files})
+    np.savez_compressed(out / "segments.npz", **arrays)
+    env = envs.make(env_name)
+    meta = {"env": env_name, "segment_length": segment_length, "seed": seed, "policy": policy,
+            "feature_names": list(env.feature_names), "pairs": pairs}
+    (out / "queries.json").write_text(json.dumps(meta, indent=1))
+    return out
+
+
+def load(folder: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """(queries.json, segments.npz arrays) of a query folder, with a clear error if it is not one."""
+    folder = Path(folder)
+    meta_path = folder / "queries.json"
+    if not meta_path.exists():
+        raise ConfigError(f"{folder}: no queries.json (make one with `predilect feedback queries`)")
+    meta = json.loads(meta_path.read_text())
+    with np.load(folder / "segments.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    n = len(meta["pairs"])
+    for k, v in arrays.items():
+        if v.shape[:2] != (n, 2):
+            raise ConfigError(f"{folder}/segments.npz: {k} has shape {v.shape}; expected "
+                              f"({n}, 2, ...) for the {n} pairs of queries.json")
+    return meta, arrays
