@@ -379,6 +379,46 @@ def auc(env_steps: np.ndarray, returns: np.ndarray) -> float:
     return float(np.trapezoid(r, x) / (x[-1] - x[0]))
 
 
+def load_run_state(folder: str | Path, run: str | None = None):
+    """(program, train state) of one run of a sweep folder, from its newest good checkpoint.
+
+    ``run``: a run name such as ``ppo-true-q0-s0`` (default: the grid's first run). The state
+    is that run's slice of its batch, on the default device.
+    """
+    folder = Path(folder)
+    if not (folder / "sweep.json").is_file():
+        raise ConfigError(f"{folder}: no sweep.json there (not a sweep folder)")
+    meta = json.loads((folder / "sweep.json").read_text())
+    cfg = TrainConfig.from_json(meta["train"])
+    specs = [RunSpec(**s) for s in meta["grid"]]
+    names = [s.name for s in specs]
+    run = run or names[0]
+    if run not in names:
+        raise ConfigError(f"run {run!r} is not in {folder}; runs: {', '.join(names)}")
+    timing = json.loads((folder / "timing.json").read_text()) if (
+        folder / "timing.json").exists() else {}
+    for bdir in sorted((folder / "checkpoints").glob("batch-*")):
+        ck = Checkpoints(bdir)
+        steps = ck.steps()
+        if not steps:
+            continue
+        runs = json.loads((ck.manifests / f"{steps[-1]}.json").read_text())["meta"]["runs"]
+        if run not in runs:
+            continue
+        size = timing.get(bdir.name, {}).get("padded_to", len(runs))
+        batch = [specs[names.index(r)] for r in runs]
+        dyn, keys = grid_params(cfg, batch + [batch[-1]] * (size - len(batch)))
+        prog = make_train(cfg)
+        template = jax.eval_shape(jax.vmap(prog.init), keys, dyn)
+        restored = ck.restore_latest(template)
+        if restored is None:
+            continue
+        _, state = restored
+        i = runs.index(run)
+        return prog, jax.tree.map(lambda x: jnp.asarray(x[i]), state)
+    raise ConfigError(f"{folder}: no checkpoint holds run {run!r}")
+
+
 def load(folder: Path) -> tuple[dict[str, Any], list[RunSpec], dict[str, dict[str, np.ndarray]]]:
     """The sweep's metadata, grid and the metrics written so far (runs without rows omitted)."""
     meta = json.loads((folder / "sweep.json").read_text())

@@ -101,6 +101,29 @@ class TrainConfig:
                    queries=min(400, p.pref.max_queries))
         return dataclasses.replace(base, **changes)
 
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> TrainConfig:
+        """The config a sweep folder recorded (``sweep.json``'s "train"), rebuilt exactly."""
+        import json
+
+        from predilect_jax.results import _jsonable
+
+        def tup(x):
+            return tuple(tup(v) for v in x) if isinstance(x, list) else x
+
+        nested = {"ppo": PPOConfig, "pref": PrefConfig}
+        try:
+            kw = {k: nested[k](**{n: tup(v) for n, v in d[k].items()}) if k in nested else tup(d[k])
+                  for k in d}
+            cfg = cls(**kw)
+        except TypeError as e:
+            raise ConfigError(f"recorded config does not match this version's TrainConfig ({e})"
+                              ) from None
+        if json.loads(json.dumps(_jsonable(cfg))) != d:
+            raise ConfigError("recorded config does not round-trip through this version's "
+                              "TrainConfig (the code changed since it was recorded)")
+        return cfg
+
     @property
     def num_chunks(self) -> int:
         return max(1, math.ceil(self.total_steps / self.steps_per_chunk))

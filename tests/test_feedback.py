@@ -332,3 +332,37 @@ def test_feedback_command_errors_are_one_line(tmp_path, capsys):
     assert "no such answer database" in capsys.readouterr().err
     assert cli.main(["feedback", "serve", "--queries", str(tmp_path)]) == 2
     assert "no queries.json" in capsys.readouterr().err
+
+
+def test_queries_from_a_trained_run_use_its_policy(tmp_path, capsys):
+    assert cli.main(["sweep", "--env", "social_nav", "--preset", "smoke", "--methods",
+                     "ppo-true", "--seeds", "2", "--steps", "512", "--out", str(tmp_path),
+                     "--name", "tiny", "--quiet"]) == 0
+    folder = next(tmp_path.glob("tiny-*"))
+    from predilect_jax.sweep import load_run_state
+
+    prog, state = load_run_state(folder, "ppo-true-q0-s1")
+    assert int(state.ppo.env_steps) > 0 and prog.config.env == "social_nav"
+    with pytest.raises(ValueError, match="run 'nope' is not in"):
+        load_run_state(folder, "nope")
+    out = tmp_path / "q"
+    assert cli.main(["feedback", "queries", "--out", str(out), "--pairs", "2",
+                     "--segment-length", "8", "--run", str(folder), "--run-name",
+                     "ppo-true-q0-s1"]) == 0
+    meta, arrays = queries_lib.load(out)
+    assert meta["policy"] == "run" and meta["run"]["name"] == "ppo-true-q0-s1"
+    assert arrays["action"].shape == (2, 2, 8, 3)
+
+
+@pytest.mark.parametrize("env,preset", [("social_nav", "paper"), ("halfcheetah", "paper"),
+                                        ("reacher", "smoke")])
+def test_train_config_round_trips_through_its_json(env, preset):
+    from predilect_jax.results import _jsonable
+    from predilect_jax.train import TrainConfig
+
+    cfg = TrainConfig.from_preset(env, preset, explain_features=("human_distance",)
+                                  if env == "social_nav" else None)
+    d = json.loads(json.dumps(_jsonable(cfg)))
+    assert TrainConfig.from_json(d) == cfg
+    with pytest.raises(ValueError, match="does not match"):
+        TrainConfig.from_json({**d, "no_such_field": 1})

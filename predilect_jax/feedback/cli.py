@@ -21,6 +21,10 @@ def add_commands(sub, positive_int) -> None:
                    help="steps per segment (default: 50)")
     q.add_argument("--policy", default="mixed", help="mixed (towards the star with per-segment "
                    "noise) | random (default: mixed)")
+    q.add_argument("--run", default=None, metavar="SWEEP_DIR",
+                   help="act with a trained run of this sweep folder (its newest checkpoint)")
+    q.add_argument("--run-name", default=None,
+                   help="which run of --run, e.g. ppo-true-q0-s0 (default: the first)")
     q.add_argument("--format", default="gif", help="gif | webp (default: gif)")
     q.add_argument("--seed", type=int, default=0)
 
@@ -72,7 +76,8 @@ def run(args, usage_error) -> int:
             from predilect_jax.feedback import queries
 
             out = queries.export(args.out, args.env, args.pairs, args.segment_length, args.seed,
-                                 args.policy, args.format)
+                                 args.policy, args.format, run=args.run,
+                                 run_name=args.run_name)
             print(f"{args.pairs} query pairs in {out}")
             return 0
         if cmd == "serve":

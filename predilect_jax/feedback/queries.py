@@ -20,7 +20,7 @@ import envs
 from envs.wrappers import wrap
 from predilect_jax.ppo import ConfigError
 
-POLICIES = ("mixed", "random")
+POLICIES = ("mixed", "random", "run")
 VIDEO_FORMATS = ("gif", "webp")
 
 
@@ -35,13 +35,18 @@ def _policy_action(env, obs, rng, noise):
 
 
 def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int = 0,
-                 policy: str = "mixed", max_warmup: int = 100) -> tuple[dict[str, np.ndarray], Any]:
+                 policy: str = "mixed", max_warmup: int = 100, run_policy=None
+                 ) -> tuple[dict[str, np.ndarray], Any]:
     """``num_pairs`` pairs of segments of ``segment_length`` steps; returns (arrays, states).
 
     Each segment comes from its own env, started after a random number of warm-up steps in
     ``[0, max_warmup]``; ``states`` holds the env's pipeline states ``[N, 2, L, ...]`` for
-    rendering.
+    rendering. ``policy="run"`` acts with ``run_policy`` (``(program, train state)`` of a
+    trained run, ``sweep.load_run_state``): its deterministic action blended with uniform
+    noise of a per-segment weight in [0, 0.5], so the pairs differ.
     """
+    if policy == "run" and run_policy is None:
+        raise ConfigError("policy 'run' needs a trained run (--run SWEEP_DIR)")
     if num_pairs < 1:
         raise ConfigError(f"pairs = {num_pairs!r}: must be a positive integer")
     if policy not in POLICIES:
@@ -55,12 +60,20 @@ def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int =
     rng = jax.random.PRNGKey(seed)
     k_reset, k_warm, k_noise, k_run = jax.random.split(rng, 4)
     warm = jax.random.randint(k_warm, (n,), 0, max_warmup + 1)
-    noise = jax.random.uniform(k_noise, (n,)) if policy == "mixed" else jnp.ones(n)
+    noise = {"mixed": jax.random.uniform(k_noise, (n,)), "random": jnp.ones(n),
+             "run": 0.5 * jax.random.uniform(k_noise, (n,))}[policy]
     total = max_warmup + segment_length
 
     def step(carry, k):
         state = carry
-        action = _policy_action(env, state.obs, k, noise)
+        if policy == "run":
+            prog, trained = run_policy
+            rand = jax.random.uniform(k, state.obs.shape[:-1] + (env.action_size,),
+                                      minval=-1.0, maxval=1.0)
+            action = ((1.0 - noise[:, None]) * prog.ppo.act(trained.ppo, state.obs)
+                      + noise[:, None] * rand)
+        else:
+            action = _policy_action(env, state.obs, k, noise)
         nxt = benv.step(state, action)
         out = dict(obs=state.obs, action=action, true_reward=nxt.info["true_reward"],
                    features=nxt.info["features"], restart=state.done)
@@ -84,8 +97,13 @@ def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int =
 
 def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
            segment_length: int = 50, seed: int = 0, policy: str = "mixed",
-           video_format: str = "gif", scale: int = 24, fps: int = 10) -> Path:
-    """Writes a query folder (see the module docstring); refuses a folder that already has one."""
+           video_format: str = "gif", scale: int = 24, fps: int = 10,
+           run: str | Path | None = None, run_name: str | None = None) -> Path:
+    """Writes a query folder (see the module docstring); refuses a folder that already has one.
+
+    ``run``: a sweep folder whose run ``run_name`` (default: its first) supplies the policy
+    (its newest checkpoint); implies ``policy="run"``.
+    """
     from envs.social_nav import render_frames, save_video
 
     if video_format not in VIDEO_FORMATS:
@@ -95,7 +113,17 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
     if (out / "queries.json").exists():
         raise ConfigError(f"{out}: already holds queries.json; choose a new folder (answers "
                           "refer to these queries by id)")
-    arrays, (states, config) = sample_pairs(env_name, num_pairs, segment_length, seed, policy)
+    run_policy = None
+    if run is not None:
+        from predilect_jax.sweep import load_run_state
+
+        run_policy = load_run_state(run, run_name)
+        if run_policy[0].config.env != env_name:
+            raise ConfigError(f"run {run} trained env {run_policy[0].config.env!r}, not "
+                              f"{env_name!r}")
+        policy = "run"
+    arrays, (states, config) = sample_pairs(env_name, num_pairs, segment_length, seed, policy,
+                                            run_policy=run_policy)
     media = out / "media"
     media.mkdir(parents=True, exist_ok=True)
     pairs = []
@@ -111,6 +139,7 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
     np.savez_compressed(out / "segments.npz", **arrays)
     env = envs.make(env_name)
     meta = {"env": env_name, "segment_length": segment_length, "seed": seed, "policy": policy,
+            "run": None if run is None else {"folder": str(run), "name": run_name},
             "feature_names": list(env.feature_names), "pairs": pairs}
     (out / "queries.json").write_text(json.dumps(meta, indent=1))
     return out
