@@ -366,3 +366,28 @@ def test_train_config_round_trips_through_its_json(env, preset):
     assert TrainConfig.from_json(d) == cfg
     with pytest.raises(ValueError, match="does not match"):
         TrainConfig.from_json({**d, "no_such_field": 1})
+
+
+def _queries_cli(tmp_path, name, env_vars):
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    env.update(env_vars)
+    return subprocess.run([sys.executable, "-m", "predilect_jax.cli", "feedback", "queries",
+                           "--env", "reacher", "--out", str(tmp_path / name), "--pairs", "1",
+                           "--segment-length", "6"], capture_output=True, text=True, env=env,
+                          timeout=600)
+
+
+def test_mjx_segments_render_with_mujoco_or_say_what_is_missing(tmp_path):
+    bad = _queries_cli(tmp_path, "glfw", {"MUJOCO_GL": "glfw"})  # glfw without a display
+    assert bad.returncode == 2
+    assert "MuJoCo could not open an OpenGL context with MUJOCO_GL=glfw" in bad.stderr
+    assert "set MUJOCO_GL=egl" in bad.stderr
+    ok = _queries_cli(tmp_path, "egl", {})  # the command's default: MUJOCO_GL=egl
+    if ok.returncode == 2 and "OpenGL context" in ok.stderr:
+        pytest.skip("no EGL here for MuJoCo's offscreen renderer: " + ok.stderr.strip()[-200:])
+    assert ok.returncode == 0, ok.stderr[-2000:]
+    meta, _ = queries_lib.load(tmp_path / "egl")
+    with Image.open(tmp_path / "egl" / meta["pairs"][0]["a"]) as im:
+        assert im.n_frames == 6
+        frame = np.asarray(im.convert("RGB"))
+    assert frame.std() > 5  # a picture, not a blank frame

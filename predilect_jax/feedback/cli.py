@@ -19,8 +19,8 @@ def add_commands(sub, positive_int) -> None:
                    help="query pairs (default: 20, the paper's per participant)")
     q.add_argument("--segment-length", type=positive_int("--segment-length"), default=50,
                    help="steps per segment (default: 50)")
-    q.add_argument("--policy", default="mixed", help="mixed (towards the star with per-segment "
-                   "noise) | random (default: mixed)")
+    q.add_argument("--policy", default="mixed", help="mixed (social_nav: towards the star with "
+                   "per-segment noise; other envs: random) | random (default: mixed)")
     q.add_argument("--run", default=None, metavar="SWEEP_DIR",
                    help="act with a trained run of this sweep folder (its newest checkpoint)")
     q.add_argument("--run-name", default=None,
@@ -65,6 +65,11 @@ def add_commands(sub, positive_int) -> None:
 
 
 def run(args, usage_error) -> int:
+    if args.feedback_command == "queries":
+        import os
+
+        # MuJoCo reads MUJOCO_GL once, when first imported (ppo imports it through envs)
+        os.environ.setdefault("MUJOCO_GL", "egl")
     from predilect_jax.feedback.store import AnswerError
     from predilect_jax.ppo import ConfigError
 

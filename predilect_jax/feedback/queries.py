@@ -25,7 +25,11 @@ VIDEO_FORMATS = ("gif", "webp")
 
 
 def _policy_action(env, obs, rng, noise):
-    """``mixed``: towards the star with per-segment noise (0 = greedy, 1 = random), gain random."""
+    """social_nav ``mixed``: towards the star with per-segment noise (0 = greedy, 1 = random),
+    gain random; any other env: uniform random actions."""
+    if not hasattr(env.config, "length"):  # not the corridor
+        return jax.random.uniform(rng, obs.shape[:-1] + (env.action_size,), minval=-1.0,
+                                  maxval=1.0)
     c = env.config
     goal = obs[..., :2] * c.length
     direction = goal / (jnp.linalg.norm(goal, axis=-1, keepdims=True) + 1e-6)
@@ -51,9 +55,10 @@ def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int =
         raise ConfigError(f"pairs = {num_pairs!r}: must be a positive integer")
     if policy not in POLICIES:
         raise ConfigError(f"policy {policy!r} is unknown; allowed: {', '.join(POLICIES)}")
-    if env_name != "social_nav":
-        raise ConfigError(f"env {env_name!r}: query videos are rendered for social_nav only "
-                          "(the MJX envs need MuJoCo's offscreen renderer, not wired in yet)")
+    if env_name not in envs.names():
+        raise ConfigError(f"env {env_name!r} is unknown; allowed: {', '.join(envs.names())}")
+    if policy == "mixed" and env_name != "social_nav":
+        policy = "random"  # "towards the star" exists only in the corridor
     env = envs.make(env_name)
     benv = wrap(env)
     n = 2 * num_pairs
@@ -104,7 +109,8 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
     ``run``: a sweep folder whose run ``run_name`` (default: its first) supplies the policy
     (its newest checkpoint); implies ``policy="run"``.
     """
-    from envs.social_nav import render_frames, save_video
+    from envs.social_nav import save_video
+    from predilect_jax.feedback import render
 
     if video_format not in VIDEO_FORMATS:
         raise ConfigError(f"video format {video_format!r} is unknown; allowed: "
@@ -122,8 +128,9 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
             raise ConfigError(f"run {run} trained env {run_policy[0].config.env!r}, not "
                               f"{env_name!r}")
         policy = "run"
-    arrays, (states, config) = sample_pairs(env_name, num_pairs, segment_length, seed, policy,
+    arrays, (states, _) = sample_pairs(env_name, num_pairs, segment_length, seed, policy,
                                             run_policy=run_policy)
+    env = envs.make(env_name)
     media = out / "media"
     media.mkdir(parents=True, exist_ok=True)
     pairs = []
@@ -133,11 +140,10 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
         for j, side in enumerate("ab"):
             seg = jax.tree.map(lambda x: x[i, j], states)
             name = f"{qid}_{side}.{video_format}"
-            save_video(render_frames(seg, config, scale=scale), media / name, fps=fps)
+            save_video(render.frames(env_name, env, seg, scale), media / name, fps=fps)
             files[side] = f"media/{name}"
         pairs.append({"id": qid, **files})
     np.savez_compressed(out / "segments.npz", **arrays)
-    env = envs.make(env_name)
     meta = {"env": env_name, "segment_length": segment_length, "seed": seed, "policy": policy,
             "run": None if run is None else {"folder": str(run), "name": run_name},
             "feature_names": list(env.feature_names), "pairs": pairs}
