@@ -303,6 +303,12 @@ def test_train_command_makes_a_run_folder_that_plot_reads(qdir, tmp_path, capsys
     assert sum(r["used"] for r in records) == 5
     assert cli.main(["plot", str(folder)]) == 0
     assert (folder / "plots" / "curves.png").exists()
+    # the trained reward model scored on pairs ordered by their true returns
+    _, arrays = queries_lib.load(qdir)
+    true = arrays["true_reward"].sum(-1)
+    held = study.pair_accuracy(folder, "predilect-q5-s0", qdir, tie=0.0)
+    assert held["pairs"] == int((true[:, 0] != true[:, 1]).sum())
+    assert 0.0 <= held["accuracy"] <= 1.0 and -1.0 <= held["return_correlation"] <= 1.0
 
 
 def test_export_and_report_with_labels(qdir, tmp_path, capsys):

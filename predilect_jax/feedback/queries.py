@@ -103,11 +103,13 @@ def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int =
 def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
            segment_length: int = 50, seed: int = 0, policy: str = "mixed",
            video_format: str = "gif", scale: int = 24, fps: int = 10,
-           run: str | Path | None = None, run_name: str | None = None) -> Path:
+           run: str | Path | None = None, run_name: str | None = None,
+           videos: bool = True) -> Path:
     """Writes a query folder (see the module docstring); refuses a folder that already has one.
 
     ``run``: a sweep folder whose run ``run_name`` (default: its first) supplies the policy
-    (its newest checkpoint); implies ``policy="run"``.
+    (its newest checkpoint); implies ``policy="run"``. ``videos=False`` stores the pairs
+    without rendering them (held-out pairs for scoring a reward model).
     """
     from envs.social_nav import save_video
     from predilect_jax.feedback import render
@@ -138,6 +140,8 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
         qid = f"q{i:03d}"
         files = {}
         for j, side in enumerate("ab"):
+            if not videos:
+                continue
             seg = jax.tree.map(lambda x: x[i, j], states)
             name = f"{qid}_{side}.{video_format}"
             save_video(render.frames(env_name, env, seg, scale), media / name, fps=fps)

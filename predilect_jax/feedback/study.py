@@ -170,6 +170,29 @@ def train(query_dir: str | Path, answers: str | Path, out: str | Path, method: s
     return {**sweep.run(), "folder": folder}
 
 
+def pair_accuracy(run_folder: str | Path, run: str, query_dir: str | Path,
+                  tie: float = 0.0) -> dict[str, float]:
+    """How often a trained run's reward model orders held-out pairs like their true returns.
+
+    ``query_dir``: pairs the study did not use (e.g. ``feedback queries`` with another seed).
+    Pairs whose true returns differ by ``tie`` or less are left out. Returns accuracy, the
+    number of pairs scored and the correlation of predicted and true segment returns.
+    """
+    from predilect_jax.sweep import load_run_state
+
+    prog, state = load_run_state(run_folder, run)
+    _, arrays = queries_lib.load(query_dir)
+    segs = Segments(**{k: jnp.asarray(arrays[k]) for k in
+                       ("obs", "action", "true_reward", "features", "restart")})
+    pred = np.asarray(prog.segment_returns(state.reward_params, segs)).mean(0)  # [N, 2]
+    true = arrays["true_reward"].sum(-1)  # [N, 2]
+    keep = np.abs(true[:, 0] - true[:, 1]) > tie
+    agree = (pred[:, 0] > pred[:, 1]) == (true[:, 0] > true[:, 1])
+    return {"accuracy": float(agree[keep].mean()) if keep.any() else float("nan"),
+            "pairs": int(keep.sum()),
+            "return_correlation": float(np.corrcoef(pred.ravel(), true.ravel())[0, 1])}
+
+
 # --- export and report ------------------------------------------------------------------------
 
 def export_csv(answers: str | Path, out) -> int:
