@@ -12,7 +12,9 @@
 3. takes screenshots of the labelling pages with Chromium (if present) for the docs;
 4. prints the study report, then trains from the answers (`predilect feedback train`) with
    PREDILECT and with the baseline, and prints the reward model's accuracy on held-out teacher
-   pairs (fresh pairs of the current policy, labelled by the simulated teacher's true returns).
+   pairs: ``--heldout-pairs`` new pairs of the study's policy (another seed, never shown),
+   ordered by their true returns, and the trainer's ``reward_accuracy`` (fresh pairs of the
+   current PPO policy, labelled by the simulated teacher).
 """
 
 from __future__ import annotations
@@ -120,6 +122,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--preset", default="paper")
     ap.add_argument("--screenshots", default=None, help="folder for the page screenshots")
+    ap.add_argument("--heldout-pairs", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
 
@@ -184,6 +187,9 @@ def main():
     rep = study.report(db)
     print(study.report_markdown(rep))
     print()
+    heldout = out / "heldout"
+    if not (heldout / "queries.json").exists():
+        queries_lib.export(heldout, num_pairs=a.heldout_pairs, seed=a.seed + 7, videos=False)
     rows = []
     for method in ("predilect", "baseline"):
         res = study.train(qdir, db, out / "runs", method=method, preset=a.preset, steps=a.steps,
@@ -198,15 +204,19 @@ def main():
             first = np.nanmean(acc[:, : max(1, u // 10)], 1)
             last = np.nanmean(acc[:, -max(1, u // 10):], 1)
         summ = res["summary"][0]
-        rows.append((method, folder, first, last, summ))
-    print("| method | answers | seeds | teacher-pair accuracy, first 10% of updates | "
-          "last 10% | final true return |")
-    print("|---|---|---|---|---|---|")
-    for method, folder, first, last, summ in rows:
+        held = [study.pair_accuracy(folder, s.name, heldout, tie=a.tie) for s in specs]
+        rows.append((method, folder, first, last, summ, held))
+    print("| method | answers | seeds | held-out study pairs: accuracy | return correlation | "
+          "current-policy pairs: accuracy, first 10% of updates | last 10% | final true return |")
+    print("|---|---|---|---|---|---|---|---|")
+    for method, folder, first, last, summ, held in rows:
         ret = summ["final_return_mean"]
-        print(f"| {method} | {summ['queries']} | {summ['seeds']} | {first.mean():.3f} "
-              f"({', '.join(f'{x:.2f}' for x in first)}) | {last.mean():.3f} | "
-              f"{'-' if ret is None else f'{ret:.2f}'} |")
+        acc = [h["accuracy"] for h in held]
+        cor = [h["return_correlation"] for h in held]
+        print(f"| {method} | {summ['queries']} | {summ['seeds']} | {np.mean(acc):.3f} "
+              f"({', '.join(f'{x:.2f}' for x in acc)}; {held[0]['pairs']} pairs) | "
+              f"{np.mean(cor):.2f} | {first.mean():.3f} ({', '.join(f'{x:.2f}' for x in first)})"
+              f" | {last.mean():.3f} | {'-' if ret is None else f'{ret:.2f}'} |")
         print(f"  folder: {folder}")
 
 
