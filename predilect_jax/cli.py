@@ -87,6 +87,9 @@ def _add_run_options(t, multi: bool) -> None:
     t.add_argument("--max-queries", type=_positive_int("--max-queries"), default=None,
                    help="size of the query buffer, the largest allowed budget (default: the "
                         "preset's)")
+    t.add_argument("--ensemble", type=_positive_int("--ensemble"), default=None,
+                   help="reward-model ensemble members (default: the preset's, 1); an "
+                        "ensemble lets `feedback queries --select disagreement` pick pairs")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
     t.add_argument("--quiet", action="store_true", help="no progress display")
 
@@ -188,6 +191,8 @@ def build_config(args, method: str, default_queries: int | None):
                               f"{pref.max_queries}] (raise it with --max-queries)")
         if args.highlight_length:
             pref = dataclasses.replace(pref, highlight_length=args.highlight_length)
+        if args.ensemble:
+            pref = dataclasses.replace(pref, ensemble=args.ensemble)
         cfg = dataclasses.replace(cfg, pref=pref,
                                   queries=default_queries or min(400, pref.max_queries))
         for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
@@ -233,7 +238,7 @@ def cmd_train(args) -> int:
 _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
-               "max_queries", "explain_features")
+               "max_queries", "explain_features", "ensemble")
 
 
 def cmd_sweep(args) -> int:
@@ -249,8 +254,9 @@ def cmd_sweep(args) -> int:
             meta = json.loads(meta_path.read_text())
         except ValueError as e:
             raise UsageError(f"{meta_path}: unreadable ({e})") from None
-        for k in _SWEEP_ARGS:
-            setattr(args, k, meta["args"][k])
+        for k in _SWEEP_ARGS:  # options added later keep their defaults for older folders
+            if k in meta["args"]:
+                setattr(args, k, meta["args"][k])
     _check_common(args)
     from predilect_jax import results
     from predilect_jax.ppo import ConfigError

@@ -376,11 +376,13 @@ def test_train_config_round_trips_through_its_json(env, preset):
 
 def _queries_cli(tmp_path, name, env_vars):
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    env.setdefault("JAX_COMPILATION_CACHE_DIR", str(Path.cwd() / ".cache" / "jax"))
     env.update(env_vars)
+    # in tmp_path: MuJoCo writes MUJOCO_LOG.TXT into the working directory when GL fails
     return subprocess.run([sys.executable, "-m", "predilect_jax.cli", "feedback", "queries",
                            "--env", "reacher", "--out", str(tmp_path / name), "--pairs", "1",
                            "--segment-length", "6"], capture_output=True, text=True, env=env,
-                          timeout=600)
+                          timeout=600, cwd=tmp_path)
 
 
 def test_mjx_segments_render_with_mujoco_or_say_what_is_missing(tmp_path):
@@ -397,3 +399,27 @@ def test_mjx_segments_render_with_mujoco_or_say_what_is_missing(tmp_path):
         assert im.n_frames == 6
         frame = np.asarray(im.convert("RGB"))
     assert frame.std() > 5  # a picture, not a blank frame
+
+
+def test_pairs_selected_by_ensemble_disagreement(tmp_path):
+    assert cli.main(["sweep", "--env", "social_nav", "--preset", "smoke", "--methods",
+                     "baseline", "--queries", "10", "--seeds", "1", "--steps", "1024",
+                     "--ensemble", "3", "--out", str(tmp_path), "--name", "ens", "--quiet"]) == 0
+    folder = next(tmp_path.glob("ens-*"))
+    out = queries_lib.export(tmp_path / "q", num_pairs=3, segment_length=8, run=folder,
+                             select="disagreement", videos=False)
+    meta, arrays = queries_lib.load(out)
+    # the kept pairs are the most disputed of the candidates, in sampled order
+    pool = queries_lib.POOL_FACTOR * 3
+    from predilect_jax.sweep import load_run_state
+
+    run_policy = load_run_state(folder)
+    cand, _ = queries_lib.sample_pairs("social_nav", pool, 8, 0, "run", run_policy=run_policy)
+    scores = queries_lib.disagreement(run_policy, cand)
+    top = np.sort(np.argsort(-scores)[:3])
+    np.testing.assert_array_equal(arrays["obs"], cand["obs"][top])
+    np.testing.assert_allclose([p["disagreement"] for p in meta["pairs"]], scores[top],
+                               rtol=1e-6)
+    assert scores[top].min() >= np.delete(scores, top).max()
+    with pytest.raises(ValueError, match="needs --run with a reward-model ensemble"):
+        queries_lib.export(tmp_path / "q2", num_pairs=1, select="disagreement")

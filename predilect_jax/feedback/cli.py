@@ -25,6 +25,9 @@ def add_commands(sub, positive_int) -> None:
                    help="act with a trained run of this sweep folder (its newest checkpoint)")
     q.add_argument("--run-name", default=None,
                    help="which run of --run, e.g. ppo-true-q0-s0 (default: the first)")
+    q.add_argument("--select", default="uniform",
+                   help="uniform | disagreement (the pairs the run's reward-model ensemble "
+                        "disagrees on most; needs --run) (default: uniform)")
     q.add_argument("--format", default="gif", help="gif | webp (default: gif)")
     q.add_argument("--seed", type=int, default=0)
 
@@ -82,7 +85,7 @@ def run(args, usage_error) -> int:
 
             out = queries.export(args.out, args.env, args.pairs, args.segment_length, args.seed,
                                  args.policy, args.format, run=args.run,
-                                 run_name=args.run_name)
+                                 run_name=args.run_name, select=args.select)
             print(f"{args.pairs} query pairs in {out}")
             return 0
         if cmd == "serve":

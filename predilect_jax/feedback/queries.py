@@ -21,6 +21,8 @@ from envs.wrappers import wrap
 from predilect_jax.ppo import ConfigError
 
 POLICIES = ("mixed", "random", "run")
+SELECTIONS = ("uniform", "disagreement")
+POOL_FACTOR = 8  # candidates per pair kept when selecting by disagreement
 VIDEO_FORMATS = ("gif", "webp")
 
 
@@ -104,12 +106,15 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
            segment_length: int = 50, seed: int = 0, policy: str = "mixed",
            video_format: str = "gif", scale: int = 24, fps: int = 10,
            run: str | Path | None = None, run_name: str | None = None,
-           videos: bool = True) -> Path:
+           videos: bool = True, select: str = "uniform") -> Path:
     """Writes a query folder (see the module docstring); refuses a folder that already has one.
 
     ``run``: a sweep folder whose run ``run_name`` (default: its first) supplies the policy
     (its newest checkpoint); implies ``policy="run"``. ``videos=False`` stores the pairs
-    without rendering them (held-out pairs for scoring a reward model).
+    without rendering them (held-out pairs for scoring a reward model). ``select``:
+    ``uniform`` (pairs as sampled) or ``disagreement`` (needs a run whose reward model is an
+    ensemble: of ``POOL_FACTOR`` x ``num_pairs`` candidates, the pairs on which the members'
+    Bradley-Terry preference probabilities differ most, by their standard deviation).
     """
     from envs.social_nav import save_video
     from predilect_jax.feedback import render
@@ -121,6 +126,8 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
     if (out / "queries.json").exists():
         raise ConfigError(f"{out}: already holds queries.json; choose a new folder (answers "
                           "refer to these queries by id)")
+    if select not in SELECTIONS:
+        raise ConfigError(f"selection {select!r} is unknown; allowed: {', '.join(SELECTIONS)}")
     run_policy = None
     if run is not None:
         from predilect_jax.sweep import load_run_state
@@ -130,8 +137,22 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
             raise ConfigError(f"run {run} trained env {run_policy[0].config.env!r}, not "
                               f"{env_name!r}")
         policy = "run"
-    arrays, (states, _) = sample_pairs(env_name, num_pairs, segment_length, seed, policy,
-                                            run_policy=run_policy)
+    pool = num_pairs
+    if select == "disagreement":
+        members = 0 if run_policy is None else run_policy[0].config.pref.ensemble
+        if members < 2:
+            raise ConfigError("selection 'disagreement' needs --run with a reward-model "
+                              f"ensemble of 2 or more members (this one has {members or 'none'})")
+        pool = POOL_FACTOR * num_pairs
+    arrays, (states, _) = sample_pairs(env_name, pool, segment_length, seed, policy,
+                                       run_policy=run_policy)
+    scores = None
+    if select == "disagreement":
+        scores = disagreement(run_policy, arrays)
+        keep = np.sort(np.argsort(-scores, kind="stable")[:num_pairs])
+        arrays = {k: v[keep] for k, v in arrays.items()}
+        states = jax.tree.map(lambda x: x[keep], states)
+        scores = scores[keep]
     env = envs.make(env_name)
     media = out / "media"
     media.mkdir(parents=True, exist_ok=True)
@@ -146,13 +167,26 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
             name = f"{qid}_{side}.{video_format}"
             save_video(render.frames(env_name, env, seg, scale), media / name, fps=fps)
             files[side] = f"media/{name}"
-        pairs.append({"id": qid, **files})
+        pairs.append({"id": qid, **files,
+                      **({} if scores is None else {"disagreement": float(scores[i])})})
     np.savez_compressed(out / "segments.npz", **arrays)
     meta = {"env": env_name, "segment_length": segment_length, "seed": seed, "policy": policy,
             "run": None if run is None else {"folder": str(run), "name": run_name},
+            "select": select,
             "feature_names": list(env.feature_names), "pairs": pairs}
     (out / "queries.json").write_text(json.dumps(meta, indent=1))
     return out
+
+
+def disagreement(run_policy, arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """Per pair ``[N]``: std over ensemble members of P(first segment preferred) (eq. 1)."""
+    from predilect_jax.segments import Segments
+
+    prog, state = run_policy
+    segs = Segments(**{k: jnp.asarray(arrays[k]) for k in
+                       ("obs", "action", "true_reward", "features", "restart")})
+    r = prog.segment_returns(state.reward_params, segs)  # [K, N, 2]
+    return np.asarray(jax.nn.sigmoid(r[..., 0] - r[..., 1]).std(0))
 
 
 def load(folder: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:

@@ -22,10 +22,10 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from predilect_jax.feedback import queries as queries_lib
-from predilect_jax.feedback.store import CHOICES, MAX_TEXT, AnswerError, AnswerStore
+from predilect_jax.feedback.store import ATTENTION_ID, CHOICES, MAX_TEXT, AnswerError, AnswerStore
 
 MAX_BODY = 64 * 1024  # bytes of a request body
-ATTENTION_ID = "attention"
+
 
 _STYLE = """
 body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}

@@ -15,6 +15,7 @@ from pathlib import Path
 
 CHOICES = ("A", "B", "none")
 MAX_TEXT = 2000  # characters
+ATTENTION_ID = "attention"  # the attention-check pair (same video twice; expected: none)
 _PARTICIPANT = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
 
 

@@ -18,14 +18,12 @@ import json
 from pathlib import Path
 from typing import Any
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
 from predilect_jax import results
 from predilect_jax.feedback import queries as queries_lib
-from predilect_jax.feedback.server import ATTENTION_ID
-from predilect_jax.feedback.store import AnswerError, read_rows
+from predilect_jax.feedback.store import ATTENTION_ID, read_rows
 from predilect_jax.highlights import Explanation
 from predilect_jax.language.parse import Triple
 from predilect_jax.ppo import ConfigError
@@ -293,4 +291,4 @@ def report_markdown(rep: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["AnswerError", "build_queries", "train", "export_csv", "report", "report_markdown"]
+__all__ = ["build_queries", "train", "export_csv", "report", "report_markdown"]
