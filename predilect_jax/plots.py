@@ -94,7 +94,8 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
     for ax in axes[0]:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)
-    axes[0][0].legend(handles.values(), handles.keys(), loc="best", fontsize="small")
+    if handles:
+        axes[0][0].legend(handles.values(), handles.keys(), loc="best", fontsize="small")
     fig.tight_layout()
     paths = []
     stem = "curves" if metric == "episode_return" else f"curves_{metric}"
@@ -126,7 +127,8 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
     ax.set_ylabel("final true return (mean, 95% CI)")
     ax.set_title(f"{meta['env']}: return vs queries")
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+    if ax.get_legend_handles_labels()[0]:  # nothing to label before any episode has finished
+        ax.legend(loc="best", fontsize="small")
     fig.tight_layout()
     for ext in ("png", "svg"):
         p = out / f"final_vs_queries.{ext}"

@@ -60,8 +60,10 @@ def test_query_export_writes_videos_and_exact_segments(qdir):
     assert not np.allclose(arrays["obs"][:, 0], arrays["obs"][:, 1])  # two different segments
     with pytest.raises(ValueError, match="already holds queries.json"):
         queries_lib.export(qdir, num_pairs=1)
-    with pytest.raises(ValueError, match="social_nav only"):
-        queries_lib.export(qdir.parent / "x", env_name="halfcheetah", num_pairs=1)
+    with pytest.raises(ValueError, match="env 'nope' is unknown; allowed: "):
+        queries_lib.export(qdir.parent / "x", env_name="nope", num_pairs=1)
+    with pytest.raises(ValueError, match="video format 'avi' is unknown"):
+        queries_lib.export(qdir.parent / "y", num_pairs=1, video_format="avi")
 
 
 def test_form_click_through_stores_each_step_and_escapes_text(qdir, tmp_path):
