@@ -1,0 +1,84 @@
+"""Does the reward model learn Reacher's reward from teacher pairs of small-action segments?
+
+  python experiments/reacher_reward_check.py
+
+Rolls out 128 Reacher envs for 400 steps with Gaussian actions of std 0.3 (small, like the
+initial policy of the paper preset), cuts 50-step segments, labels 400 random pairs by their
+true returns (no teacher error), fits the paper preset's reward model to them with the
+baseline's loss (Adam 3e-4, batch 128) and prints, after 10 / 50 / 200 epochs, its accuracy on
+2000 fresh pairs and the correlation of its per-step reward with the true reward, with minus
+the fingertip distance and with minus the control cost (200 held-out segments).
+Results: experiments/results/reacher-paper-5seeds/README.md.
+"""
+import sys
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import envs  # noqa: E402
+from envs.wrappers import wrap  # noqa: E402
+from predilect_jax.highlights import Explanation  # noqa: E402
+from predilect_jax.segments import Segments  # noqa: E402
+from predilect_jax.train import DynamicParams, QueryBuffer, TrainConfig, make_train  # noqa: E402
+
+L = 50
+cfg = TrainConfig.from_preset("reacher", "paper", method="baseline")
+prog = make_train(cfg)
+env = envs.make("reacher"); benv = wrap(env)
+n, T = 128, 400
+def step(state, k):
+    a = jnp.clip(0.3 * jax.random.normal(k, (n, 2)), -1, 1)   # like the initial policy (log_std -2 .. small)
+    nxt = benv.step(state, a)
+    return nxt, dict(obs=state.obs, action=a, true_reward=nxt.info["true_reward"], features=nxt.info["features"], restart=state.done)
+@jax.jit
+def roll(rng):
+    k1, k2 = jax.random.split(rng)
+    _, tr = jax.lax.scan(step, benv.reset(jax.random.split(k1, n)), jax.random.split(k2, T))
+    return tr
+t = time.time(); tr = jax.tree.map(np.asarray, roll(jax.random.PRNGKey(0))); print("rollout", time.time() - t)
+# segments: cut each env's trajectory into T/L windows at random offsets -> [n*T/L, L]
+segs = {k: v.swapaxes(0, 1).reshape((n * T // L, L) + v.shape[2:]) for k, v in tr.items()}
+N = segs["obs"].shape[0]; print("segments", N)
+rng = np.random.default_rng(0)
+def pairs(m):
+    i = rng.integers(0, N, (m, 2))
+    p = {k: v[i] for k, v in segs.items()}
+    r = p["true_reward"].sum(-1)
+    label = (r[:, 0] > r[:, 1]).astype(np.float32)
+    return p, label
+train_p, train_l = pairs(400); test_p, test_l = pairs(2000)
+dyn = DynamicParams.from_config(cfg, method="baseline", queries=400)
+F = 1
+buf = QueryBuffer(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(400, bool),
+                  Explanation(jnp.zeros((400, F), bool), jnp.zeros((400, F)), jnp.zeros((400, F), bool)))
+params = prog.init(jax.random.PRNGKey(1), dyn).reward_params
+tx = optax.adam(3e-4); opt = tx.init(params)
+@jax.jit
+def sgd(params, opt, idx):
+    b = jax.tree.map(lambda a: a[idx], buf)
+    g = jax.grad(lambda p: prog.reward_loss(p, b, dyn))(params)
+    u, opt = tx.update(g, opt, params)
+    return optax.apply_updates(params, u), opt
+def evaluate(params):
+    ts = Segments(**{k: jnp.asarray(v) for k, v in test_p.items()})
+    pr = np.asarray(prog.segment_returns(params, ts)).mean(0)
+    acc = ((pr[:, 0] > pr[:, 1]) == (test_l > 0.5)).mean()
+    # per-step correlation with true reward, distance and ctrl cost
+    step_r = np.asarray(prog.reward_model.apply(jax.tree.map(lambda x: x[0], params), jnp.asarray(test_p["obs"][:200].reshape(-1, test_p["obs"].shape[-1])), jnp.asarray(test_p["action"][:200].reshape(-1, 2)))).ravel()
+    tr_ = test_p["true_reward"][:200].ravel(); dist = test_p["features"][:200, ..., 0].ravel(); ctrl = (test_p["action"][:200] ** 2).sum(-1).ravel()
+    c = lambda a, b: np.corrcoef(a, b)[0, 1]
+    return acc, c(step_r, tr_), c(step_r, -dist), c(step_r, -ctrl), step_r.std()
+print("epoch 0 acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
+for ep in range(1, 201):
+    perm = rng.permutation(400)
+    for j in range(0, 400, 128):
+        idx = perm[j:j+128]
+        if len(idx) < 128: idx = np.concatenate([idx, perm[:128-len(idx)]])
+        params, opt = sgd(params, opt, jnp.asarray(idx))
+    if ep in (10, 50, 200):
+        print("epoch", ep, "acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
