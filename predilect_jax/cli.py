@@ -87,6 +87,9 @@ def _add_run_options(t, multi: bool) -> None:
     t.add_argument("--max-queries", type=_positive_int("--max-queries"), default=None,
                    help="size of the query buffer, the largest allowed budget (default: the "
                         "preset's)")
+    t.add_argument("--session-interval", type=_positive_int("--session-interval"), default=None,
+                   help="env steps between feedback sessions (default: the preset's, 20k: "
+                        "the paper's; the budget is spread over 10 sessions)")
     t.add_argument("--ensemble", type=_positive_int("--ensemble"), default=None,
                    help="reward-model ensemble members (default: the preset's, 1); an "
                         "ensemble lets `feedback queries --select disagreement` pick pairs")
@@ -193,6 +196,8 @@ def build_config(args, method: str, default_queries: int | None):
             pref = dataclasses.replace(pref, highlight_length=args.highlight_length)
         if args.ensemble:
             pref = dataclasses.replace(pref, ensemble=args.ensemble)
+        if args.session_interval:
+            pref = dataclasses.replace(pref, session_interval=args.session_interval)
         cfg = dataclasses.replace(cfg, pref=pref,
                                   queries=default_queries or min(400, pref.max_queries))
         for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
@@ -238,7 +243,7 @@ def cmd_train(args) -> int:
 _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
-               "max_queries", "explain_features", "ensemble")
+               "max_queries", "explain_features", "ensemble", "session_interval")
 
 
 def cmd_sweep(args) -> int:

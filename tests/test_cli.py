@@ -52,3 +52,18 @@ def test_bad_values_give_one_line_errors(argv, expected):
     lines = [l for l in out.stderr.splitlines() if l.strip()]
     assert len(lines) == 1, out.stderr
     assert expected in lines[0]
+
+
+def test_reward_options_reach_the_config():
+    from predilect_jax.cli import build_config, build_parser
+
+    args = build_parser().parse_args(["sweep", "--env", "reacher", "--session-interval",
+                                      "100000", "--ensemble", "3"])
+    cfg = build_config(args, "baseline", 400)
+    assert cfg.pref.session_interval == 100_000 and cfg.pref.ensemble == 3
+    # sessions now spread over the whole run: 10 sessions, the last after 900k steps
+    updates = [u for u, _ in cfg.session_schedule()]
+    assert len(updates) == 10 and updates[-1] * cfg.ppo.batch_size >= 900_000
+    default = build_config(build_parser().parse_args(["sweep", "--env", "reacher"]),
+                           "baseline", 400)
+    assert [u for u, _ in default.session_schedule()][-1] * default.ppo.batch_size < 200_000
