@@ -53,6 +53,20 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def start_server(qdir: Path, db: Path) -> tuple[subprocess.Popen, int]:
+    """`predilect feedback serve` on a free port, once it answers."""
+    port = free_port()
+    server = subprocess.Popen([sys.executable, "-m", "predilect_jax.cli", "feedback", "serve",
+                               "--queries", str(qdir), "--answers", str(db), "--port", str(port)])
+    for _ in range(300):
+        try:
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=1)
+            break
+        except OSError:
+            time.sleep(0.1)
+    return server, port
+
+
 def post(port, body):
     req = urllib.request.Request(f"http://127.0.0.1:{port}/api/answer",
                                  data=json.dumps(body).encode(),
@@ -135,16 +149,8 @@ def main():
         queries_lib.export(qdir, num_pairs=a.pairs, seed=a.seed)
     meta, arrays = queries_lib.load(qdir)
     names = meta["feature_names"]
-    port = free_port()
-    server = subprocess.Popen([sys.executable, "-m", "predilect_jax.cli", "feedback", "serve",
-                               "--queries", str(qdir), "--answers", str(db), "--port", str(port)])
+    server, port = start_server(qdir, db)
     try:
-        for _ in range(300):
-            try:
-                urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=1)
-                break
-            except OSError:
-                time.sleep(0.1)
         rng = random.Random(a.seed)
         ids = [p["id"] for p in meta["pairs"]]
         print(f"labelling server on port {port}: {a.participants} scripted participants")
@@ -166,19 +172,10 @@ def main():
         server.terminate()
         server.wait()
     if a.screenshots:  # on a server of their own, so the study's answers stay the study's
-        port = free_port()
         shot_db = out / "screenshots.db"
         shot_db.unlink(missing_ok=True)
-        server = subprocess.Popen([sys.executable, "-m", "predilect_jax.cli", "feedback",
-                                   "serve", "--queries", str(qdir), "--answers", str(shot_db),
-                                   "--port", str(port)])
+        server, port = start_server(qdir, shot_db)
         try:
-            for _ in range(300):
-                try:
-                    urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=1)
-                    break
-                except OSError:
-                    time.sleep(0.1)
             for s in screenshots(port, Path(a.screenshots)):
                 print(f"screenshot: {s}")
         finally:

@@ -130,21 +130,16 @@ corridor where people (blue) walk.</p>
     def back(pid: str) -> Response:
         return RedirectResponse(f"/study?participant={quote(pid)}", status_code=303)
 
-    async def choose(request: Request) -> Response:
-        try:
-            f = await form(request)
-            store.choose(f.get("participant", ""), f.get("query_id", ""), f.get("choice", ""))
-        except AnswerError as e:
-            return error(e, api=False)
-        return back(f["participant"])
-
-    async def explain(request: Request) -> Response:
-        try:
-            f = await form(request)
-            store.explain(f.get("participant", ""), f.get("query_id", ""), f.get("text", ""))
-        except AnswerError as e:
-            return error(e, api=False)
-        return back(f["participant"])
+    def form_action(record, field: str):
+        """A form endpoint: ``record(participant, query_id, form[field])``, then the next page."""
+        async def endpoint(request: Request) -> Response:
+            try:
+                f = await form(request)
+                record(f.get("participant", ""), f.get("query_id", ""), f.get(field, ""))
+            except AnswerError as e:
+                return error(e, api=False)
+            return back(f["participant"])
+        return endpoint
 
     async def api_answer(request: Request) -> Response:
         try:
@@ -178,8 +173,9 @@ corridor where people (blue) walk.</p>
                              "pair": pairs.get(nxt)})
 
     app = Starlette(routes=[
-        Route("/", index), Route("/study", study), Route("/choose", choose, methods=["POST"]),
-        Route("/explain", explain, methods=["POST"]),
+        Route("/", index), Route("/study", study),
+        Route("/choose", form_action(store.choose, "choice"), methods=["POST"]),
+        Route("/explain", form_action(store.explain, "text"), methods=["POST"]),
         Route("/api/answer", api_answer, methods=["POST"]),
         Route("/api/progress", api_progress),
         Mount("/media", StaticFiles(directory=query_dir / "media"), name="media"),
