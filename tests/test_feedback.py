@@ -58,6 +58,11 @@ def test_query_export_writes_videos_and_exact_segments(qdir):
             with Image.open(qdir / p[side]) as im:
                 assert im.n_frames == 10 and im.size[0] > im.size[1]
     assert not np.allclose(arrays["obs"][:, 0], arrays["obs"][:, 1])  # two different segments
+    with np.load(qdir / "states.npz") as z:  # the states behind the videos, per step
+        assert z["robot"].shape == (3, 2, 10, 2) and z["humans"].shape == (3, 2, 10, 3, 2)
+        # the stored features are those of the stored states (distance to the star)
+        dist = np.linalg.norm(z["goal"] - z["robot"], axis=-1)
+        np.testing.assert_allclose(arrays["features"][..., 0], dist, rtol=1e-5, atol=1e-6)
     with pytest.raises(ValueError, match="already holds queries.json"):
         queries_lib.export(qdir, num_pairs=1)
     with pytest.raises(ValueError, match="env 'nope' is unknown; allowed: "):

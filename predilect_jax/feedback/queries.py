@@ -3,11 +3,13 @@
 A query folder holds ``queries.json`` (env, segment length, feature names, and per pair its id
 and the two video files), ``segments.npz`` (the pairs' arrays, so answers join back exactly:
 obs ``[N, 2, L, O]``, action ``[N, 2, L, A]``, true_reward ``[N, 2, L]``, features
-``[N, 2, L, F]``, restart ``[N, 2, L]``) and ``media/`` with one video per segment.
+``[N, 2, L, F]``, restart ``[N, 2, L]``), ``states.npz`` (the env states shown in the videos,
+``[N, 2, L, ...]`` per field) and ``media/`` with one video per segment.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -170,12 +172,21 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
         pairs.append({"id": qid, **files,
                       **({} if scores is None else {"disagreement": float(scores[i])})})
     np.savez_compressed(out / "segments.npz", **arrays)
+    np.savez_compressed(out / "states.npz", **state_arrays(env_name, states))
     meta = {"env": env_name, "segment_length": segment_length, "seed": seed, "policy": policy,
             "run": None if run is None else {"folder": str(run), "name": run_name},
             "select": select,
             "feature_names": list(env.feature_names), "pairs": pairs}
     (out / "queries.json").write_text(json.dumps(meta, indent=1))
     return out
+
+
+def state_arrays(env_name: str, states: Any) -> dict[str, np.ndarray]:
+    """The env states behind the videos, ``[N, 2, L, ...]`` per field: every field of the
+    corridor's state; ``qpos`` and ``qvel`` of an MJX env (enough to render or replay)."""
+    if env_name != "social_nav":
+        return {"qpos": np.asarray(states.qpos), "qvel": np.asarray(states.qvel)}
+    return {f.name: np.asarray(getattr(states, f.name)) for f in dataclasses.fields(states)}
 
 
 def disagreement(run_policy, arrays: dict[str, np.ndarray]) -> np.ndarray:
