@@ -22,16 +22,15 @@ import numpy as np  # noqa: E402
 
 import envs  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
-from predilect_jax.feedback.queries import _policy_action  # noqa: E402
+from predilect_jax.feedback.queries import towards_star  # noqa: E402
 
 
 def rollout(policy: str, n: int, steps: int, seed: int = 0) -> dict[str, float]:
     env = envs.make("social_nav")
     benv = wrap(env)
-    noise = jnp.ones(n) if policy == "random" else jnp.zeros(n)
-
     def step(state, k):
-        action = _policy_action(env, state.obs, k, noise)
+        rand = jax.random.uniform(k, (n, env.action_size), minval=-1.0, maxval=1.0)
+        action = rand if policy == "random" else towards_star(env, state.obs, rand)
         if policy == "greedy-no-gain":
             action = action.at[:, 2].set(0.0)
         nxt = benv.step(state, action)

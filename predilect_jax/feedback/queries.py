@@ -21,6 +21,7 @@ import numpy as np
 import envs
 from envs.wrappers import wrap
 from predilect_jax.ppo import ConfigError
+from predilect_jax.segments import Segments
 
 POLICIES = ("mixed", "random", "run")
 SELECTIONS = ("uniform", "disagreement")
@@ -28,18 +29,18 @@ POOL_FACTOR = 8  # candidates per pair kept when selecting by disagreement
 VIDEO_FORMATS = ("gif", "webp")
 
 
-def _policy_action(env, obs, rng, noise):
-    """social_nav ``mixed``: towards the star with per-segment noise (0 = greedy, 1 = random),
-    gain random; any other env: uniform random actions."""
-    if not hasattr(env.config, "length"):  # not the corridor
-        return jax.random.uniform(rng, obs.shape[:-1] + (env.action_size,), minval=-1.0,
-                                  maxval=1.0)
-    c = env.config
-    goal = obs[..., :2] * c.length
+def towards_star(env, obs: jax.Array, rand: jax.Array) -> jax.Array:
+    """social_nav's scripted action ``[..., 3]``: full speed straight at the star, the gain
+    change taken from ``rand`` (uniform actions of the same shape)."""
+    goal = obs[..., :2] * env.config.length
     direction = goal / (jnp.linalg.norm(goal, axis=-1, keepdims=True) + 1e-6)
-    rand = jax.random.uniform(rng, obs.shape[:-1] + (3,), minval=-1.0, maxval=1.0)
-    greedy = jnp.concatenate([direction, rand[..., 2:]], axis=-1)
-    return (1.0 - noise[..., None]) * greedy + noise[..., None] * rand
+    return jnp.concatenate([direction, rand[..., 2:]], axis=-1)
+
+
+def to_segments(arrays: dict[str, np.ndarray], index=slice(None)) -> Segments:
+    """The stored pairs (``segments.npz`` arrays), or those at ``index``, as ``Segments``."""
+    return Segments(**{f.name: jnp.asarray(arrays[f.name][index])
+                       for f in dataclasses.fields(Segments)})
 
 
 def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int = 0,
@@ -73,16 +74,16 @@ def sample_pairs(env_name: str, num_pairs: int, segment_length: int, seed: int =
              "run": 0.5 * jax.random.uniform(k_noise, (n,))}[policy]
     total = max_warmup + segment_length
 
-    def step(carry, k):
-        state = carry
+    def step(state, k):
+        # every policy: its own action blended with uniform noise of a per-segment weight
+        rand = jax.random.uniform(k, (n, env.action_size), minval=-1.0, maxval=1.0)
         if policy == "run":
-            prog, trained = run_policy
-            rand = jax.random.uniform(k, state.obs.shape[:-1] + (env.action_size,),
-                                      minval=-1.0, maxval=1.0)
-            action = ((1.0 - noise[:, None]) * prog.ppo.act(trained.ppo, state.obs)
-                      + noise[:, None] * rand)
+            base = run_policy[0].ppo.act(run_policy[1].ppo, state.obs)
+        elif policy == "mixed":
+            base = towards_star(env, state.obs, rand)
         else:
-            action = _policy_action(env, state.obs, k, noise)
+            base = rand
+        action = (1.0 - noise[:, None]) * base + noise[:, None] * rand
         nxt = benv.step(state, action)
         out = dict(obs=state.obs, action=action, true_reward=nxt.info["true_reward"],
                    features=nxt.info["features"], restart=state.done)
@@ -191,12 +192,8 @@ def state_arrays(env_name: str, states: Any) -> dict[str, np.ndarray]:
 
 def disagreement(run_policy, arrays: dict[str, np.ndarray]) -> np.ndarray:
     """Per pair ``[N]``: std over ensemble members of P(first segment preferred) (eq. 1)."""
-    from predilect_jax.segments import Segments
-
     prog, state = run_policy
-    segs = Segments(**{k: jnp.asarray(arrays[k]) for k in
-                       ("obs", "action", "true_reward", "features", "restart")})
-    r = prog.segment_returns(state.reward_params, segs)  # [K, N, 2]
+    r = prog.segment_returns(state.reward_params, to_segments(arrays))  # [K, N, 2]
     return np.asarray(jax.nn.sigmoid(r[..., 0] - r[..., 1]).std(0))
 
 

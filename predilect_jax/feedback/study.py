@@ -27,7 +27,6 @@ from predilect_jax.feedback.store import ATTENTION_ID, read_rows
 from predilect_jax.highlights import Explanation
 from predilect_jax.language.parse import Triple
 from predilect_jax.ppo import ConfigError
-from predilect_jax.segments import Segments
 from predilect_jax.train import QueryBuffer, TrainConfig, TrainProgram, make_train
 
 NONE_MODES = ("tie", "drop")
@@ -93,10 +92,8 @@ def build_queries(query_dir: str | Path, rows: list[dict], backend, none: str = 
         raise ConfigError("no usable answers (every answer is unfinished, an attention check, "
                           "or a dropped 'none')")
     idx = np.asarray(picked)
-    pairs = Segments(**{k: jnp.asarray(arrays[k][idx]) for k in
-                        ("obs", "action", "true_reward", "features", "restart")})
     buf = QueryBuffer(
-        pairs=pairs, label=jnp.asarray(labels, jnp.float32),
+        pairs=queries_lib.to_segments(arrays, idx), label=jnp.asarray(labels, jnp.float32),
         valid=jnp.ones(len(idx), bool),
         explanation=Explanation(*(jnp.asarray(np.stack([e[k] for e in expl]))
                                   for k in ("present", "sentiment", "high"))))
@@ -180,8 +177,7 @@ def pair_accuracy(run_folder: str | Path, run: str, query_dir: str | Path,
 
     prog, state = load_run_state(run_folder, run)
     _, arrays = queries_lib.load(query_dir)
-    segs = Segments(**{k: jnp.asarray(arrays[k]) for k in
-                       ("obs", "action", "true_reward", "features", "restart")})
+    segs = queries_lib.to_segments(arrays)
     pred = np.asarray(prog.segment_returns(state.reward_params, segs)).mean(0)  # [N, 2]
     true = arrays["true_reward"].sum(-1)  # [N, 2]
     keep = np.abs(true[:, 0] - true[:, 1]) > tie
