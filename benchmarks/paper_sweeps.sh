@@ -9,6 +9,9 @@
 # two processes on the one GPU, each stopping cleanly with a checkpoint before BUDGET_S seconds
 # have passed (exit status 3 when unfinished). Checkpoints stay on the machine under runs/gpu; the metrics, summaries and
 # logs come back under $OUT (the checkpoints are left out: about 7 MB per run).
+# ENVS="halfcheetah" (or "reacher") runs one env alone, which is faster than two processes
+# time-sharing the card; CKPT_EVERY sets --checkpoint-every (a stop at the time limit always
+# writes one).
 set -u
 mode=${1:?start or resume}
 budget=${2:-540}
@@ -21,10 +24,10 @@ export PYTHONUNBUFFERED=1 XLA_PYTHON_CLIENT_PREALLOCATE=false
 export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-$PWD/.cache/jax}
 limit=$(( budget - ($(date +%s) - t0) - 25 ))
 pids=()
-for env in halfcheetah reacher; do
+for env in ${ENVS:-halfcheetah reacher}; do
   if [ "$mode" = start ]; then
     args=(--env "$env" --preset paper --methods "$methods"
-          --queries 100,200,400 --seeds "$seeds" --chunk 25 --checkpoint-every 4
+          --queries 100,200,400 --seeds "$seeds" --chunk 25 --checkpoint-every "${CKPT_EVERY:-4}"
           --out runs/gpu --name "$env-paper")
   else
     args=(--resume "$(ls -d runs/gpu/"$env"-paper-* | tail -1)")
