@@ -93,6 +93,8 @@ def _add_run_options(t, multi: bool) -> None:
     t.add_argument("--ensemble", type=_positive_int("--ensemble"), default=None,
                    help="reward-model ensemble members (default: the preset's, 1); an "
                         "ensemble lets `feedback queries --select disagreement` pick pairs")
+    t.add_argument("--reward-input", choices=("obs-action", "obs"), default=None,
+                   help="what the reward model sees (default: obs-action, the paper's)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
     t.add_argument("--quiet", action="store_true", help="no progress display")
 
@@ -198,6 +200,8 @@ def build_config(args, method: str, default_queries: int | None):
             pref = dataclasses.replace(pref, ensemble=args.ensemble)
         if args.session_interval:
             pref = dataclasses.replace(pref, session_interval=args.session_interval)
+        if args.reward_input:
+            pref = dataclasses.replace(pref, reward_input=args.reward_input)
         cfg = dataclasses.replace(cfg, pref=pref,
                                   queries=default_queries or min(400, pref.max_queries))
         for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
@@ -243,7 +247,8 @@ def cmd_train(args) -> int:
 _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
-               "max_queries", "explain_features", "ensemble", "session_interval")
+               "max_queries", "explain_features", "ensemble", "session_interval",
+               "reward_input")
 
 
 def cmd_sweep(args) -> int:
@@ -266,6 +271,7 @@ def cmd_sweep(args) -> int:
     from predilect_jax import results
     from predilect_jax.ppo import ConfigError
     from predilect_jax.sweep import Sweep, build_grid, check_methods, pinned_budgets
+    from predilect_jax.train import TrainConfig
 
     try:
         check_methods(args.methods)
@@ -283,7 +289,12 @@ def cmd_sweep(args) -> int:
         raise UsageError(str(e)) from None
     train_json = json.loads(json.dumps(results._jsonable(cfg)))
     if args.resume:
-        if train_json != meta["train"]:
+        try:  # options added since the sweep started are compared at their defaults
+            recorded = results._jsonable(TrainConfig.from_json(meta["train"]))
+            recorded = json.loads(json.dumps(recorded))
+        except ConfigError as e:
+            raise UsageError(f"--resume {args.resume!r}: {e}") from None
+        if train_json != recorded:
             raise UsageError(f"--resume {args.resume!r}: the config this code builds from the "
                              "sweep's options differs from the one recorded in sweep.json "
                              "(the code changed); resume with the version that started it")

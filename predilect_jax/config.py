@@ -26,6 +26,8 @@ class PrefConfig:
       ensemble: number of reward-model members.
       eval_pairs: fresh pairs per update on which accuracy and CE are measured.
       highlight_length: L, steps per highlight window (paper: not given; docs/design.md).
+      reward_input: what the reward MLP sees: "obs-action" (the paper's appendix: state and
+        action) or "obs" (the state alone).
     """
 
     segment_length: int = 50
@@ -41,6 +43,7 @@ class PrefConfig:
     ensemble: int = 1
     eval_pairs: int = 64
     highlight_length: int = 5
+    reward_input: str = "obs-action"
 
     @property
     def queries_per_session_max(self) -> int:
@@ -65,6 +68,8 @@ class PrefConfig:
                 f"pref.highlight_length = {self.highlight_length}: longer than a segment "
                 f"({self.segment_length} steps)"
             )
+        if self.reward_input not in ("obs-action", "obs"):
+            raise ConfigError(f"pref.reward_input = {self.reward_input!r}: allowed: obs-action, obs")
         if any(h <= 0 for h in self.reward_hidden):
             raise ConfigError("pref.reward_hidden: layer sizes must be > 0")
 

@@ -1,4 +1,5 @@
-"""Reward model: an MLP on (observation, action) with a tanh output; optional ensemble.
+"""Reward model: an MLP on (observation, action), or on the observation alone, with a tanh
+output; optional ensemble.
 
 Paper appendix: hidden (256, 256, 256), ReLU, tanh output so rewards lie in (-1, 1). An ensemble
 of K members keeps parameters stacked along a leading ``[K]`` axis and is evaluated with vmap;
@@ -14,13 +15,20 @@ import jax
 import jax.numpy as jnp
 
 
+REWARD_INPUTS = ("obs-action", "obs")
+
+
 class RewardMLP(nn.Module):
+    """``use_action=False`` ignores the action: a state-only reward, which a policy cannot raise
+    by changing its actions alone (the action cost of the true reward is then not learned)."""
+
     hidden: Sequence[int] = (256, 256, 256)
+    use_action: bool = True
 
     @nn.compact
     def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
         """obs ``[..., O]``, action ``[..., A]`` -> reward ``[...]`` in (-1, 1)."""
-        x = jnp.concatenate([obs, action], axis=-1)
+        x = jnp.concatenate([obs, action], axis=-1) if self.use_action else obs
         for h in self.hidden:
             x = nn.relu(nn.Dense(h)(x))
         return jnp.tanh(nn.Dense(1)(x))[..., 0]

@@ -103,7 +103,8 @@ class TrainConfig:
 
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> TrainConfig:
-        """The config a sweep folder recorded (``sweep.json``'s "train"), rebuilt exactly."""
+        """The config a sweep folder recorded (``sweep.json``'s "train"), rebuilt exactly; fields
+        added since it was recorded take their defaults."""
         import json
 
         from predilect_jax.results import _jsonable
@@ -119,7 +120,12 @@ class TrainConfig:
         except TypeError as e:
             raise ConfigError(f"recorded config does not match this version's TrainConfig ({e})"
                               ) from None
-        if json.loads(json.dumps(_jsonable(cfg))) != d:
+        def recorded_part(built, rec):
+            if isinstance(built, dict) and isinstance(rec, dict):
+                return {k: recorded_part(built[k], rec[k]) for k in rec if k in built}
+            return built
+
+        if recorded_part(json.loads(json.dumps(_jsonable(cfg))), d) != d:
             raise ConfigError("recorded config does not round-trip through this version's "
                               "TrainConfig (the code changed since it was recorded)")
         return cfg
@@ -509,7 +515,8 @@ def make_train(config: TrainConfig) -> TrainProgram:
     """Validates ``config`` (before any compilation) and builds the training program."""
     config.validate()
     env = envs.make(config.env, **dict(config.env_overrides))
-    model = RewardMLP(tuple(config.pref.reward_hidden))
+    model = RewardMLP(tuple(config.pref.reward_hidden),
+                      use_action=config.pref.reward_input == "obs-action")
     prog = TrainProgram(config=config, env=env, ppo=None, reward_model=model,
                         schedule=tuple(config.session_schedule()))
     ppo = PPO(wrap(env), config.ppo, prog.learned_reward_fn)

@@ -379,6 +379,9 @@ def test_train_config_round_trips_through_its_json(env, preset):
     assert TrainConfig.from_json(d) == cfg
     with pytest.raises(ValueError, match="does not match"):
         TrainConfig.from_json({**d, "no_such_field": 1})
+    # a folder recorded before a field existed: the field takes its default
+    older = {**d, "pref": {k: v for k, v in d["pref"].items() if k != "reward_input"}}
+    assert TrainConfig.from_json(older) == cfg
 
 
 def _queries_cli(tmp_path, name, env_vars):

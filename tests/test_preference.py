@@ -146,6 +146,21 @@ def test_reward_model_recovers_linear_reward_on_probe():
     assert acc > 0.9, acc
 
 
+@pytest.mark.parametrize("reward_input,sees_action", [("obs-action", True), ("obs", False)])
+def test_reward_input_decides_whether_actions_change_the_reward(reward_input, sees_action):
+    cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_input=reward_input))
+    prog = make_train(cfg)
+    params = jax.jit(prog.init)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg)).reward_params
+    k1, k2, k3 = jax.random.split(jax.random.PRNGKey(1), 3)
+    obs = jax.random.normal(k1, (64, prog.env.observation_size))
+    a1, a2 = (jax.random.uniform(k, (64, prog.env.action_size), minval=-1, maxval=1)
+              for k in (k2, k3))
+    r1 = prog.learned_reward_fn((params, 1.0), obs, a1, obs, jnp.zeros(64))
+    r2 = prog.learned_reward_fn((params, 1.0), obs, a2, obs, jnp.zeros(64))
+    assert bool(jnp.any(r1 != r2)) == sees_action
+
+
 # --- the compiled program --------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -226,11 +241,13 @@ def test_learned_reward_run_improves_true_return(small_program):
     (dict(env_overrides=(("episode_length", 5),)), "pref.segment_length = 10: longer than an episode"),
     (dict(total_steps=0), "total_steps = 0"),
     (dict(pref_batch_size=0), "pref.batch_size = 0"),
+    (dict(pref_reward_input="action"), "pref.reward_input = 'action': allowed: obs-action, obs"),
 ])
 def test_invalid_configs_are_refused_before_compiling(change, match):
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
-    if "pref_batch_size" in change:
-        cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, batch_size=0))
+    pref = {k[5:]: v for k, v in change.items() if k.startswith("pref_")}
+    if pref:
+        cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, **pref))
     else:
         cfg = dataclasses.replace(cfg, **change)
     with pytest.raises(ConfigError, match=match):

@@ -245,6 +245,18 @@ def test_time_limit_stops_cleanly_and_resume_finishes(reference, tmp_path):
     assert timing["chunks"] == 6 and len(timing["parts"]) == 2
 
 
+def test_resume_of_a_folder_recorded_before_an_option_existed(reference, tmp_path):
+    """sweep.json without a later option (here reward_input) resumes at its default."""
+    folder, p = sweep_cli(tmp_path, "--time-limit", "0.001")
+    assert p.returncode == 3, p.stderr[-3000:]
+    meta_path = folder / "sweep.json"
+    meta = json.loads(meta_path.read_text())
+    del meta["args"]["reward_input"], meta["train"]["pref"]["reward_input"]
+    meta_path.write_text(json.dumps(meta))
+    assert cli.main(["sweep", "--resume", str(folder), "--quiet"]) == 0
+    assert csvs(folder) == csvs(reference)
+
+
 def test_smoothing_of_sparse_returns_is_one_line():
     from predilect_jax.plots import _smooth
 
