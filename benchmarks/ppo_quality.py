@@ -6,7 +6,9 @@
 Ours: all seeds as one vmapped program; final return = mean true return of the training
 episodes finished in the last 10% of updates (stochastic policy). brax: seeds one after another;
 final return = its last evaluation (128 envs, one episode each, stochastic policy).
-Prints both per seed, the means and their ratio.
+Prints both per seed, the means and their ratio. ``--our-seeds 0`` skips ours and
+``--brax-first-seed S`` starts brax's seeds at S, so brax's slow seeds can be split over
+several device commands.
 """
 
 from __future__ import annotations
@@ -41,7 +43,10 @@ def main():
     p.add_argument("--gamma", type=float, default=0.98)
     p.add_argument("--our-seeds", type=int, default=5)
     p.add_argument("--brax-seeds", type=int, default=3)
+    p.add_argument("--brax-first-seed", type=int, default=0)
     a = p.parse_args()
+    if a.our_seeds < 0 or a.brax_seeds < 0 or a.brax_first_seed < 0:
+        p.error("--our-seeds, --brax-seeds and --brax-first-seed must be >= 0")
 
     base = TrainConfig.from_preset(a.env, "paper")
     ppo = dataclasses.replace(
@@ -55,14 +60,16 @@ def main():
           f"{a.num_envs} envs x {a.unroll} unroll, {a.minibatches} minibatches, "
           f"{a.epochs} epochs, lr {a.lr}, gamma {a.gamma}", flush=True)
 
-    prog = make_train(cfg)
-    dyn = stack_params([DynamicParams.from_config(cfg)] * a.our_seeds)
-    keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(a.our_seeds))
-    t0 = time.perf_counter()
-    _, m = jax.jit(vmap_train(prog))(keys, dyn)
-    ours = results.last_returns(np.asarray(m["episode_return"]))
-    print(f"ours: {time.perf_counter() - t0:.1f} s incl. compile; final returns "
-          f"{np.round(ours, 1).tolist()}", flush=True)
+    ours = np.zeros(0)
+    if a.our_seeds:
+        prog = make_train(cfg)
+        dyn = stack_params([DynamicParams.from_config(cfg)] * a.our_seeds)
+        keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(a.our_seeds))
+        t0 = time.perf_counter()
+        _, m = jax.jit(vmap_train(prog))(keys, dyn)
+        ours = results.last_returns(np.asarray(m["episode_return"]))
+        print(f"ours: {time.perf_counter() - t0:.1f} s incl. compile; final returns "
+              f"{np.round(ours, 1).tolist()}", flush=True)
 
     from benchmarks import brax_compat
 
@@ -76,7 +83,7 @@ def main():
         ppo_networks.make_ppo_networks, policy_hidden_layer_sizes=tuple(ppo.actor_hidden),
         value_hidden_layer_sizes=tuple(ppo.critic_hidden), activation=nn.relu)
     brax = []
-    for seed in range(a.brax_seeds):
+    for seed in range(a.brax_first_seed, a.brax_first_seed + a.brax_seeds):
         t0 = time.perf_counter()
         evals = []
         brax_train.train(
@@ -93,13 +100,15 @@ def main():
         print(f"brax seed {seed}: {time.perf_counter() - t0:.1f} s; final eval return "
               f"{evals[-1]:.1f}", flush=True)
     brax = np.asarray(brax)
+    mean = lambda x: float(np.nanmean(x)) if len(x) else float("nan")  # noqa: E731
     print()
     print("| trainer | seeds | final return mean | per seed |")
     print("|---|---|---|---|")
-    print(f"| ours | {a.our_seeds} | {np.nanmean(ours):.1f} | {', '.join(f'{x:.0f}' for x in ours)} |")
-    print(f"| brax ppo.train | {a.brax_seeds} | {np.nanmean(brax):.1f} | "
+    print(f"| ours | {a.our_seeds} | {mean(ours):.1f} | {', '.join(f'{x:.0f}' for x in ours)} |")
+    print(f"| brax ppo.train | {a.brax_seeds} | {mean(brax):.1f} | "
           f"{', '.join(f'{x:.0f}' for x in brax)} |")
-    print(f"ratio ours / brax: {np.nanmean(ours) / np.nanmean(brax):.3f}")
+    if len(ours) and len(brax):
+        print(f"ratio ours / brax: {mean(ours) / mean(brax):.3f}")
 
 
 if __name__ == "__main__":
