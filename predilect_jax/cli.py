@@ -93,6 +93,9 @@ def _add_run_options(t, multi: bool) -> None:
     t.add_argument("--ensemble", type=_positive_int("--ensemble"), default=None,
                    help="reward-model ensemble members (default: the preset's, 1); an "
                         "ensemble lets `feedback queries --select disagreement` pick pairs")
+    t.add_argument("--actor-out-scale", type=float, default=None, metavar="S",
+                   help="scale of the policy output layer's initial weights (default 1: "
+                        "flax's init; 0.01 starts with action means near 0, like SB3)")
     t.add_argument("--reward-input", choices=("obs-action", "obs"), default=None,
                    help="what the reward model sees (default: obs-action, the paper's)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
@@ -215,6 +218,9 @@ def build_config(args, method: str, default_queries: int | None):
             cfg = dataclasses.replace(cfg, total_steps=args.steps)
         if args.num_envs:
             cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, num_envs=args.num_envs))
+        if args.actor_out_scale is not None:
+            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(
+                cfg.ppo, actor_out_scale=args.actor_out_scale))
         if args.chunk:
             cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
         else:  # about 20 progress points per run
@@ -248,7 +254,7 @@ _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
                "max_queries", "explain_features", "ensemble", "session_interval",
-               "reward_input")
+               "reward_input", "actor_out_scale")
 
 
 def cmd_sweep(args) -> int:

@@ -50,6 +50,9 @@ class PPOConfig:
       sgd_unroll: minibatch steps unrolled per loop iteration of the SGD scan (1: none). Fewer
         loop iterations cut per-step launch latency on a GPU at the price of compile time;
         results are the same.
+      actor_out_scale: scale of the actor's output-layer initial weights (1: flax's LeCun
+        normal, whose initial action means are of order 1; 0.01 is close to SB3's default
+        orthogonal init with gain 0.01, initial means near 0).
     """
 
     num_envs: int = 16
@@ -71,6 +74,7 @@ class PPOConfig:
     ent_coef: float = 0.0
     vf_coef: float = 0.5
     sgd_unroll: int = 1
+    actor_out_scale: float = 1.0
 
     @property
     def batch_size(self) -> int:
@@ -82,7 +86,7 @@ class PPOConfig:
 
     def validate(self) -> None:
         for name in ("num_envs", "unroll_length", "minibatch_size", "update_epochs",
-                     "learning_rate", "max_grad_norm", "sgd_unroll"):
+                     "learning_rate", "max_grad_norm", "sgd_unroll", "actor_out_scale"):
             value = getattr(self, name)
             if not value > 0:
                 raise ConfigError(f"ppo.{name} = {value!r}: must be > 0")
@@ -130,13 +134,15 @@ class MLP(nn.Module):
     hidden: Sequence[int]
     out: int
     activation: str
+    out_scale: float = 1.0  # multiplies the output layer's initial weights
 
     @nn.compact
     def __call__(self, x):
         act = ACTIVATIONS[self.activation]
         for h in self.hidden:
             x = act(nn.Dense(h)(x))
-        return nn.Dense(self.out)(x)
+        lecun = nn.initializers.lecun_normal()
+        return nn.Dense(self.out, kernel_init=lambda *a: self.out_scale * lecun(*a))(x)
 
 
 class ActorCritic(nn.Module):
@@ -147,7 +153,8 @@ class ActorCritic(nn.Module):
 
     def setup(self):
         c = self.cfg
-        self.actor = MLP(tuple(c.actor_hidden), self.action_size, c.activation)
+        self.actor = MLP(tuple(c.actor_hidden), self.action_size, c.activation,
+                         c.actor_out_scale)
         self.critic = MLP(tuple(c.critic_hidden), 1, c.activation)
         self.log_std = self.param(
             "log_std", nn.initializers.constant(c.log_std_init), (self.action_size,)

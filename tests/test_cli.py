@@ -44,6 +44,7 @@ def test_train_baseline_spends_the_budget(tmp_path):
     (["train", "--method", "magic"], "--method 'magic' is unknown; allowed: ppo-true, baseline"),
     (["train", "--error-rate", "1.5"], "error_rate = 1.5: must be in [0, 1]"),
     (["train", "--seeds", "0"], "--seeds = 0: must be a positive integer"),
+    (["train", "--actor-out-scale", "-1"], "ppo.actor_out_scale = -1.0: must be > 0"),
 ])
 def test_bad_values_give_one_line_errors(argv, expected):
     out = subprocess.run([sys.executable, "-m", "predilect_jax.cli", *argv],
@@ -61,6 +62,10 @@ def test_reward_options_reach_the_config():
                                       "100000", "--ensemble", "3"])
     cfg = build_config(args, "baseline", 400)
     assert cfg.pref.session_interval == 100_000 and cfg.pref.ensemble == 3
+    other = build_config(build_parser().parse_args(
+        ["sweep", "--env", "reacher", "--actor-out-scale", "0.01", "--reward-input", "obs"]),
+        "baseline", 400)
+    assert other.ppo.actor_out_scale == 0.01 and other.pref.reward_input == "obs"
     # sessions now spread over the whole run: 10 sessions, the last after 900k steps
     updates = [u for u, _ in cfg.session_schedule()]
     assert len(updates) == 10 and updates[-1] * cfg.ppo.batch_size >= 900_000

@@ -86,12 +86,29 @@ def test_vmapped_seeds_equal_single_runs():
     ("minibatch_size", 7, "ppo.minibatch_size = 7: must divide"),
     ("activation", "sigmoid", "ppo.activation = 'sigmoid'"),
     ("gamma", 1.5, "ppo.gamma = 1.5"),
+    ("actor_out_scale", 0.0, "ppo.actor_out_scale = 0.0: must be > 0"),
 ])
 def test_bad_ppo_config_is_refused(field, value, match):
     cfg = TrainConfig.from_preset("target", "smoke")
     cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, **{field: value}))
     with pytest.raises(ConfigError, match=match):
         make_train(cfg)
+
+
+def test_actor_out_scale_scales_the_initial_action_means():
+    """Same keys, so the hidden layers are the same draw: scale 0.01 scales the pre-tanh action
+    means by 0.01 exactly; at scale 1 they are of order 1 (why Reacher starts with large
+    actions), at 0.01 near 0."""
+    from predilect_jax.ppo import ActorCritic
+
+    cfg = TrainConfig.from_preset("reacher", "paper").ppo
+    obs = jax.random.normal(jax.random.PRNGKey(0), (256, 11))
+    means = {}
+    for scale in (1.0, 0.01):
+        net = ActorCritic(2, dataclasses.replace(cfg, actor_out_scale=scale, actor_output="linear"))
+        means[scale] = net.apply(net.init(jax.random.PRNGKey(1), obs[:1]), obs)[0]
+    np.testing.assert_allclose(means[0.01], 0.01 * means[1.0], rtol=1e-4, atol=1e-7)
+    assert float(jnp.abs(means[1.0]).mean()) > 0.3 > 30 * float(jnp.abs(means[0.01]).mean())
 
 
 def test_learned_reward_params_are_an_argument_not_a_constant():
