@@ -55,8 +55,7 @@ def main():
     names = [n for n in VARIANTS for _ in range(a.seeds)]
     weights = jnp.asarray([VARIANTS[n] for n in names])
     keys = jax.vmap(jax.random.PRNGKey)(jnp.asarray([s for _ in VARIANTS for s in range(a.seeds)]))
-    updates = a.steps // cfg.ppo.batch_size
-    chunks = -(-updates // a.chunk)
+    chunks = -(-(a.steps // cfg.ppo.batch_size) // a.chunk)  # whole chunks: at least --steps
 
     def one_update(state, w):
         state, m, traj = ppo.update(state, hp, w)
@@ -82,7 +81,7 @@ def main():
     head, tail = slice(0, max(1, n // 20)), slice(n - max(1, n // 10), n)
     final = results.last_returns(m["episode_return"])
     print()
-    print(f"{a.seeds} seeds x {updates * cfg.ppo.batch_size:,} env steps per run, paper preset")
+    print(f"{a.seeds} seeds x {n * cfg.ppo.batch_size:,} env steps per run, paper preset")
     print("| PPO reward | final true return (per seed) | fingertip distance (m) | "
           "control cost per step |")
     print("|---|---|---|---|")
