@@ -1,6 +1,6 @@
 """Does the reward model learn Reacher's reward from teacher pairs of small-action segments?
 
-  python experiments/reacher_reward_check.py
+  python experiments/reacher_reward_check.py [--policy random|init]
 
 Rolls out 128 Reacher envs for 400 steps with Gaussian actions of std 0.3 (small, like the
 initial policy of the paper preset), cuts 50-step segments, labels 400 random pairs by their
@@ -8,8 +8,11 @@ true returns (no teacher error), fits the paper preset's reward model to them wi
 baseline's loss (Adam 3e-4, batch 128) and prints, after 10 / 50 / 200 epochs, its accuracy on
 2000 fresh pairs and the correlation of its per-step reward with the true reward, with minus
 the fingertip distance and with minus the control cost (200 held-out segments).
+``--policy init`` rolls out the paper preset's initial PPO policy instead (its sampled actions:
+means of order 1, std exp(-2)), i.e. the segments the first feedback session sees.
 Results: experiments/results/reacher-paper-5seeds/README.md.
 """
+import argparse
 import sys
 import time
 from pathlib import Path
@@ -23,16 +26,26 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import envs  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
 from predilect_jax.highlights import Explanation  # noqa: E402
+from predilect_jax.ppo import PPOParams  # noqa: E402
 from predilect_jax.segments import Segments  # noqa: E402
 from predilect_jax.train import DynamicParams, QueryBuffer, TrainConfig, make_train  # noqa: E402
 
+ap = argparse.ArgumentParser()
+ap.add_argument("--policy", choices=("random", "init"), default="random")
+POLICY = ap.parse_args().policy
 L = 50
 cfg = TrainConfig.from_preset("reacher", "paper", method="baseline")
 prog = make_train(cfg)
 env = envs.make("reacher"); benv = wrap(env)
 n, T = 128, 400
+ppo_state = prog.ppo.init(jax.random.PRNGKey(7), PPOParams.from_config(cfg.ppo))
 def step(state, k):
-    a = jnp.clip(0.3 * jax.random.normal(k, (n, 2)), -1, 1)   # like the initial policy (log_std -2 .. small)
+    if POLICY == "random":
+        a = jnp.clip(0.3 * jax.random.normal(k, (n, 2)), -1, 1)   # small random actions
+    else:
+        mean, log_std, _ = prog.ppo.network.apply(
+            ppo_state.params, ppo_state.obs_stats.normalize(state.obs))
+        a = jnp.clip(mean + jnp.exp(log_std) * jax.random.normal(k, (n, 2)), -1, 1)
     nxt = benv.step(state, a)
     return nxt, dict(obs=state.obs, action=a, true_reward=nxt.info["true_reward"], features=nxt.info["features"], restart=state.done)
 @jax.jit
