@@ -28,13 +28,41 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def git_commit() -> str:
+_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+SOURCE_DIRS = ("predilect_jax", "envs")
+
+
+def _git(*args: str) -> str | None:
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                             cwd=Path(__file__).resolve().parent, timeout=5)
-        return out.stdout.strip() or "unknown"
+        out = subprocess.run(["git", *args], capture_output=True, text=True,
+                             cwd=_PACKAGE_ROOT, timeout=5)
     except (OSError, subprocess.SubprocessError):
-        return "unknown"
+        return None
+    return out.stdout if out.returncode == 0 else None
+
+
+def git_commit() -> str:
+    return (_git("rev-parse", "HEAD") or "").strip() or "unknown"
+
+
+def git_dirty() -> bool | None:
+    """True if tracked files differ from the commit (None: no git checkout here)."""
+    out = _git("status", "--porcelain", "--untracked-files=no")
+    return None if out is None else bool(out.strip())
+
+
+def source_digest(root: str | os.PathLike = _PACKAGE_ROOT) -> str:
+    """SHA-256 over the paths and bytes of every ``.py`` file under ``SOURCE_DIRS`` of ``root``:
+    names the code that ran even where the git metadata is stale, absent or dirty."""
+    import hashlib
+
+    h = hashlib.sha256()
+    root = Path(root)
+    for d in SOURCE_DIRS:
+        for f in sorted((root / d).rglob("*.py")):
+            h.update(f.relative_to(root).as_posix().encode() + b"\0")
+            h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def environment_info() -> dict[str, Any]:
@@ -46,6 +74,8 @@ def environment_info() -> dict[str, Any]:
         "python": platform.python_version(),
         "host": platform.node(),
         "git_commit": git_commit(),
+        "git_dirty": git_dirty(),
+        "source_sha256": source_digest(),
         "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
 

@@ -72,3 +72,24 @@ def test_reward_options_reach_the_config():
     default = build_config(build_parser().parse_args(["sweep", "--env", "reacher"]),
                            "baseline", 400)
     assert [u for u, _ in default.session_schedule()][-1] * default.ppo.batch_size < 200_000
+
+
+def test_provenance_names_the_code_that_ran(tmp_path):
+    """The source digest is the same for a byte-identical copy of the code, differs after a
+    one-character edit, and is recorded with the git state in every run's environment."""
+    import shutil
+
+    from predilect_jax import results
+
+    for name in ("same", "edited"):
+        for d in results.SOURCE_DIRS:
+            shutil.copytree(results._PACKAGE_ROOT / d, tmp_path / name / d,
+                            ignore=shutil.ignore_patterns("__pycache__"))
+    target = tmp_path / "edited" / "envs" / "target.py"
+    target.write_text(target.read_text().replace("0.", "1.", 1))
+    here = results.source_digest()
+    assert results.source_digest(tmp_path / "same") == here
+    assert results.source_digest(tmp_path / "edited") != here
+    env = results.environment_info()
+    assert env["source_sha256"] == here and len(here) == 64
+    assert env["git_dirty"] in (True, False, None)
