@@ -8,7 +8,8 @@ true returns (no teacher error), fits the paper preset's reward model to them wi
 baseline's loss (Adam 3e-4, batch 128) and prints, after 10 / 50 / 200 epochs, its accuracy on
 2000 fresh pairs and the correlation of its per-step reward with the true reward, with minus
 the fingertip distance and with minus the control cost (200 held-out segments).
-``--policy init`` rolls out the paper preset's initial PPO policy instead (its sampled actions:
+Also prints how often the control cost alone, and the distance alone, order the test pairs as
+the true return does. ``--policy init`` rolls out the paper preset's initial PPO policy instead (its sampled actions:
 means of order 1, std exp(-2)), i.e. the segments the first feedback session sees.
 Results: experiments/results/reacher-paper-5seeds/README.md.
 """
@@ -65,6 +66,12 @@ def pairs(m):
     label = (r[:, 0] > r[:, 1]).astype(np.float32)
     return p, label
 train_p, train_l = pairs(400); test_p, test_l = pairs(2000)
+# how far each part of the reward alone orders the test pairs (what a model of it could reach)
+R = test_p["true_reward"].sum(-1)
+C = -(np.clip(test_p["action"], -1, 1) ** 2).sum(-1).sum(-1); D = -test_p["features"][..., 0].sum(-1)
+agree = lambda x: np.mean((x[:, 0] > x[:, 1]) == (R[:, 0] > R[:, 1]))
+print("test pairs ordered as the true return orders them by the control cost alone %.3f, by "
+      "the distance alone %.3f" % (agree(C), agree(D)))
 dyn = DynamicParams.from_config(cfg, method="baseline", queries=400)
 F = 1
 buf = QueryBuffer(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(400, bool),
