@@ -1,6 +1,6 @@
 """Does the reward model learn Reacher's reward from teacher pairs of small-action segments?
 
-  python experiments/reacher_reward_check.py [--policy random|init]
+  python experiments/reacher_reward_check.py [--policy random|init] [--epochs 200]
 
 Rolls out 128 Reacher envs for 400 steps with Gaussian actions of std 0.3 (small, like the
 initial policy of the paper preset), cuts 50-step segments, labels 400 random pairs by their
@@ -33,7 +33,9 @@ from predilect_jax.train import DynamicParams, QueryBuffer, TrainConfig, make_tr
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--policy", choices=("random", "init"), default="random")
-POLICY = ap.parse_args().policy
+ap.add_argument("--epochs", type=int, default=200)
+ARGS = ap.parse_args()
+POLICY = ARGS.policy
 L = 50
 cfg = TrainConfig.from_preset("reacher", "paper", method="baseline")
 prog = make_train(cfg)
@@ -94,11 +96,11 @@ def evaluate(params):
     c = lambda a, b: np.corrcoef(a, b)[0, 1]
     return acc, c(step_r, tr_), c(step_r, -dist), c(step_r, -ctrl), step_r.std()
 print("epoch 0 acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
-for ep in range(1, 201):
+for ep in range(1, ARGS.epochs + 1):
     perm = rng.permutation(400)
     for j in range(0, 400, 128):
         idx = perm[j:j+128]
         if len(idx) < 128: idx = np.concatenate([idx, perm[:128-len(idx)]])
         params, opt = sgd(params, opt, jnp.asarray(idx))
-    if ep in (10, 50, 200):
+    if ep in (10, 50, 200, 1000, 2000, 5000) or ep == ARGS.epochs:
         print("epoch", ep, "acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
