@@ -96,6 +96,7 @@ def _add_run_options(t, multi: bool) -> None:
     t.add_argument("--actor-out-scale", type=float, default=None, metavar="S",
                    help="scale of the policy output layer's initial weights (default 1: "
                         "flax's init; 0.01 starts with action means near 0, like SB3)")
+    # the choices are config.REWARD_INPUTS, spelled out so that building the parser imports no jax
     t.add_argument("--reward-input", choices=("obs-action", "obs"), default=None,
                    help="what the reward model sees (default: obs-action, the paper's)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")

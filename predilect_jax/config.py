@@ -8,6 +8,8 @@ from typing import Sequence
 
 from predilect_jax.ppo import ConfigError
 
+REWARD_INPUTS = ("obs-action", "obs")  # what the reward MLP sees
+
 
 @dataclasses.dataclass(frozen=True)
 class PrefConfig:
@@ -68,8 +70,9 @@ class PrefConfig:
                 f"pref.highlight_length = {self.highlight_length}: longer than a segment "
                 f"({self.segment_length} steps)"
             )
-        if self.reward_input not in ("obs-action", "obs"):
-            raise ConfigError(f"pref.reward_input = {self.reward_input!r}: allowed: obs-action, obs")
+        if self.reward_input not in REWARD_INPUTS:
+            raise ConfigError(f"pref.reward_input = {self.reward_input!r}: allowed: "
+                              f"{', '.join(REWARD_INPUTS)}")
         if any(h <= 0 for h in self.reward_hidden):
             raise ConfigError("pref.reward_hidden: layer sizes must be > 0")
 

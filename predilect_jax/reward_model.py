@@ -15,9 +15,6 @@ import jax
 import jax.numpy as jnp
 
 
-REWARD_INPUTS = ("obs-action", "obs")
-
-
 class RewardMLP(nn.Module):
     """``use_action=False`` ignores the action: a state-only reward, which a policy cannot raise
     by changing its actions alone (the action cost of the true reward is then not learned)."""
