@@ -14,6 +14,7 @@ means of order 1, std exp(-2)), i.e. the segments the first feedback session see
 Results: experiments/results/reacher-paper-5seeds/README.md.
 """
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -29,15 +30,21 @@ from envs.wrappers import wrap  # noqa: E402
 from predilect_jax.highlights import Explanation  # noqa: E402
 from predilect_jax.ppo import PPOParams  # noqa: E402
 from predilect_jax.segments import Segments  # noqa: E402
-from predilect_jax.train import DynamicParams, QueryBuffer, TrainConfig, make_train  # noqa: E402
+from predilect_jax.normalize import RunningStats  # noqa: E402
+from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, labelled_obs_stats,  # noqa: E402
+                                 make_train)
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--policy", choices=("random", "init"), default="random")
 ap.add_argument("--epochs", type=int, default=200)
+ap.add_argument("--raw-obs", action="store_true",
+                help="feed the reward model raw observations (--no-reward-obs-norm), not "
+                     "standardised by the labelled segments' mean and std")
 ARGS = ap.parse_args()
 POLICY = ARGS.policy
 L = 50
 cfg = TrainConfig.from_preset("reacher", "paper", method="baseline")
+cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_obs_norm=not ARGS.raw_obs))
 prog = make_train(cfg)
 env = envs.make("reacher"); benv = wrap(env)
 n, T = 128, 400
@@ -60,6 +67,8 @@ t = time.time(); tr = jax.tree.map(np.asarray, roll(jax.random.PRNGKey(0))); pri
 # segments: cut each env's trajectory into T/L windows at random offsets -> [n*T/L, L]
 segs = {k: v.swapaxes(0, 1).reshape((n * T // L, L) + v.shape[2:]) for k, v in tr.items()}
 N = segs["obs"].shape[0]; print("segments", N)
+o_mean, o_std = segs["obs"].reshape(-1, segs["obs"].shape[-1]).mean(0), segs["obs"].reshape(-1, segs["obs"].shape[-1]).std(0)
+print("observation std per dimension", np.array2string(o_std, precision=2))
 rng = np.random.default_rng(0)
 def pairs(m):
     i = rng.integers(0, N, (m, 2))
@@ -79,23 +88,26 @@ F = 1
 buf = QueryBuffer(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(400, bool),
                   Explanation(jnp.zeros((400, F), bool), jnp.zeros((400, F)), jnp.zeros((400, F), bool)))
 params = prog.init(jax.random.PRNGKey(1), dyn).reward_params
+stats = labelled_obs_stats(buf, RunningStats.create((segs["obs"].shape[-1],)))
 tx = optax.adam(3e-4); opt = tx.init(params)
 @jax.jit
 def sgd(params, opt, idx):
     b = jax.tree.map(lambda a: a[idx], buf)
-    g = jax.grad(lambda p: prog.reward_loss(p, b, dyn))(params)
+    g = jax.grad(lambda p: prog.reward_loss(p, stats, b, dyn))(params)
     u, opt = tx.update(g, opt, params)
     return optax.apply_updates(params, u), opt
 def evaluate(params):
     ts = Segments(**{k: jnp.asarray(v) for k, v in test_p.items()})
-    pr = np.asarray(prog.segment_returns(params, ts)).mean(0)
+    pr = np.asarray(prog.segment_returns(params, stats, ts)).mean(0)
     acc = ((pr[:, 0] > pr[:, 1]) == (test_l > 0.5)).mean()
+    prt = np.asarray(prog.segment_returns(params, stats, buf.pairs)).mean(0)
+    train_acc = ((prt[:, 0] > prt[:, 1]) == (train_l > 0.5)).mean()
     # per-step correlation with true reward, distance and ctrl cost
-    step_r = np.asarray(prog.reward_model.apply(jax.tree.map(lambda x: x[0], params), jnp.asarray(test_p["obs"][:200].reshape(-1, test_p["obs"].shape[-1])), jnp.asarray(test_p["action"][:200].reshape(-1, 2)))).ravel()
+    step_r = np.asarray(prog.rewards(params, stats, jnp.asarray(test_p["obs"][:200]), jnp.asarray(test_p["action"][:200]))[0]).ravel()
     tr_ = test_p["true_reward"][:200].ravel(); dist = test_p["features"][:200, ..., 0].ravel(); ctrl = (test_p["action"][:200] ** 2).sum(-1).ravel()
     c = lambda a, b: np.corrcoef(a, b)[0, 1]
-    return acc, c(step_r, tr_), c(step_r, -dist), c(step_r, -ctrl), step_r.std()
-print("epoch 0 acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
+    return train_acc, acc, c(step_r, tr_), c(step_r, -dist), c(step_r, -ctrl), step_r.std()
+print("epoch 0 train_acc %.3f acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
 for ep in range(1, ARGS.epochs + 1):
     perm = rng.permutation(400)
     for j in range(0, 400, 128):
@@ -103,4 +115,4 @@ for ep in range(1, ARGS.epochs + 1):
         if len(idx) < 128: idx = np.concatenate([idx, perm[:128-len(idx)]])
         params, opt = sgd(params, opt, jnp.asarray(idx))
     if ep in (10, 50, 200, 1000, 2000, 5000) or ep == ARGS.epochs:
-        print("epoch", ep, "acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
+        print("epoch", ep, "train_acc %.3f acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))

@@ -99,6 +99,10 @@ def _add_run_options(t, multi: bool) -> None:
     # the choices are config.REWARD_INPUTS, spelled out so that building the parser imports no jax
     t.add_argument("--reward-input", choices=("obs-action", "obs"), default=None,
                    help="what the reward model sees (default: obs-action, the paper's)")
+    t.add_argument("--reward-obs-norm", action=argparse.BooleanOptionalAction, default=None,
+                   help="standardise the reward model's observations by the mean and std of "
+                        "the labelled segments, renewed at every session (default: on; "
+                        "--no-reward-obs-norm feeds them raw)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
     t.add_argument("--quiet", action="store_true", help="no progress display")
 
@@ -206,6 +210,8 @@ def build_config(args, method: str, default_queries: int | None):
             pref = dataclasses.replace(pref, session_interval=args.session_interval)
         if args.reward_input:
             pref = dataclasses.replace(pref, reward_input=args.reward_input)
+        if args.reward_obs_norm is not None:
+            pref = dataclasses.replace(pref, reward_obs_norm=args.reward_obs_norm)
         cfg = dataclasses.replace(cfg, pref=pref,
                                   queries=default_queries or min(400, pref.max_queries))
         for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
@@ -255,7 +261,7 @@ _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
                "max_queries", "explain_features", "ensemble", "session_interval",
-               "reward_input", "actor_out_scale")
+               "reward_input", "reward_obs_norm", "actor_out_scale")
 
 
 def cmd_sweep(args) -> int:

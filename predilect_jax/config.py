@@ -30,6 +30,10 @@ class PrefConfig:
       highlight_length: L, steps per highlight window (paper: not given; docs/design.md).
       reward_input: what the reward MLP sees: "obs-action" (the paper's appendix: state and
         action) or "obs" (the state alone).
+      reward_obs_norm: standardise the reward model's observations by the mean and variance
+        of the labelled segments' observations, renewed at every feedback session (clipped to
+        +-10). Off, raw observations go in: Reacher's joint velocities (std about 30) then
+        swamp the rest and the control cost is not learned (experiments/reacher_reward_check.py).
     """
 
     segment_length: int = 50
@@ -46,6 +50,7 @@ class PrefConfig:
     eval_pairs: int = 64
     highlight_length: int = 5
     reward_input: str = "obs-action"
+    reward_obs_norm: bool = True
 
     @property
     def queries_per_session_max(self) -> int:

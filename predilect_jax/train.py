@@ -35,12 +35,18 @@ from predilect_jax.config import PrefConfig
 from predilect_jax.highlights import Explanation
 from predilect_jax.losses import masked_mean, predilect_loss, preference_cross_entropy
 from predilect_jax.ppo import PPO, ConfigError, PPOConfig, PPOParams, PPOState
-from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards, predict
+from predilect_jax.normalize import RunningStats
+from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards
 
 METHODS = ("ppo-true", "baseline", "predilect", "llm-only")
 """ppo-true: PPO on the true reward. baseline: learned reward from preferences (Bradley-Terry).
 predilect: preferences plus highlights from explanations (eq. 7). llm-only: highlights alone,
 no preference term (paper Table 3)."""
+
+
+RECORDED_BEFORE = {("pref", "reward_obs_norm"): False}
+"""Fields whose default is not what runs recorded before the field existed did: the reward
+model saw raw observations until ``pref.reward_obs_norm`` came (default on)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,10 +110,16 @@ class TrainConfig:
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> TrainConfig:
         """The config a sweep folder recorded (``sweep.json``'s "train"), rebuilt exactly; fields
-        added since it was recorded take their defaults."""
+        added since it was recorded take their defaults, or, where the default changed how a
+        run behaves (``RECORDED_BEFORE``), what runs did before the field existed."""
         import json
 
         from predilect_jax.results import _jsonable
+
+        d = {k: dict(v) if isinstance(v, dict) else v for k, v in d.items()}
+        for (part, name), before in RECORDED_BEFORE.items():
+            if isinstance(d.get(part), dict) and name not in d[part]:
+                d[part][name] = before
 
         def tup(x):
             return tuple(tup(v) for v in x) if isinstance(x, list) else x
@@ -274,6 +286,7 @@ class QueryBuffer:
 class TrainState:
     ppo: PPOState
     reward_params: Any  # [K, ...] ensemble parameters
+    reward_obs_stats: RunningStats  # [O] how the reward model's observations are standardised
     reward_opt_state: Any
     segments: segments.SegmentBuffer
     queries: QueryBuffer
@@ -325,6 +338,7 @@ class TrainProgram:
         return TrainState(
             ppo=self.ppo.init(k_ppo, dyn.ppo),
             reward_params=rparams,
+            reward_obs_stats=RunningStats.create((obs_size,)),
             reward_opt_state=self.reward_optimizer(dyn.reward_lr).init(rparams),
             segments=segments.init_buffer(b, p.segment_capacity, p.segment_length, obs_size,
                                           act_size, nf),
@@ -339,14 +353,29 @@ class TrainProgram:
         )
 
     # ------------------------------------------------------------------------------------------
-    def segment_returns(self, params, segs: segments.Segments) -> jax.Array:
-        """Predicted returns ``[K, ...]`` of segments with leading axes ``[...]``."""
-        return member_rewards(self.reward_model, params, segs.obs, segs.action).sum(-1)
+    def rewards(self, params, obs_stats: RunningStats, obs: jax.Array,
+                action: jax.Array) -> jax.Array:
+        """Per-step rewards of every member, ``[K, ...]``, for obs ``[..., O]`` and action
+        ``[..., A]``. With ``pref.reward_obs_norm`` the observations are standardised by
+        ``obs_stats`` first (clipped to +-10)."""
+        if self.config.pref.reward_obs_norm:
+            obs = obs_stats.normalize(obs)
+        return member_rewards(self.reward_model, params, obs, action)
 
-    def reward_loss(self, params, batch: QueryBuffer, dyn: DynamicParams) -> jax.Array:
+    def segment_returns(self, params, obs_stats: RunningStats,
+                        segs: segments.Segments) -> jax.Array:
+        """Predicted returns ``[K, ...]`` of segments with leading axes ``[...]``."""
+        return self.rewards(params, obs_stats, segs.obs, segs.action).sum(-1)
+
+    def state_segment_returns(self, state: TrainState, segs: segments.Segments) -> jax.Array:
+        """``segment_returns`` with the reward model of ``state``."""
+        return self.segment_returns(state.reward_params, state.reward_obs_stats, segs)
+
+    def reward_loss(self, params, obs_stats: RunningStats, batch: QueryBuffer,
+                    dyn: DynamicParams) -> jax.Array:
         """eq. 7 summed over ensemble members: ce_weight L_CE + alpha+ L+ + alpha- L-."""
-        rewards = member_rewards(self.reward_model, params, batch.pairs.obs,
-                                 batch.pairs.action)  # [K, b, 2, T]
+        rewards = self.rewards(params, obs_stats, batch.pairs.obs,
+                               batch.pairs.action)  # [K, b, 2, T]
         pref = preferred(batch.pairs, batch.label)
         h = highlights.find_batch(pref.features, pref.restart,
                                   mask_explanation(batch.explanation, batch.valid),
@@ -363,8 +392,10 @@ class TrainProgram:
         m, bs = p.max_queries, p.batch_size
         steps = math.ceil(m / bs)
         tx = self.reward_optimizer(dyn.reward_lr)
-        grad = jax.grad(lambda prm, b: self.reward_loss(prm, b, dyn))
         q = state.queries
+        if p.reward_obs_norm:
+            state = state.replace(reward_obs_stats=labelled_obs_stats(q, state.reward_obs_stats))
+        grad = jax.grad(lambda prm, b: self.reward_loss(prm, state.reward_obs_stats, b, dyn))
 
         def epoch(_, carry):
             params, opt_state, rng = carry
@@ -426,8 +457,8 @@ class TrainProgram:
 
     # ------------------------------------------------------------------------------------------
     def learned_reward_fn(self, reward_params, obs, action, next_obs, true_reward):
-        params, use_learned = reward_params
-        learned = predict(self.reward_model, params, obs, action)
+        params, obs_stats, use_learned = reward_params
+        learned = self.rewards(params, obs_stats, obs, action).mean(0)
         return jnp.where(use_learned > 0, learned, true_reward)
 
     def evaluate(self, state: TrainState, rng: jax.Array, traj) -> dict[str, jax.Array]:
@@ -435,13 +466,14 @@ class TrainProgram:
         correlation of learned and true per-step reward on the latest rollout."""
         n = self.config.pref.eval_pairs
         segs, ok = segments.sample(state.segments, rng, 2 * n)
-        pred = self.segment_returns(state.reward_params, segs).mean(0)  # [2n]
+        pred = self.state_segment_returns(state, segs).mean(0)  # [2n]
         true = segs.true_reward.sum(-1)
         label = jnp.where(true[:n] > true[n:], 1.0, jnp.where(true[:n] < true[n:], 0.0, 0.5))
         strict = (label != 0.5) & ok[:n]
         correct = (pred[:n] > pred[n:]) == (true[:n] > true[n:])
         ce = preference_cross_entropy(pred[:n], pred[n:], label)
-        learned = predict(self.reward_model, state.reward_params, traj.obs, traj.action).ravel()
+        learned = self.rewards(state.reward_params, state.reward_obs_stats, traj.obs,
+                               traj.action).mean(0).ravel()
         true_r = traj.true_reward.ravel()
         lc, tc = learned - learned.mean(), true_r - true_r.mean()
         corr = (lc * tc).sum() / jnp.sqrt((lc**2).sum() * (tc**2).sum() + 1e-12)
@@ -454,7 +486,8 @@ class TrainProgram:
     def update(self, state: TrainState, dyn: DynamicParams, u: jax.Array):
         """One PPO update (index ``u``, unbatched) and, if scheduled, a feedback session."""
         ppo_state, metrics, traj = self.ppo.update(
-            state.ppo, dyn.ppo, (state.reward_params, dyn.use_learned_reward))
+            state.ppo, dyn.ppo,
+            (state.reward_params, state.reward_obs_stats, dyn.use_learned_reward))
         rng, k_seg, k_eval = jax.random.split(state.rng, 3)
         steps = segments.Segments(traj.obs, traj.action, traj.true_reward, traj.features,
                                   traj.restart)
@@ -533,6 +566,19 @@ def pick_preferred(x: jax.Array, label: jax.Array) -> jax.Array:
 def preferred(pairs: segments.Segments, label: jax.Array) -> segments.Segments:
     """The preferred segment of each pair: pairs ``[Q, 2, T, ...]`` -> ``[Q, T, ...]``."""
     return jax.tree.map(lambda x: pick_preferred(x, label), pairs)
+
+
+def labelled_obs_stats(q: QueryBuffer, previous: RunningStats) -> RunningStats:
+    """Mean and variance ``[O]`` of the observations of all labelled query segments (the
+    reward model's training data); ``previous`` where none is labelled yet."""
+    w = q.valid.astype(jnp.float32)[:, None, None, None]  # [M, 1, 1, 1]
+    n = w.sum() * q.pairs.obs.shape[1] * q.pairs.obs.shape[2]
+    denom = jnp.maximum(n, 1.0)
+    mean = (w * q.pairs.obs).sum((0, 1, 2)) / denom
+    var = (w * (q.pairs.obs - mean) ** 2).sum((0, 1, 2)) / denom
+    some = n > 0
+    return RunningStats(jnp.where(some, mean, previous.mean), jnp.where(some, var, previous.var),
+                        jnp.where(some, n, previous.count))
 
 
 def mask_explanation(e: Explanation, keep: jax.Array) -> Explanation:

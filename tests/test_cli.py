@@ -66,6 +66,10 @@ def test_reward_options_reach_the_config():
         ["sweep", "--env", "reacher", "--actor-out-scale", "0.01", "--reward-input", "obs"]),
         "baseline", 400)
     assert other.ppo.actor_out_scale == 0.01 and other.pref.reward_input == "obs"
+    assert cfg.pref.reward_obs_norm is True  # the default
+    raw = build_config(build_parser().parse_args(
+        ["sweep", "--env", "reacher", "--no-reward-obs-norm"]), "baseline", 400)
+    assert raw.pref.reward_obs_norm is False
     # sessions now spread over the whole run: 10 sessions, the last after 900k steps
     updates = [u for u, _ in cfg.session_schedule()]
     assert len(updates) == 10 and updates[-1] * cfg.ppo.batch_size >= 900_000

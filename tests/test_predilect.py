@@ -9,7 +9,6 @@ import pytest
 from predilect_jax import segments, teacher
 from predilect_jax.highlights import Explanation, find_batch
 from predilect_jax.losses import masked_mean, predilect_loss, preference_cross_entropy
-from predilect_jax.reward_model import member_rewards
 from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, make_train,
                                  mask_explanation, preferred)
 
@@ -135,19 +134,19 @@ def test_program_reward_loss_moves_preferred_window(program, label, sentiment, s
     lo = max(0, j - cfg.pref.highlight_length + 1)
 
     def window_reward(prm, seg):
-        rr = member_rewards(prog.reward_model, prm, obs[0, seg], pairs.action[0, seg])[0]
+        rr = prog.rewards(prm, state.reward_obs_stats, obs[0, seg], pairs.action[0, seg])[0]
         lam = dyn.highlight_lambda ** jnp.arange(j - lo + 1)[::-1]
         return float((rr[lo:j + 1] * lam).sum())
 
     before = window_reward(state.reward_params, which)
-    g = jax.grad(prog.reward_loss)(state.reward_params, batch, dyn)
+    g = jax.grad(prog.reward_loss)(state.reward_params, state.reward_obs_stats, batch, dyn)
     stepped = jax.tree.map(lambda p, d: p - 1e-3 * d, state.reward_params, g)
     assert sign * (window_reward(stepped, which) - before) > 0
     # the other segment of the pair has no highlight: its loss gradient is only indirect, and
     # the loss with the roles swapped (explanation on the other segment) differs
     swapped = batch.replace(label=1.0 - batch.label)
-    assert float(prog.reward_loss(state.reward_params, batch, dyn)) != pytest.approx(
-        float(prog.reward_loss(state.reward_params, swapped, dyn)))
+    assert float(prog.reward_loss(state.reward_params, state.reward_obs_stats, batch, dyn)) != pytest.approx(
+        float(prog.reward_loss(state.reward_params, state.reward_obs_stats, swapped, dyn)))
 
 
 def test_ties_get_no_explanation():

@@ -86,7 +86,8 @@ def test_segments_continue_across_restarts_and_mark_them():
     # 10-step segments on 4-step episodes, written straight into a buffer
     buf = segments.init_buffer(16, 4, 10, 2, 1, 1)
     ppo_state, _, traj = jax.jit(prog.ppo.update)(state.ppo, dyn.ppo,
-                                                  (state.reward_params, dyn.use_learned_reward))
+                                                  (state.reward_params, state.reward_obs_stats,
+                                                   dyn.use_learned_reward))
     steps = segments.Segments(traj.obs, traj.action, traj.true_reward, traj.features, traj.restart)
     buf = segments.add_steps(buf, jax.random.PRNGKey(1), steps, max_gap=0)
     assert int(buf.count.sum()) == 16  # 16 steps per env, one complete segment each
@@ -140,7 +141,7 @@ def test_reward_model_recovers_linear_reward_on_probe():
                                                         valid=jnp.ones(256, bool)))
     state = jax.jit(prog.train_reward, static_argnums=2)(state, dyn, 100)
     test = make_pairs(jax.random.PRNGKey(3), 500)
-    pred = prog.segment_returns(state.reward_params, test).mean(0)
+    pred = prog.state_segment_returns(state, test).mean(0)
     true = test.true_reward.sum(-1)
     acc = float(jnp.mean((pred[:, 0] > pred[:, 1]) == (true[:, 0] > true[:, 1])))
     assert acc > 0.9, acc
@@ -151,14 +152,85 @@ def test_reward_input_decides_whether_actions_change_the_reward(reward_input, se
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
     cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_input=reward_input))
     prog = make_train(cfg)
-    params = jax.jit(prog.init)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg)).reward_params
+    state = jax.jit(prog.init)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg))
+    params = (state.reward_params, state.reward_obs_stats, 1.0)
     k1, k2, k3 = jax.random.split(jax.random.PRNGKey(1), 3)
     obs = jax.random.normal(k1, (64, prog.env.observation_size))
     a1, a2 = (jax.random.uniform(k, (64, prog.env.action_size), minval=-1, maxval=1)
               for k in (k2, k3))
-    r1 = prog.learned_reward_fn((params, 1.0), obs, a1, obs, jnp.zeros(64))
-    r2 = prog.learned_reward_fn((params, 1.0), obs, a2, obs, jnp.zeros(64))
+    r1 = prog.learned_reward_fn(params, obs, a1, obs, jnp.zeros(64))
+    r2 = prog.learned_reward_fn(params, obs, a2, obs, jnp.zeros(64))
     assert bool(jnp.any(r1 != r2)) == sees_action
+
+
+def _query_buffer(obs, valid):
+    """A QueryBuffer holding ``obs`` ``[M, 2, L, O]`` (zero actions and features)."""
+    from predilect_jax.highlights import Explanation
+    from predilect_jax.train import QueryBuffer
+
+    m, _, t, _ = obs.shape
+    z = jnp.zeros((m, 2, t))
+    pairs = segments.Segments(obs, jnp.zeros((m, 2, t, 1)), z, z[..., None], z)
+    none = jnp.zeros((m, 1), bool)
+    return QueryBuffer(pairs, jnp.ones(m), valid, Explanation(none, jnp.zeros((m, 1)), none))
+
+
+def test_reward_obs_stats_are_those_of_the_labelled_segments_only():
+    from predilect_jax.normalize import RunningStats
+    from predilect_jax.train import labelled_obs_stats
+
+    obs = jax.random.normal(jax.random.PRNGKey(0), (6, 2, 5, 3)) * jnp.array([1.0, 30.0, 0.1])
+    valid = jnp.array([True, False, True, True, False, False])
+    obs = obs.at[~valid].set(1e3)  # unlabelled slots must not count
+    prev = RunningStats.create((3,))
+    got = labelled_obs_stats(_query_buffer(obs, valid), prev)
+    ref = np.asarray(obs)[np.asarray(valid)].reshape(-1, 3)
+    np.testing.assert_allclose(got.mean, ref.mean(0), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(got.var, ref.var(0), rtol=1e-4)
+    # before any label: the previous statistics are kept
+    kept = labelled_obs_stats(_query_buffer(obs, jnp.zeros(6, bool)), got)
+    np.testing.assert_array_equal(kept.mean, got.mean)
+    np.testing.assert_array_equal(kept.var, got.var)
+
+
+@pytest.mark.parametrize("norm", [True, False])
+def test_reward_obs_norm_makes_the_reward_blind_to_the_observations_scale(norm):
+    """Standardised by the labelled segments' statistics, rescaling and shifting an observation
+    dimension (as Reacher's raw joint velocities are ~30x the rest) leaves the reward unchanged;
+    raw, it changes it."""
+    from predilect_jax.normalize import RunningStats
+    from predilect_jax.train import labelled_obs_stats
+
+    cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_obs_norm=norm))
+    prog = make_train(cfg)
+    state = prog.init(jax.random.PRNGKey(0), DynamicParams.from_config(cfg))
+    obs = jax.random.normal(jax.random.PRNGKey(1), (8, 2, 10, prog.env.observation_size))
+    scaled = obs * jnp.array([30.0, 1.0]) + jnp.array([5.0, 0.0])
+    valid = jnp.ones(8, bool)
+    prev = RunningStats.create((prog.env.observation_size,))
+    action = jnp.zeros((8, 2, 10, prog.env.action_size))
+    r = prog.rewards(state.reward_params, labelled_obs_stats(_query_buffer(obs, valid), prev),
+                     obs, action)
+    r_scaled = prog.rewards(state.reward_params,
+                            labelled_obs_stats(_query_buffer(scaled, valid), prev), scaled, action)
+    if norm:
+        np.testing.assert_allclose(r, r_scaled, rtol=1e-4, atol=1e-5)
+    else:
+        assert float(jnp.abs(r - r_scaled).max()) > 1e-2
+
+
+def test_configs_recorded_before_reward_obs_norm_rebuild_without_it():
+    import json
+
+    from predilect_jax.results import _jsonable
+
+    cfg = TrainConfig.from_preset("reacher", "paper")
+    assert cfg.pref.reward_obs_norm  # the default now
+    d = json.loads(json.dumps(_jsonable(cfg)))
+    older = {**d, "pref": {k: v for k, v in d["pref"].items() if k != "reward_obs_norm"}}
+    assert TrainConfig.from_json(older).pref.reward_obs_norm is False
+    assert TrainConfig.from_json(d) == cfg
 
 
 # --- the compiled program --------------------------------------------------------------------
@@ -225,14 +297,20 @@ def test_vmapped_runs_equal_runs_one_by_one(small_program):
                                    single["episode_return"][-1], rtol=0.03)
 
 
-def test_learned_reward_run_improves_true_return(small_program):
-    cfg, prog = small_program
-    cfg = dataclasses.replace(cfg, total_steps=8192)
+@pytest.mark.parametrize("norm", [True, False])
+def test_learned_reward_run_improves_true_return(small_program, norm):
+    """8 seeds vmapped (single tiny runs vary a lot: one seed in 8 ends below its start)."""
+    cfg, _ = small_program
+    cfg = dataclasses.replace(cfg, total_steps=8192,
+                              pref=dataclasses.replace(cfg.pref, reward_obs_norm=norm))
     prog = make_train(cfg)
-    _, m = jax.jit(prog.train)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg, queries=40))
-    ret = np.asarray(m["episode_return"])
-    assert np.nanmean(ret[-4:]) > np.nanmean(ret[:2]) + 2.0
-    assert np.nanmean(np.asarray(m["reward_accuracy"])[-8:]) > 0.5
+    n = 8
+    dyn = stack_params([DynamicParams.from_config(cfg, queries=40)] * n)
+    _, m = jax.jit(vmap_train(prog))(jax.random.split(jax.random.PRNGKey(0), n), dyn)
+    ret = np.asarray(m["episode_return"])  # [n, updates]
+    gain = np.nanmean(ret[:, -4:], 1) - np.nanmean(ret[:, :2], 1)
+    assert np.median(gain) > 2.0, gain
+    assert np.nanmean(np.asarray(m["reward_accuracy"])[:, -8:]) > 0.5
 
 
 @pytest.mark.parametrize("change,match", [

@@ -193,7 +193,7 @@ def state_arrays(env_name: str, states: Any) -> dict[str, np.ndarray]:
 def disagreement(run_policy, arrays: dict[str, np.ndarray]) -> np.ndarray:
     """Per pair ``[N]``: std over ensemble members of P(first segment preferred) (eq. 1)."""
     prog, state = run_policy
-    r = prog.segment_returns(state.reward_params, to_segments(arrays))  # [K, N, 2]
+    r = prog.state_segment_returns(state, to_segments(arrays))  # [K, N, 2]
     return np.asarray(jax.nn.sigmoid(r[..., 0] - r[..., 1]).std(0))
 
 

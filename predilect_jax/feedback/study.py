@@ -178,7 +178,7 @@ def pair_accuracy(run_folder: str | Path, run: str, query_dir: str | Path,
     prog, state = load_run_state(run_folder, run)
     _, arrays = queries_lib.load(query_dir)
     segs = queries_lib.to_segments(arrays)
-    pred = np.asarray(prog.segment_returns(state.reward_params, segs)).mean(0)  # [N, 2]
+    pred = np.asarray(prog.state_segment_returns(state, segs)).mean(0)  # [N, 2]
     true = arrays["true_reward"].sum(-1)  # [N, 2]
     keep = np.abs(true[:, 0] - true[:, 1]) > tie
     agree = (pred[:, 0] > pred[:, 1]) == (true[:, 0] > true[:, 1])
