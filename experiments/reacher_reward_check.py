@@ -1,6 +1,6 @@
 """Does the reward model learn Reacher's reward from teacher pairs of small-action segments?
 
-  python experiments/reacher_reward_check.py [--policy random|init] [--epochs 200]
+  python experiments/reacher_reward_check.py [--policy random|init] [--epochs 200] [--raw-obs]
 
 Rolls out 128 Reacher envs for 400 steps with Gaussian actions of std 0.3 (small, like the
 initial policy of the paper preset), cuts 50-step segments, labels 400 random pairs by their
@@ -11,7 +11,11 @@ the fingertip distance and with minus the control cost (200 held-out segments).
 Also prints how often the control cost alone, and the distance alone, order the test pairs as
 the true return does. ``--policy init`` rolls out the paper preset's initial PPO policy instead (its sampled actions:
 means of order 1, std exp(-2)), i.e. the segments the first feedback session sees.
-Results: experiments/results/reacher-paper-5seeds/README.md.
+Prints the accuracy on the 400 training pairs too (over-fitting vs under-fitting). The reward
+model sees the observations as the training program does: standardised by the labelled
+segments' mean and std, or raw with ``--raw-obs``.
+Results: experiments/results/reacher-paper-5seeds/README.md, ../reacher-paper/README.md and
+experiments/results/reacher-obs-norm-cpu/README.md (--policy init: raw 0.65, standardised 0.88).
 """
 import argparse
 import dataclasses
