@@ -11,7 +11,8 @@
 # logs come back under $OUT (the checkpoints are left out: about 7 MB per run).
 # ENVS="halfcheetah" (or "reacher") runs one env alone, which is faster than two processes
 # time-sharing the card; CKPT_EVERY sets --checkpoint-every (a stop at the time limit always
-# writes one).
+# writes one); FIRST_SEED=5 with SEEDS=5 runs seeds 5-9 (one part of a grid split over sessions;
+# `predilect merge` joins the parts' folders).
 set -u
 mode=${1:?start or resume}
 budget=${2:-540}
@@ -27,8 +28,8 @@ pids=()
 for env in ${ENVS:-halfcheetah reacher}; do
   if [ "$mode" = start ]; then
     args=(--env "$env" --preset paper --methods "$methods"
-          --queries 100,200,400 --seeds "$seeds" --chunk 25 --checkpoint-every "${CKPT_EVERY:-4}"
-          --out runs/gpu --name "$env-paper")
+          --queries 100,200,400 --seeds "$seeds" --seed "${FIRST_SEED:-0}" --chunk 25
+          --checkpoint-every "${CKPT_EVERY:-4}" --out runs/gpu --name "$env-paper")
   else
     args=(--resume "$(ls -d runs/gpu/"$env"-paper-* | tail -1)")
   fi
