@@ -159,6 +159,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--cache", default=None, metavar="DIR", help="answer cache folder")
     ev.add_argument("--json", action="store_true", help="print the scores as JSON")
 
+    mg = sub.add_parser("merge", help="join sweep folders that ran parts of one grid")
+    mg.add_argument("out", help="the new merged sweep folder (must not exist, or be empty)")
+    mg.add_argument("parts", nargs="+", metavar="SWEEP_DIR",
+                    help="finished sweep folders of one config with disjoint runs, e.g. "
+                         "--seed 0 --seeds 5 and --seed 5 --seeds 5")
     pl = sub.add_parser("plot", help="learning curves and return vs queries of a sweep")
     pl.add_argument("sweep_dir", help="a folder made by predilect sweep (may still be running)")
     pl.add_argument("--out", default=None, help="folder for the figures (default: SWEEP_DIR/plots)")
@@ -277,6 +282,9 @@ def cmd_sweep(args) -> int:
             meta = json.loads(meta_path.read_text())
         except ValueError as e:
             raise UsageError(f"{meta_path}: unreadable ({e})") from None
+        if "merged_from" in meta:
+            raise UsageError(f"--resume {args.resume!r}: a merged folder has no checkpoints; "
+                             "resume its parts (listed in its sweep.json) and merge again")
         for k in _SWEEP_ARGS:  # options added later keep their defaults for older folders
             if k in meta["args"]:
                 setattr(args, k, meta["args"][k])
@@ -409,6 +417,20 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def cmd_merge(args) -> int:
+    from predilect_jax.ppo import ConfigError
+    from predilect_jax.sweep import merge
+
+    try:
+        rows = merge(Path(args.out), [Path(p) for p in args.parts])
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    n = sum(r["seeds"] for r in rows)
+    print(f"{n} runs from {len(args.parts)} folders merged into {args.out}; "
+          f"summary in {Path(args.out) / 'summary.md'}")
+    return 0
+
+
 def cmd_feedback(args) -> int:
     from predilect_jax.feedback.cli import run
 
@@ -422,7 +444,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
-        return {"train": cmd_train, "sweep": cmd_sweep, "plot": cmd_plot, "explain": cmd_explain,
+        return {"train": cmd_train, "sweep": cmd_sweep, "plot": cmd_plot, "merge": cmd_merge,
+                "explain": cmd_explain,
                 "llm-eval": cmd_llm_eval, "feedback": cmd_feedback}[args.command](args)
     except UsageError as e:
         print(f"predilect: error: {e}", file=sys.stderr)

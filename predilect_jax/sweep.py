@@ -471,3 +471,72 @@ def summarize(folder: Path) -> list[dict[str, Any]]:
                      f"± {fmt(r['final_return_ci95'])} | {fmt(r['auc'])} |")
     (folder / "summary.md").write_text("\n".join(lines) + "\n")
     return rows
+
+
+# --- merging the parts of a grid -------------------------------------------------------------
+
+def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
+    """Joins sweep folders that ran parts of one grid (same config, disjoint runs, e.g. seeds
+    0-4 and 5-9 in two device sessions) into a new sweep folder ``out``: the runs' metrics
+    copied, ``sweep.json`` with the union of the grids and where each part came from,
+    ``timing.json`` with every part's timing, and a fresh summary. The parts are only read.
+    Checkpoints are not copied, so the merged folder cannot be resumed (its parts can).
+
+    Raises ``ConfigError`` (naming the folder or run) if a part is not a sweep folder, ran
+    another config, repeats a run of another part, or has a run that has not finished.
+    """
+    import shutil
+
+    out, parts = Path(out), [Path(p) for p in parts]
+    if len(parts) < 2:
+        raise ConfigError(f"merge needs at least 2 sweep folders, got {len(parts)}")
+    if out.exists() and any(out.iterdir()):
+        raise ConfigError(f"{out}: exists and is not empty (merge writes a new folder)")
+    metas = []
+    for p in parts:
+        if not (p / "sweep.json").is_file():
+            raise ConfigError(f"{p}: no sweep.json there (not a sweep folder)")
+        metas.append(json.loads((p / "sweep.json").read_text()))
+    base = metas[0]
+    base_train = json.loads(json.dumps(results._jsonable(TrainConfig.from_json(base["train"]))))
+    owner: dict[str, Path] = {}
+    grid: list[dict[str, Any]] = []
+    for p, m in zip(parts, metas):
+        train = json.loads(json.dumps(results._jsonable(TrainConfig.from_json(m["train"]))))
+        if m["env"] != base["env"] or train != base_train:
+            diff = sorted(k for k in set(train) | set(base_train)
+                          if train.get(k) != base_train.get(k))
+            raise ConfigError(f"{p}: ran another config than {parts[0]} (differs in: "
+                              f"{', '.join(diff)}); only parts of one grid can be merged")
+        for s in m["grid"]:
+            spec = RunSpec(**s)
+            if spec.name in owner:
+                raise ConfigError(f"run {spec.name} is in both {owner[spec.name]} and {p}")
+            owner[spec.name] = p
+            rows = p / "runs" / spec.name / "metrics.csv"
+            done = read_run(rows) if rows.exists() else {}
+            steps = int(done["env_steps"][-1]) if done else 0
+            if steps < m["steps_per_run"]:
+                raise ConfigError(f"run {spec.name} in {p} has {steps:,} of "
+                                  f"{m['steps_per_run']:,} env steps; finish it first "
+                                  f"(predilect sweep --resume {p})")
+            grid.append(s)
+    order = {m: i for i, m in enumerate(dict.fromkeys(s["method"] for s in grid))}
+    grid.sort(key=lambda s: (order[s["method"]], s["queries"], s["seed"]))
+    out.mkdir(parents=True, exist_ok=True)
+    for s in grid:
+        name = RunSpec(**s).name
+        shutil.copytree(owner[name] / "runs" / name, out / "runs" / name)
+    timing = {}
+    for i, p in enumerate(parts):
+        t = p / "timing.json"
+        for k, v in (json.loads(t.read_text()) if t.exists() else {}).items():
+            timing[f"part-{i}/{k}"] = v
+    results.write_json(out / "timing.json", timing)
+    meta = {"args": base["args"], "train": base["train"], "env": base["env"], "grid": grid,
+            "steps_per_run": base["steps_per_run"], "environment": results.environment_info(),
+            "merged_from": [{"folder": str(p), "runs": len(m["grid"]), "args": m["args"],
+                             "environment": m.get("environment")}
+                            for p, m in zip(parts, metas)]}
+    results.write_json(out / "sweep.json", meta)
+    return summarize(out)
