@@ -1,6 +1,7 @@
 """Does the reward model learn Reacher's reward from teacher pairs of small-action segments?
 
   python experiments/reacher_reward_check.py [--policy random|init] [--epochs 200] [--raw-obs]
+      [--env reacher|halfcheetah]
 
 Rolls out 128 Reacher envs for 400 steps with Gaussian actions of std 0.3 (small, like the
 initial policy of the paper preset), cuts 50-step segments, labels 400 random pairs by their
@@ -14,7 +15,7 @@ means of order 1, std exp(-2)), i.e. the segments the first feedback session see
 Prints the accuracy on the 400 training pairs too (over-fitting vs under-fitting). The reward
 model sees the observations as the training program does: standardised by the labelled
 segments' mean and std, or raw with ``--raw-obs``.
-Results: experiments/results/reacher-paper-5seeds/README.md, ../reacher-paper/README.md and
+Results: experiments/results/reacher-paper-5seeds/README.md, experiments/results/reacher-paper/README.md and
 experiments/results/reacher-obs-norm-cpu/README.md (--policy init: raw 0.65, standardised 0.88).
 """
 import argparse
@@ -40,6 +41,8 @@ from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, labell
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--policy", choices=("random", "init"), default="random")
+ap.add_argument("--env", choices=("reacher", "halfcheetah"), default="reacher",
+                help="halfcheetah: the same check; its feature is the forward velocity")
 ap.add_argument("--epochs", type=int, default=200)
 ap.add_argument("--raw-obs", action="store_true",
                 help="feed the reward model raw observations (--no-reward-obs-norm), not "
@@ -47,19 +50,21 @@ ap.add_argument("--raw-obs", action="store_true",
 ARGS = ap.parse_args()
 POLICY = ARGS.policy
 L = 50
-cfg = TrainConfig.from_preset("reacher", "paper", method="baseline")
+cfg = TrainConfig.from_preset(ARGS.env, "paper", method="baseline")
 cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_obs_norm=not ARGS.raw_obs))
 prog = make_train(cfg)
-env = envs.make("reacher"); benv = wrap(env)
+env = envs.make(ARGS.env); benv = wrap(env)
+A = env.action_size
+FEAT, SIGN = env.feature_names[0], env.feature_directions[0]  # SIGN * feature: higher is better
 n, T = 128, 400
 ppo_state = prog.ppo.init(jax.random.PRNGKey(7), PPOParams.from_config(cfg.ppo))
 def step(state, k):
     if POLICY == "random":
-        a = jnp.clip(0.3 * jax.random.normal(k, (n, 2)), -1, 1)   # small random actions
+        a = jnp.clip(0.3 * jax.random.normal(k, (n, A)), -1, 1)   # small random actions
     else:
         mean, log_std, _ = prog.ppo.network.apply(
             ppo_state.params, ppo_state.obs_stats.normalize(state.obs))
-        a = jnp.clip(mean + jnp.exp(log_std) * jax.random.normal(k, (n, 2)), -1, 1)
+        a = jnp.clip(mean + jnp.exp(log_std) * jax.random.normal(k, (n, A)), -1, 1)
     nxt = benv.step(state, a)
     return nxt, dict(obs=state.obs, action=a, true_reward=nxt.info["true_reward"], features=nxt.info["features"], restart=state.done)
 @jax.jit
@@ -83,12 +88,12 @@ def pairs(m):
 train_p, train_l = pairs(400); test_p, test_l = pairs(2000)
 # how far each part of the reward alone orders the test pairs (what a model of it could reach)
 R = test_p["true_reward"].sum(-1)
-C = -(np.clip(test_p["action"], -1, 1) ** 2).sum(-1).sum(-1); D = -test_p["features"][..., 0].sum(-1)
+C = -(np.clip(test_p["action"], -1, 1) ** 2).sum(-1).sum(-1); D = SIGN * test_p["features"][..., 0].sum(-1)
 agree = lambda x: np.mean((x[:, 0] > x[:, 1]) == (R[:, 0] > R[:, 1]))
 print("test pairs ordered as the true return orders them by the control cost alone %.3f, by "
-      "the distance alone %.3f" % (agree(C), agree(D)))
+      "the %s alone %.3f" % (agree(C), FEAT, agree(D)))
 dyn = DynamicParams.from_config(cfg, method="baseline", queries=400)
-F = 1
+F = len(env.feature_names)
 buf = QueryBuffer(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(400, bool),
                   Explanation(jnp.zeros((400, F), bool), jnp.zeros((400, F)), jnp.zeros((400, F), bool)))
 params = prog.init(jax.random.PRNGKey(1), dyn).reward_params
@@ -108,10 +113,10 @@ def evaluate(params):
     train_acc = ((prt[:, 0] > prt[:, 1]) == (train_l > 0.5)).mean()
     # per-step correlation with true reward, distance and ctrl cost
     step_r = np.asarray(prog.rewards(params, stats, jnp.asarray(test_p["obs"][:200]), jnp.asarray(test_p["action"][:200]))[0]).ravel()
-    tr_ = test_p["true_reward"][:200].ravel(); dist = test_p["features"][:200, ..., 0].ravel(); ctrl = (test_p["action"][:200] ** 2).sum(-1).ravel()
+    tr_ = test_p["true_reward"][:200].ravel(); feat = SIGN * test_p["features"][:200, ..., 0].ravel(); ctrl = (test_p["action"][:200] ** 2).sum(-1).ravel()
     c = lambda a, b: np.corrcoef(a, b)[0, 1]
-    return train_acc, acc, c(step_r, tr_), c(step_r, -dist), c(step_r, -ctrl), step_r.std()
-print("epoch 0 train_acc %.3f acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
+    return train_acc, acc, c(step_r, tr_), c(step_r, feat), c(step_r, -ctrl), step_r.std()
+print("epoch 0 train_acc %.3f acc %.3f corr_true %.3f corr_feat %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
 for ep in range(1, ARGS.epochs + 1):
     perm = rng.permutation(400)
     for j in range(0, 400, 128):
@@ -119,4 +124,4 @@ for ep in range(1, ARGS.epochs + 1):
         if len(idx) < 128: idx = np.concatenate([idx, perm[:128-len(idx)]])
         params, opt = sgd(params, opt, jnp.asarray(idx))
     if ep in (10, 50, 200, 1000, 2000, 5000) or ep == ARGS.epochs:
-        print("epoch", ep, "train_acc %.3f acc %.3f corr_true %.3f corr_-dist %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
+        print("epoch", ep, "train_acc %.3f acc %.3f corr_true %.3f corr_feat %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
