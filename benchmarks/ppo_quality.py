@@ -4,7 +4,8 @@
       --minibatches 16 --epochs 4 --our-seeds 5 --brax-seeds 3
 
 Ours: all seeds as one vmapped program; final return = mean true return of the training
-episodes finished in the last 10% of updates (stochastic policy). brax: seeds one after another;
+episodes finished in the last 10% of updates (stochastic policy), and also the final policy
+evaluated as brax evaluates (128 fresh envs, one stochastic episode each). brax: seeds one after another;
 final return = its last evaluation (128 envs, one episode each, stochastic policy).
 Prints both per seed, the means and their ratio. ``--our-seeds 0`` skips ours and
 ``--brax-first-seed S`` starts brax's seeds at S, so brax's slow seeds can be split over
@@ -60,16 +61,23 @@ def main():
           f"{a.num_envs} envs x {a.unroll} unroll, {a.minibatches} minibatches, "
           f"{a.epochs} epochs, lr {a.lr}, gamma {a.gamma}", flush=True)
 
-    ours = np.zeros(0)
+    env_len = envs.make(a.env).episode_length
+    ours = ours_eval = np.zeros(0)
     if a.our_seeds:
         prog = make_train(cfg)
         dyn = stack_params([DynamicParams.from_config(cfg)] * a.our_seeds)
         keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(a.our_seeds))
         t0 = time.perf_counter()
-        _, m = jax.jit(vmap_train(prog))(keys, dyn)
+        state, m = jax.jit(vmap_train(prog))(keys, dyn)
         ours = results.last_returns(np.asarray(m["episode_return"]))
         print(f"ours: {time.perf_counter() - t0:.1f} s incl. compile; final returns "
               f"{np.round(ours, 1).tolist()}", flush=True)
+        # brax's protocol: the final policy, 128 fresh envs, one stochastic episode each
+        ev = jax.jit(jax.vmap(lambda s, k: prog.ppo.evaluate(s, k, 128, env_len)))
+        ours_eval = np.asarray(ev(state.ppo, jax.random.split(jax.random.PRNGKey(10**6),
+                                                              a.our_seeds))).mean(-1)
+        print(f"ours, final policy evaluated as brax does: {[round(float(x), 1) for x in ours_eval]}",
+              flush=True)
 
     from benchmarks import brax_compat
 
@@ -104,11 +112,15 @@ def main():
     print()
     print("| trainer | seeds | final return mean | per seed |")
     print("|---|---|---|---|")
-    print(f"| ours | {a.our_seeds} | {mean(ours):.1f} | {', '.join(f'{x:.0f}' for x in ours)} |")
+    print(f"| ours, last 10% of training episodes | {a.our_seeds} | {mean(ours):.1f} | "
+          f"{', '.join(f'{x:.0f}' for x in ours)} |")
+    print(f"| ours, final policy, brax's evaluation | {a.our_seeds} | {mean(ours_eval):.1f} | "
+          f"{', '.join(f'{x:.0f}' for x in ours_eval)} |")
     print(f"| brax ppo.train | {a.brax_seeds} | {mean(brax):.1f} | "
           f"{', '.join(f'{x:.0f}' for x in brax)} |")
     if len(ours) and len(brax):
-        print(f"ratio ours / brax: {mean(ours) / mean(brax):.3f}")
+        print(f"ratio ours / brax, both evaluated as brax does: {mean(ours_eval) / mean(brax):.3f}"
+              f" (ours from training episodes: {mean(ours) / mean(brax):.3f})")
 
 
 if __name__ == "__main__":

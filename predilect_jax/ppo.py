@@ -343,6 +343,27 @@ class PPO:
         )
         return state.replace(env_state=env_state, rng=rng), traj
 
+    def evaluate(self, state: PPOState, rng: jax.Array, num_envs: int, steps: int) -> jax.Array:
+        """True return ``[num_envs]`` of one episode in each of ``num_envs`` fresh envs, actions
+        sampled from the current policy (stochastic, as brax's evaluator does by default), each
+        episode cut at ``steps`` steps. Steps after an env's first episode ends do not count.
+        The key of step t is ``fold_in(rng, t)``: a longer evaluation repeats a shorter one."""
+        k_reset, k_run = jax.random.split(rng)
+        env_state = self.env.reset(jax.random.split(k_reset, num_envs))
+
+        def step(carry, t):
+            es, ret, alive = carry
+            mean, log_std, _ = self.network.apply(state.params,
+                                                  self._norm_obs(state.obs_stats, es.obs))
+            action = policy_dist(mean, log_std).sample(seed=jax.random.fold_in(k_run, t))
+            ns = self.env.step(es, jnp.clip(action, -1.0, 1.0))
+            ret = ret + alive * ns.info["true_reward"]
+            return (ns, ret, alive * (1.0 - ns.done)), None
+
+        init = (env_state, jnp.zeros(num_envs), jnp.ones(num_envs))
+        (_, ret, _), _ = jax.lax.scan(step, init, jnp.arange(steps))
+        return ret
+
     def update(self, state: PPOState, hp: PPOParams, reward_params=None):
         cfg = self.cfg
         apply = self.network.apply

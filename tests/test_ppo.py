@@ -69,6 +69,24 @@ def test_ppo_reaches_known_optimum_on_tiny_env():
     assert np.nanmean(ret[-5:]) > 0.97 * optimum
 
 
+def test_policy_evaluation_counts_one_episode_and_finds_the_trained_optimum():
+    cfg = TrainConfig.from_preset("target", "smoke", total_steps=20_000, updates_per_chunk=10)
+    prog = make_train(cfg)
+    state, _ = jax.jit(prog.train)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg))
+    untrained = prog.init(jax.random.PRNGKey(0), DynamicParams.from_config(cfg))
+    ev = jax.jit(prog.ppo.evaluate, static_argnums=(2, 3))
+    length = prog.env.episode_length  # 10; each step earns at most 1
+    k = jax.random.PRNGKey(3)
+    one = np.asarray(ev(state.ppo, k, 64, length))
+    assert one.shape == (64,)
+    # steps after the first episode ends are not counted: 3 episodes' worth of steps, same sum
+    np.testing.assert_array_equal(np.asarray(ev(state.ppo, k, 64, 3 * length)), one)
+    assert np.all(one <= length) and one.mean() > 0.97 * prog.env.optimal_return()
+    # a shorter cut counts fewer steps, and the untrained policy is well below the optimum
+    assert float(np.asarray(ev(state.ppo, k, 64, length // 2)).mean()) < 0.6 * length
+    assert float(np.asarray(ev(untrained.ppo, k, 64, length)).mean()) < 0.9 * length
+
+
 def test_vmapped_seeds_equal_single_runs():
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2)
     prog = make_train(cfg)
