@@ -2,8 +2,9 @@
 output; optional ensemble.
 
 Paper appendix: hidden (256, 256, 256), ReLU, tanh output so rewards lie in (-1, 1). An ensemble
-of K members keeps parameters stacked along a leading ``[K]`` axis and is evaluated with vmap;
-``predict`` averages the members.
+of K members keeps parameters stacked along a leading ``[K]`` axis and is evaluated with vmap.
+The training program (``TrainProgram.rewards``) standardises the observations before they come
+here (``pref.reward_obs_norm``) and averages the members for PPO.
 """
 
 from __future__ import annotations
@@ -40,8 +41,3 @@ def init_ensemble(model: RewardMLP, rng: jax.Array, obs_size: int, action_size: 
 def member_rewards(model: RewardMLP, params, obs: jax.Array, action: jax.Array) -> jax.Array:
     """Rewards of every member: ``[K, ...]``."""
     return jax.vmap(lambda p: model.apply(p, obs, action))(params)
-
-
-def predict(model: RewardMLP, params, obs: jax.Array, action: jax.Array) -> jax.Array:
-    """Ensemble-mean reward ``[...]``."""
-    return member_rewards(model, params, obs, action).mean(axis=0)
