@@ -308,11 +308,10 @@ def cmd_sweep(args) -> int:
                            args.seed)
     except ConfigError as e:
         raise UsageError(str(e)) from None
-    train_json = json.loads(json.dumps(results._jsonable(cfg)))
+    train_json = results.json_form(cfg)
     if args.resume:
         try:  # options added since the sweep started are compared at their defaults
-            recorded = results._jsonable(TrainConfig.from_json(meta["train"]))
-            recorded = json.loads(json.dumps(recorded))
+            recorded = results.json_form(TrainConfig.from_json(meta["train"]))
         except ConfigError as e:
             raise UsageError(f"--resume {args.resume!r}: {e}") from None
         if train_json != recorded:

@@ -28,6 +28,11 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+def json_form(x: Any) -> Any:
+    """``x`` as it reads back from a JSON file (tuples become lists, keys strings)."""
+    return json.loads(json.dumps(_jsonable(x)))
+
+
 _PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 SOURCE_DIRS = ("predilect_jax", "envs")
 

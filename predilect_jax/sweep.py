@@ -498,11 +498,11 @@ def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
             raise ConfigError(f"{p}: no sweep.json there (not a sweep folder)")
         metas.append(json.loads((p / "sweep.json").read_text()))
     base = metas[0]
-    base_train = json.loads(json.dumps(results._jsonable(TrainConfig.from_json(base["train"]))))
+    base_train = results.json_form(TrainConfig.from_json(base["train"]))
     owner: dict[str, Path] = {}
     grid: list[dict[str, Any]] = []
     for p, m in zip(parts, metas):
-        train = json.loads(json.dumps(results._jsonable(TrainConfig.from_json(m["train"]))))
+        train = results.json_form(TrainConfig.from_json(m["train"]))
         if m["env"] != base["env"] or train != base_train:
             diff = sorted(k for k in set(train) | set(base_train)
                           if train.get(k) != base_train.get(k))

@@ -112,9 +112,7 @@ class TrainConfig:
         """The config a sweep folder recorded (``sweep.json``'s "train"), rebuilt exactly; fields
         added since it was recorded take their defaults, or, where the default changed how a
         run behaves (``RECORDED_BEFORE``), what runs did before the field existed."""
-        import json
-
-        from predilect_jax.results import _jsonable
+        from predilect_jax.results import json_form
 
         d = {k: dict(v) if isinstance(v, dict) else v for k, v in d.items()}
         for (part, name), before in RECORDED_BEFORE.items():
@@ -137,7 +135,7 @@ class TrainConfig:
                 return {k: recorded_part(built[k], rec[k]) for k in rec if k in built}
             return built
 
-        if recorded_part(json.loads(json.dumps(_jsonable(cfg))), d) != d:
+        if recorded_part(json_form(cfg), d) != d:
             raise ConfigError("recorded config does not round-trip through this version's "
                               "TrainConfig (the code changed since it was recorded)")
         return cfg

@@ -149,7 +149,7 @@ def train(query_dir: str | Path, answers: str | Path, out: str | Path, method: s
     specs = [RunSpec(method, m, s) for s in range(seeds)]
     folder = results.new_run_dir(out, name or f"{meta_q['env']}-feedback")
     meta = {"kind": "feedback", "env": meta_q["env"],
-            "train": json.loads(json.dumps(results._jsonable(cfg))),
+            "train": results.json_form(cfg),
             "grid": [dataclasses.asdict(s) for s in specs],
             "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk,
             "feedback": {"queries": str(query_dir), "answers": str(answers), "none": none,
