@@ -312,15 +312,17 @@ class PPO:
     def _norm_obs(self, stats: RunningStats, obs):
         return stats.normalize(obs) if self.cfg.normalize_obs else obs
 
-    def rollout(self, state: PPOState, reward_params) -> tuple[PPOState, Transition]:
-        apply = self.network.apply
+    def policy(self, state: PPOState, obs: jax.Array) -> distrax.Distribution:
+        """The current policy's action distribution for raw observations ``[..., O]``."""
+        mean, log_std, _ = self.network.apply(state.params, self._norm_obs(state.obs_stats, obs))
+        return policy_dist(mean, log_std)
 
+    def rollout(self, state: PPOState, reward_params) -> tuple[PPOState, Transition]:
         def step(carry, _):
             env_state, rng = carry
             rng, k = jax.random.split(rng)
             obs = env_state.obs
-            mean, log_std, _ = apply(state.params, self._norm_obs(state.obs_stats, obs))
-            dist = policy_dist(mean, log_std)
+            dist = self.policy(state, obs)
             action = dist.sample(seed=k)
             log_prob = dist.log_prob(action)
             nstate = self.env.step(env_state, jnp.clip(action, -1.0, 1.0))
@@ -353,9 +355,7 @@ class PPO:
 
         def step(carry, t):
             es, ret, alive = carry
-            mean, log_std, _ = self.network.apply(state.params,
-                                                  self._norm_obs(state.obs_stats, es.obs))
-            action = policy_dist(mean, log_std).sample(seed=jax.random.fold_in(k_run, t))
+            action = self.policy(state, es.obs).sample(seed=jax.random.fold_in(k_run, t))
             ns = self.env.step(es, jnp.clip(action, -1.0, 1.0))
             ret = ret + alive * ns.info["true_reward"]
             return (ns, ret, alive * (1.0 - ns.done)), None
@@ -438,5 +438,4 @@ class PPO:
 
     def act(self, state: PPOState, obs: jax.Array) -> jax.Array:
         """Deterministic action (the policy mean) for ``obs`` ``[..., O]``."""
-        mean, _, _ = self.network.apply(state.params, self._norm_obs(state.obs_stats, obs))
-        return jnp.clip(mean, -1.0, 1.0)
+        return jnp.clip(self.policy(state, obs).mean(), -1.0, 1.0)
