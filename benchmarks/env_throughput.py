@@ -1,9 +1,13 @@
 """Env steps/s of the batched environments under random actions (auto-reset included).
 
   python benchmarks/env_throughput.py --env social_nav --batch 256,4096 --steps 200
+  python benchmarks/env_throughput.py --env halfcheetah --batch 3200 --ls-iterations 50,4
 
 For each batch size: one jitted ``lax.scan`` of ``steps`` batched steps, timed after a warm-up
 call. The pure-JAX ``target`` env runs in the same process as a baseline of the wrapper's cost.
+``--ls-iterations`` (MJX envs only) repeats the MJX row with the solver's line-search iteration
+cap set to each value (the model's own is the first row's: 50 for brax's HalfCheetah); a
+measurement of what the cap costs, not a setting any training run uses.
 """
 
 from __future__ import annotations
@@ -19,11 +23,18 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
 import envs  # noqa: E402
+from mujoco import mjx  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
 
 
-def rate(name: str, batch: int, steps: int) -> float:
-    w = wrap(envs.make(name))
+def rate(name: str, batch: int, steps: int, ls_iterations: int | None = None) -> float:
+    env = envs.make(name)
+    if ls_iterations is not None:
+        if not hasattr(env, "mj_model"):
+            sys.exit(f"--ls-iterations: {name} is not an MJX env; allowed: MJX envs only")
+        env.mj_model.opt.ls_iterations = ls_iterations
+        env.mjx_model = mjx.put_model(env.mj_model, impl="jax")
+    w = wrap(env)
     a = w.action_size
 
     @jax.jit
@@ -46,13 +57,19 @@ def main():
     p.add_argument("--env", default="social_nav")
     p.add_argument("--batch", default="256,4096")
     p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--ls-iterations", default="",
+                   help="comma-separated line-search caps to repeat the MJX row with")
     a = p.parse_args()
+    caps = [int(x) for x in a.ls_iterations.split(",") if x]
+    if any(c < 1 for c in caps):
+        sys.exit(f"--ls-iterations {a.ls_iterations!r}: each value must be an integer >= 1")
     print(f"device: {jax.devices()[0].device_kind}")
-    print("| env | parallel envs | env steps/s |")
-    print("|---|---|---|")
+    print("| env | line-search cap | parallel envs | env steps/s |")
+    print("|---|---|---|---|")
     for b in [int(x) for x in a.batch.split(",")]:
-        for name in (a.env, "target"):
-            print(f"| {name} | {b} | {rate(name, b, a.steps):,.0f} |", flush=True)
+        for name, cap in [(a.env, c) for c in (caps or [None])] + [("target", None)]:
+            label = "model's" if cap is None else str(cap)
+            print(f"| {name} | {label} | {b} | {rate(name, b, a.steps, cap):,.0f} |", flush=True)
 
 
 if __name__ == "__main__":
