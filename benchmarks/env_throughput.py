@@ -5,14 +5,14 @@
 
 For each batch size: one jitted ``lax.scan`` of ``steps`` batched steps, timed after a warm-up
 call. The pure-JAX ``target`` env runs in the same process as a baseline of the wrapper's cost.
-``--ls-iterations`` (MJX envs only) repeats the MJX row with the solver's line-search iteration
-cap set to each value (the model's own is the first row's: 50 for brax's HalfCheetah); a
-measurement of what the cap costs, not a setting any training run uses.
+``--ls-iterations`` (MJX envs only) repeats the MJX row with the env's ``ls_iterations`` (the
+solver's line-search iteration cap; brax's files leave MuJoCo's 50) set to each value.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -23,18 +23,15 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
 import envs  # noqa: E402
-from mujoco import mjx  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
 
 
 def rate(name: str, batch: int, steps: int, ls_iterations: int | None = None) -> float:
-    env = envs.make(name)
-    if ls_iterations is not None:
-        if not hasattr(env, "mj_model"):
-            sys.exit(f"--ls-iterations: {name} is not an MJX env; allowed: MJX envs only")
-        env.mj_model.opt.ls_iterations = ls_iterations
-        env.mjx_model = mjx.put_model(env.mj_model, impl="jax")
-    w = wrap(env)
+    if ls_iterations is not None and "ls_iterations" not in {
+            f.name for f in dataclasses.fields(envs.config_class(name))}:
+        sys.exit(f"--ls-iterations: {name} is not an MJX env; allowed: MJX envs only")
+    w = wrap(envs.make(name) if ls_iterations is None
+             else envs.make(name, ls_iterations=ls_iterations))
     a = w.action_size
 
     @jax.jit

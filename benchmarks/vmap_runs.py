@@ -1,13 +1,14 @@
 """Throughput of R vmapped runs vs 1 run of the whole preference-learning update.
 
   python benchmarks/vmap_runs.py --env halfcheetah --preset paper --runs 1,32 --updates 20 \
-      [--sgd-unroll 1,8]
+      [--sgd-unroll 1,8] [--ls-iterations 0,4]
 
 Each row: R runs (baseline method, budget 400, distinct seeds) as one program; one chunk of
 ``--updates`` PPO updates is compiled, run once to warm up, then timed. The chunk contains the
 first feedback session (200 reward-model epochs) only if it falls in it; the timed chunk is the
 second one, which has none for the default settings (the steady state between sessions).
-``--sgd-unroll`` repeats each row with PPO's minibatch loop unrolled that many steps.
+``--sgd-unroll`` repeats each row with PPO's minibatch loop unrolled that many steps;
+``--ls-iterations`` repeats each row with the MJX env's line-search cap set to each value.
 """
 
 from __future__ import annotations
@@ -33,17 +34,24 @@ def main():
     p.add_argument("--runs", default="1,32")
     p.add_argument("--updates", type=int, default=20)
     p.add_argument("--sgd-unroll", default="1")
+    p.add_argument("--ls-iterations", default="0",
+                   help="MJX line-search caps, comma-separated (0: the model's own)")
     a = p.parse_args()
     base_cfg = TrainConfig.from_preset(a.env, a.preset, method="baseline",
                                        updates_per_chunk=a.updates)
     print(f"device: {jax.devices()[0].device_kind}; env {a.env}, preset {a.preset}, "
           f"{base_cfg.ppo.num_envs} envs per run, {a.updates} updates per chunk", flush=True)
     rows = []
-    grid = [(r, u) for u in (int(x) for x in a.sgd_unroll.split(","))
+    grid = [(r, u, ls) for ls in (int(x) for x in a.ls_iterations.split(","))
+            for u in (int(x) for x in a.sgd_unroll.split(","))
             for r in (int(x) for x in a.runs.split(","))]
-    for r, unroll in grid:
-        cfg = dataclasses.replace(base_cfg, ppo=dataclasses.replace(base_cfg.ppo,
-                                                                    sgd_unroll=unroll))
+    for r, unroll, ls in grid:
+        overrides = dict(base_cfg.env_overrides)
+        if ls:
+            overrides["ls_iterations"] = ls
+        cfg = dataclasses.replace(
+            base_cfg, ppo=dataclasses.replace(base_cfg.ppo, sgd_unroll=unroll),
+            env_overrides=tuple(sorted(overrides.items())))
         prog = make_train(cfg)
         dyn = stack_params([DynamicParams.from_config(cfg)] * r)
         state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(r)), dyn)
@@ -57,17 +65,17 @@ def main():
         jax.block_until_ready(m)
         dt = time.perf_counter() - t0
         sps = r * a.updates * cfg.ppo.batch_size / dt
-        rows.append((r, unroll, sps, first))
-        print(f"runs={r} sgd_unroll={unroll}: {sps:,.0f} env steps/s (first chunk incl. "
-              f"compile {first:.1f} s)", flush=True)
-    base = rows[0][2]
+        cap = str(ls) if ls else "model's"
+        rows.append((r, unroll, cap, sps, first))
+        print(f"runs={r} sgd_unroll={unroll} ls_iterations={cap}: {sps:,.0f} env steps/s "
+              f"(first chunk incl. compile {first:.1f} s)", flush=True)
+    base = rows[0][3]
     print()
-    print("| runs vmapped | sgd unroll | env steps/s (all runs) | speed-up vs first row | "
-          "first chunk (compile) s |")
-    print("|---|---|---|---|---|")
-    for r, u, sps, first in rows:
-        print(f"| {r} | {u} | {sps:,.0f} | {sps / base:.1f}x | {first:.1f} |")
-
+    print("| runs vmapped | sgd unroll | line-search cap | env steps/s (all runs) | "
+          "speed-up vs first row | first chunk (compile) s |")
+    print("|---|---|---|---|---|---|")
+    for r, u, cap, sps, first in rows:
+        print(f"| {r} | {u} | {cap} | {sps:,.0f} | {sps / base:.2f}x | {first:.1f} |")
 
 if __name__ == "__main__":
     main()

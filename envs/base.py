@@ -52,13 +52,22 @@ class MjxEnvConfig:
     Attributes:
       episode_length: steps before truncation (applied by ``envs.wrappers.wrap``).
       reset_noise_scale: scale of the noise added to the initial state (Gym's meaning per env).
+      ls_iterations: cap on the MJX solver's line-search iterations per solver iteration; 0
+        keeps the model's own (brax's HalfCheetah, Walker2d and Reacher files leave MuJoCo's
+        default, 50). Under vmap a batch runs as many iterations as its slowest member needs.
     """
 
     episode_length: int = 1000
     reset_noise_scale: float = 0.1
+    ls_iterations: int = 0
 
     def validate(self) -> None:
         check_positive(type(self).__name__, episode_length=self.episode_length)
+        if not (isinstance(self.ls_iterations, int) and self.ls_iterations >= 0):
+            raise ConfigError(
+                f"{type(self).__name__}.ls_iterations = {self.ls_iterations!r}: must be an "
+                "integer >= 0 (0 keeps the model's own)"
+            )
         if self.reset_noise_scale < 0:
             raise ConfigError(
                 f"{type(self).__name__}.reset_noise_scale = {self.reset_noise_scale!r}: must be >= 0"
@@ -94,6 +103,8 @@ class MjxEnv(Env):
         config.validate()
         self.config = config
         self.mj_model = mujoco.MjModel.from_xml_path(brax_asset(self.xml_file))
+        if config.ls_iterations:
+            self.mj_model.opt.ls_iterations = config.ls_iterations
         self.mjx_model = mjx.put_model(self.mj_model, impl="jax")
         self._init_q = jnp.asarray(self.mj_model.qpos0, dtype=jnp.float32)
         self._ctrl_range = jnp.asarray(self.mj_model.actuator_ctrlrange, dtype=jnp.float32)

@@ -153,3 +153,26 @@ def test_registry_errors_name_value():
         envs.make("target", bogus=1)
     with pytest.raises(ConfigError, match="episode_length = -1"):
         envs.make("target", episode_length=-1)
+
+
+def test_ls_iterations_caps_the_line_search_and_keeps_the_physics():
+    """HalfCheetah's line search converges within 4 iterations on these steps (at 4 the MJX
+    step is several times faster under vmap): capped and uncapped trajectories agree."""
+    capped = envs.make("halfcheetah", ls_iterations=4)
+    assert capped.mj_model.opt.ls_iterations == 4
+    assert envs.make("halfcheetah").mj_model.opt.ls_iterations == 50  # brax's file: MuJoCo's
+    obs = {}
+    for name, env in (("default", envs.make("halfcheetah")), ("capped", capped)):
+        acts = jax.random.uniform(jax.random.PRNGKey(1), (8, 2, 6), minval=-1, maxval=1)
+
+        @jax.jit
+        def roll(k, env=env):
+            s = jax.vmap(env.reset)(jax.random.split(k, 2))
+            return jax.lax.scan(lambda s, a: (jax.vmap(env.step)(s, a),) * 2, s, acts)[1].obs
+
+        obs[name] = np.asarray(roll(jax.random.PRNGKey(0)))
+    assert np.all(np.isfinite(obs["capped"]))
+    np.testing.assert_allclose(obs["capped"], obs["default"], atol=1e-4)
+    for bad in (-1, 2.5):
+        with pytest.raises(ConfigError, match=f"ls_iterations = {bad}: must be an integer >= 0"):
+            envs.make("halfcheetah", ls_iterations=bad)
