@@ -12,7 +12,6 @@ solver's line-search iteration cap; brax's files leave MuJoCo's 50) set to each 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -27,9 +26,9 @@ from envs.wrappers import wrap  # noqa: E402
 
 
 def rate(name: str, batch: int, steps: int, ls_iterations: int | None = None) -> float:
-    if ls_iterations is not None and "ls_iterations" not in {
-            f.name for f in dataclasses.fields(envs.config_class(name))}:
-        sys.exit(f"--ls-iterations: {name} is not an MJX env; allowed: MJX envs only")
+    if ls_iterations is not None and not envs.is_mjx(name):
+        sys.exit(f"--ls-iterations: {name} is not an MJX env; allowed: "
+                 f"{', '.join(envs.mjx_names())}")
     w = wrap(envs.make(name) if ls_iterations is None
              else envs.make(name, ls_iterations=ls_iterations))
     a = w.action_size

@@ -12,7 +12,8 @@
 # ENVS="halfcheetah" (or "reacher") runs one env alone, which is faster than two processes
 # time-sharing the card; CKPT_EVERY sets --checkpoint-every (a stop at the time limit always
 # writes one); FIRST_SEED=5 with SEEDS=5 runs seeds 5-9 (one part of a grid split over sessions;
-# `predilect merge` joins the parts' folders).
+# `predilect merge` joins the parts' folders); LS_ITERATIONS=4 passes --ls-iterations 4 (the MJX
+# solver's line-search cap; 2.5x the grid's speed on HalfCheetah, docs/benchmarks.md).
 set -u
 mode=${1:?start or resume}
 budget=${2:-540}
@@ -29,7 +30,8 @@ for env in ${ENVS:-halfcheetah reacher}; do
   if [ "$mode" = start ]; then
     args=(--env "$env" --preset paper --methods "$methods"
           --queries 100,200,400 --seeds "$seeds" --seed "${FIRST_SEED:-0}" --chunk 25
-          --checkpoint-every "${CKPT_EVERY:-4}" --out runs/gpu --name "$env-paper")
+          --checkpoint-every "${CKPT_EVERY:-4}" --out runs/gpu --name "$env-paper"
+          ${LS_ITERATIONS:+--ls-iterations "$LS_ITERATIONS"})
   else
     args=(--resume "$(ls -d runs/gpu/"$env"-paper-* | tail -1)")
   fi

@@ -10,7 +10,7 @@ import dataclasses
 import importlib
 from typing import Any
 
-from envs.base import ConfigError  # noqa: I001  (first: silences mjx's import notice)
+from envs.base import ConfigError, MjxEnvConfig  # noqa: I001  (first: silences mjx's notice)
 
 # name -> (module, class, config class)
 _REGISTRY: dict[str, tuple[str, str, str]] = {
@@ -46,6 +46,16 @@ def config_class(name: str) -> type:
     return getattr(importlib.import_module(module), cfg)
 
 
+def is_mjx(name: str) -> bool:
+    """Whether env ``name`` steps an MJX model (its config has the MJX fields)."""
+    return issubclass(config_class(name), MjxEnvConfig)
+
+
+def mjx_names() -> list[str]:
+    """Registered names of the MJX environments."""
+    return [n for n in names() if is_mjx(n)]
+
+
 def make(name: str, **overrides: Any):
     """Builds environment ``name`` with its default config, fields replaced by ``overrides``."""
     cfg_cls = config_class(name)
@@ -60,4 +70,5 @@ def make(name: str, **overrides: Any):
     return getattr(importlib.import_module(module), cls)(config)
 
 
-__all__ = ["ConfigError", "make", "names", "register", "config_class", "module_name"]
+__all__ = ["ConfigError", "make", "names", "register", "config_class", "module_name", "is_mjx",
+           "mjx_names"]

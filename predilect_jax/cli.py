@@ -103,6 +103,11 @@ def _add_run_options(t, multi: bool) -> None:
                    help="standardise the reward model's observations by the mean and std of "
                         "the labelled segments, renewed at every session (default: on; "
                         "--no-reward-obs-norm feeds them raw)")
+    t.add_argument("--ls-iterations", type=_positive_int("--ls-iterations"), default=None,
+                   metavar="N",
+                   help="MJX envs: cap the solver's line search at N iterations (default: the "
+                        "model's own, 50); 4 steps a vmapped HalfCheetah grid 2.5x faster on a "
+                        "GPU with the same physics to 1e-4 (docs/benchmarks.md)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
     t.add_argument("--quiet", action="store_true", help="no progress display")
 
@@ -194,6 +199,7 @@ def build_config(args, method: str, default_queries: int | None):
     """The TrainConfig the options describe (validated; ConfigError becomes UsageError)."""
     import dataclasses
 
+    import envs
     from predilect_jax.ppo import ConfigError
     from predilect_jax.train import TrainConfig
 
@@ -233,6 +239,12 @@ def build_config(args, method: str, default_queries: int | None):
         if args.actor_out_scale is not None:
             cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(
                 cfg.ppo, actor_out_scale=args.actor_out_scale))
+        if args.ls_iterations is not None:
+            if not envs.is_mjx(args.env):
+                raise ConfigError(f"--ls-iterations {args.ls_iterations}: {args.env} is not an "
+                                  f"MJX env; allowed with: {', '.join(envs.mjx_names())}")
+            cfg = dataclasses.replace(cfg, env_overrides=tuple(sorted(
+                {**dict(cfg.env_overrides), "ls_iterations": args.ls_iterations}.items())))
         if args.chunk:
             cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
         else:  # about 20 progress points per run
@@ -266,7 +278,7 @@ _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
                "max_queries", "explain_features", "ensemble", "session_interval",
-               "reward_input", "reward_obs_norm", "actor_out_scale")
+               "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations")
 
 
 def cmd_sweep(args) -> int:

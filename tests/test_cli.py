@@ -45,6 +45,9 @@ def test_train_baseline_spends_the_budget(tmp_path):
     (["train", "--error-rate", "1.5"], "error_rate = 1.5: must be in [0, 1]"),
     (["train", "--seeds", "0"], "--seeds = 0: must be a positive integer"),
     (["train", "--actor-out-scale", "-1"], "ppo.actor_out_scale = -1.0: must be > 0"),
+    (["train", "--env", "social_nav", "--ls-iterations", "4"],
+     "--ls-iterations 4: social_nav is not an MJX env; allowed with: halfcheetah, reacher, walker2d"),
+    (["train", "--ls-iterations", "0"], "--ls-iterations = 0: must be a positive integer"),
 ])
 def test_bad_values_give_one_line_errors(argv, expected):
     out = subprocess.run([sys.executable, "-m", "predilect_jax.cli", *argv],
@@ -76,6 +79,10 @@ def test_reward_options_reach_the_config():
     default = build_config(build_parser().parse_args(["sweep", "--env", "reacher"]),
                            "baseline", 400)
     assert [u for u, _ in default.session_schedule()][-1] * default.ppo.batch_size < 200_000
+    assert default.env_overrides == ()  # the model's line-search cap unless asked
+    capped = build_config(build_parser().parse_args(
+        ["sweep", "--env", "halfcheetah", "--ls-iterations", "4"]), "baseline", 400)
+    assert dict(capped.env_overrides)["ls_iterations"] == 4
 
 
 def test_provenance_names_the_code_that_ran(tmp_path):
