@@ -6,7 +6,8 @@
 For each batch size: one jitted ``lax.scan`` of ``steps`` batched steps, timed after a warm-up
 call. The pure-JAX ``target`` env runs in the same process as a baseline of the wrapper's cost.
 ``--ls-iterations`` (MJX envs only) repeats the MJX row with the env's ``ls_iterations`` (the
-solver's line-search iteration cap; brax's files leave MuJoCo's 50) set to each value.
+solver's line-search iteration cap; brax's files leave MuJoCo's 50) set to each value, 0 for
+the model's own.
 """
 
 from __future__ import annotations
@@ -54,11 +55,11 @@ def main():
     p.add_argument("--batch", default="256,4096")
     p.add_argument("--steps", type=int, default=200)
     p.add_argument("--ls-iterations", default="",
-                   help="comma-separated line-search caps to repeat the MJX row with")
+                   help="comma-separated line-search caps to repeat the MJX row with (0: the model's)")
     a = p.parse_args()
-    caps = [int(x) for x in a.ls_iterations.split(",") if x]
-    if any(c < 1 for c in caps):
-        sys.exit(f"--ls-iterations {a.ls_iterations!r}: each value must be an integer >= 1")
+    caps = [int(x) or None for x in a.ls_iterations.split(",") if x]  # 0: the model's own
+    if any(c is not None and c < 0 for c in caps):
+        sys.exit(f"--ls-iterations {a.ls_iterations!r}: each value must be an integer >= 0")
     print(f"device: {jax.devices()[0].device_kind}")
     print("| env | line-search cap | parallel envs | env steps/s |")
     print("|---|---|---|---|")

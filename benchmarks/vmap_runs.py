@@ -77,5 +77,6 @@ def main():
     for r, u, cap, sps, first in rows:
         print(f"| {r} | {u} | {cap} | {sps:,.0f} | {sps / base:.2f}x | {first:.1f} |")
 
+
 if __name__ == "__main__":
     main()
