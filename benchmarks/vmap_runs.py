@@ -46,12 +46,10 @@ def main():
             for u in (int(x) for x in a.sgd_unroll.split(","))
             for r in (int(x) for x in a.runs.split(","))]
     for r, unroll, ls in grid:
-        overrides = dict(base_cfg.env_overrides)
+        cfg = dataclasses.replace(base_cfg, ppo=dataclasses.replace(base_cfg.ppo,
+                                                                    sgd_unroll=unroll))
         if ls:
-            overrides["ls_iterations"] = ls
-        cfg = dataclasses.replace(
-            base_cfg, ppo=dataclasses.replace(base_cfg.ppo, sgd_unroll=unroll),
-            env_overrides=tuple(sorted(overrides.items())))
+            cfg = cfg.with_env(ls_iterations=ls)
         prog = make_train(cfg)
         dyn = stack_params([DynamicParams.from_config(cfg)] * r)
         state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(r)), dyn)

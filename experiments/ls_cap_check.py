@@ -61,7 +61,7 @@ def main():
     print(f"{a.env}: {a.envs} envs, {a.steps} random-action steps; model's cap "
           f"{base_env.mj_model.opt.ls_iterations}; mean {a.steps}-step return "
           f"{float(r0.sum(0).mean()):.3f}")
-    print(f"| run | mean abs return diff | largest | mean abs obs diff at step 10 |")
+    print("| run | mean abs return diff | largest | mean abs obs diff at step 10 |")
     print("|---|---|---|---|")
     runs = [(f"cap {c}", rollout(envs.make(a.env, ls_iterations=c), actions)) for c in caps]
     runs.append(("model's cap, qvel + 1e-6", rollout(base_env, actions, 1e-6)))

@@ -243,8 +243,7 @@ def build_config(args, method: str, default_queries: int | None):
             if not envs.is_mjx(args.env):
                 raise ConfigError(f"--ls-iterations {args.ls_iterations}: {args.env} is not an "
                                   f"MJX env; allowed with: {', '.join(envs.mjx_names())}")
-            cfg = dataclasses.replace(cfg, env_overrides=tuple(sorted(
-                {**dict(cfg.env_overrides), "ls_iterations": args.ls_iterations}.items())))
+            cfg = cfg.with_env(ls_iterations=args.ls_iterations)
         if args.chunk:
             cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
         else:  # about 20 progress points per run

@@ -99,6 +99,11 @@ class TrainConfig:
                               f"{', '.join(names)}")
         return tuple(1.0 if n in self.explain_features else 0.0 for n in names)
 
+    def with_env(self, **fields: Any) -> TrainConfig:
+        """This config with env config ``fields`` added to (or replacing) ``env_overrides``."""
+        merged = {**dict(self.env_overrides), **fields}
+        return dataclasses.replace(self, env_overrides=tuple(sorted(merged.items())))
+
     @classmethod
     def from_preset(cls, env: str, preset: str = "smoke", **changes) -> TrainConfig:
         p = presets.get(preset, env)
