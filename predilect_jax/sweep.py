@@ -176,6 +176,7 @@ class Sweep:
         self.shard = NamedSharding(self.mesh, PartitionSpec("runs"))
         self.replicated = NamedSharding(self.mesh, PartitionSpec())
         self.writer = jax.process_index() == 0
+        self._told_widened = False
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -229,21 +230,52 @@ class Sweep:
 
     def _append_metrics(self, spec: RunSpec, metrics: dict[str, np.ndarray], r: int,
                         first_update: int) -> None:
+        """Appends run ``r``'s rows of a chunk, by the columns of the file's header.
+
+        A folder resumed by code that logs other metrics keeps every column: new ones are added
+        to the header (blank in the rows written before), and ones no longer logged stay blank
+        in the new rows."""
         path = self._run_dir(spec) / "metrics.csv"
         path.parent.mkdir(parents=True, exist_ok=True)
         names = sorted(metrics)
-        new = not path.exists() or path.stat().st_size == 0
+        header = ["update", *names]
+        if path.exists() and path.stat().st_size > 0:
+            with open(path, newline="") as f:
+                old = next(csv.reader(f))
+            added = [n for n in header if n not in old]
+            if added:
+                self._widen_metrics(path, old + added)
+                if not self._told_widened:
+                    self._told_widened = True
+                    self.progress("message", text=f"{path}: new metric columns "
+                                  f"{', '.join(added)} (blank in the rows written before)")
+            header = old + added
+        else:
+            with open(path, "w", newline="") as f:
+                csv.writer(f).writerow(header)
+        pos = {n: i for i, n in enumerate(header)}
         with open(path, "a", newline="") as f:
             w = csv.writer(f)
-            if new:
-                w.writerow(["update", *names])
             k = np.asarray(metrics[names[0]]).shape[1]
             for i in range(k):
-                row = [first_update + i]
+                row = [""] * len(header)
+                row[0] = first_update + i
                 for n in names:
                     v = float(np.asarray(metrics[n])[r, i])
-                    row.append("" if math.isnan(v) else f"{v:.7g}")
+                    row[pos[n]] = "" if math.isnan(v) else f"{v:.7g}"
                 w.writerow(row)
+
+    @staticmethod
+    def _widen_metrics(path: Path, header: list[str]) -> None:
+        """Rewrites ``path`` (atomically) under a longer ``header``; old rows get blanks."""
+        with open(path, newline="") as f:
+            lines = list(csv.reader(f))
+        width = len(header)
+        with open(path.with_suffix(".tmp"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(header)
+            w.writerows(row + [""] * (width - len(row)) for row in lines[1:])
+        os.replace(path.with_suffix(".tmp"), path)
 
     def run(self) -> dict[str, Any]:
         cfg = self.cfg

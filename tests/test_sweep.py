@@ -258,6 +258,36 @@ def test_resume_of_a_folder_recorded_before_an_option_existed(reference, tmp_pat
     assert csvs(folder) == csvs(reference)
 
 
+def test_resume_by_code_logging_other_metrics_keeps_every_column(reference, tmp_path):
+    """Rows after a resume go under the file's own columns: a metric the older code did not log
+    is added (blank before), one it logged and the newer code does not stays (blank after)."""
+    import csv
+
+    folder, p = sweep_cli(tmp_path, "--time-limit", "0.001")
+    assert p.returncode == 3, p.stderr[-3000:]
+    written = 2  # chunk 1 of 2 updates
+    for path in (folder / "runs").glob("*/metrics.csv"):
+        rows = list(csv.DictReader(path.open()))
+        assert len(rows) == written
+        cols = [c for c in rows[0] if c != "reward_mean"] + ["old_metric"]
+        with path.open("w", newline="") as f:  # as older code, without reward_mean, wrote it
+            w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
+            w.writeheader()
+            w.writerows({**r, "old_metric": "7"} for r in rows)
+    assert cli.main(["sweep", "--resume", str(folder), "--quiet"]) == 0
+    for name, text in csvs(reference).items():
+        ref = list(csv.DictReader(text.splitlines()))
+        got = list(csv.DictReader((folder / "runs" / name / "metrics.csv").open()))
+        assert list(got[0])[-2:] == ["old_metric", "reward_mean"]
+        assert len(got) == len(ref) == NUM_UPDATES
+        for i, (g, r) in enumerate(zip(got, ref)):
+            before = i < written
+            assert g.pop("old_metric") == ("7" if before else "")
+            assert g.pop("reward_mean") == ("" if before else r.pop("reward_mean"))
+            r.pop("reward_mean", None)
+            assert g == r, (name, i)
+
+
 def test_smoothing_of_sparse_returns_is_one_line():
     from predilect_jax.plots import _smooth
 
