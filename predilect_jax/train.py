@@ -524,6 +524,8 @@ class TrainProgram:
             metrics[name] = v.mean()
         metrics["explained_queries"] = (
             state.queries.valid & state.queries.explanation.present.any(-1)).sum()
+        metrics["positive_highlights"], metrics["negative_highlights"] = highlight_counts(
+            state.queries, self.config.pref.highlight_length, dyn.highlight_lambda)
         return state, metrics
 
     # ------------------------------------------------------------------------------------------
@@ -582,6 +584,16 @@ def labelled_obs_stats(q: QueryBuffer, previous: RunningStats) -> RunningStats:
     some = n > 0
     return RunningStats(jnp.where(some, mean, previous.mean), jnp.where(some, var, previous.var),
                         jnp.where(some, n, previous.count))
+
+
+def highlight_counts(q: QueryBuffer, length: int, lam: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Numbers of positive and negative highlight windows over the labelled queries: what L+
+    and L- act on where alpha+ and alpha- are not 0. Windows across an episode restart are
+    masked by ``highlights.find`` and not counted."""
+    h = highlights.find_batch(pick_preferred(q.pairs.features, q.label),
+                              pick_preferred(q.pairs.restart, q.label),
+                              mask_explanation(q.explanation, q.valid), length, lam)
+    return h.positive.sum(), h.negative.sum()
 
 
 def mask_explanation(e: Explanation, keep: jax.Array) -> Explanation:

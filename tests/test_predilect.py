@@ -149,6 +149,25 @@ def test_program_reward_loss_moves_preferred_window(program, label, sentiment, s
         float(prog.reward_loss(state.reward_params, state.reward_obs_stats, swapped, dyn)))
 
 
+def test_highlight_counts_split_by_kind_over_labelled_queries_only():
+    from predilect_jax.train import highlight_counts
+
+    m, t, f = 4, 6, 2
+    feats = jnp.zeros((m, 2, t, f)).at[:, :, 3, :].set(1.0)  # every maximum at step 3
+    restart = jnp.zeros((m, 2, t)).at[3, 0, 2].set(1.0)  # query 3: window 1..3 crosses a restart
+    pairs = segments.Segments(jnp.zeros((m, 2, t, 1)), jnp.zeros((m, 2, t, 1)),
+                              jnp.zeros((m, 2, t)), feats, restart)
+    # q0: both features, one positive and one negative; q1: positive; q2: not labelled;
+    # q3: positive, but its window crosses a restart
+    expl = Explanation(jnp.array([[1, 1], [1, 0], [1, 1], [1, 0]], bool),
+                       jnp.array([[1.0, -1.0], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0]]),
+                       jnp.ones((m, f), bool))
+    q = QueryBuffer(pairs, jnp.array([1.0, 0.0, 1.0, 1.0]), jnp.array([True, True, False, True]),
+                    expl)
+    pos, neg = highlight_counts(q, 3, jnp.float32(0.9))
+    assert (int(pos), int(neg)) == (2, 1)
+
+
 def test_ties_get_no_explanation():
     e = Explanation(jnp.ones((3, 2), bool), jnp.ones((3, 2)), jnp.ones((3, 2), bool))
     m = mask_explanation(e, jnp.array([1.0, 0.5, 0.0]) != 0.5)
@@ -164,6 +183,8 @@ def test_predilect_run_explains_queries_and_llm_only_trains_without_ce(program):
         out[method] = jax.tree.map(np.asarray, m)
         assert np.isfinite(out[method]["reward_ce"][-1])
         assert out[method]["explained_queries"][-1] > 0  # explanations are stored either way
+        windows = out[method]["positive_highlights"][-1] + out[method]["negative_highlights"][-1]
+        assert 0 < windows <= out[method]["explained_queries"][-1] * len(prog.env.feature_names)
     # the highlight terms change the learned reward: same seed, different reward CE
     assert out["predilect"]["reward_ce"][-1] != out["baseline"]["reward_ce"][-1]
     assert out["llm-only"]["reward_ce"][-1] != out["predilect"]["reward_ce"][-1]
