@@ -247,8 +247,9 @@ class Sweep:
                 self._widen_metrics(path, old + added)
                 if not self._told_widened:
                     self._told_widened = True
-                    self.progress("message", text=f"{path}: new metric columns "
-                                  f"{', '.join(added)} (blank in the rows written before)")
+                    self.progress("message", text=f"{self.folder / 'runs'}: metrics.csv gains "
+                                  f"the columns {', '.join(added)} (blank in the rows written "
+                                  "before this resume)")
             header = old + added
         else:
             with open(path, "w", newline="") as f:
