@@ -27,9 +27,6 @@ from envs.wrappers import wrap  # noqa: E402
 
 
 def rate(name: str, batch: int, steps: int, ls_iterations: int | None = None) -> float:
-    if ls_iterations is not None and not envs.is_mjx(name):
-        sys.exit(f"--ls-iterations: {name} is not an MJX env; allowed: "
-                 f"{', '.join(envs.mjx_names())}")
     w = wrap(envs.make(name) if ls_iterations is None
              else envs.make(name, ls_iterations=ls_iterations))
     a = w.action_size
@@ -60,6 +57,11 @@ def main():
     caps = [int(x) or None for x in a.ls_iterations.split(",") if x]  # 0: the model's own
     if any(c is not None and c < 0 for c in caps):
         sys.exit(f"--ls-iterations {a.ls_iterations!r}: each value must be an integer >= 0")
+    if caps:
+        try:
+            envs.require_mjx(a.env, f"--ls-iterations {a.ls_iterations}")
+        except envs.ConfigError as e:
+            sys.exit(f"error: {e}")
     print(f"device: {jax.devices()[0].device_kind}")
     print("| env | line-search cap | parallel envs | env steps/s |")
     print("|---|---|---|---|")

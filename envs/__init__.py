@@ -56,6 +56,14 @@ def mjx_names() -> list[str]:
     return [n for n in names() if is_mjx(n)]
 
 
+def require_mjx(name: str, option: str) -> None:
+    """Raises ``ConfigError`` naming ``option`` (e.g. ``"--ls-iterations 4"``) and the MJX envs
+    when ``name`` is not one: for options that only MJX envs have."""
+    if not is_mjx(name):
+        raise ConfigError(f"{option}: {name} is not an MJX env; allowed with: "
+                          f"{', '.join(mjx_names())}")
+
+
 def make(name: str, **overrides: Any):
     """Builds environment ``name`` with its default config, fields replaced by ``overrides``."""
     cfg_cls = config_class(name)
@@ -71,4 +79,4 @@ def make(name: str, **overrides: Any):
 
 
 __all__ = ["ConfigError", "make", "names", "register", "config_class", "module_name", "is_mjx",
-           "mjx_names"]
+           "mjx_names", "require_mjx"]

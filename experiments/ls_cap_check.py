@@ -49,8 +49,10 @@ def main():
     p.add_argument("--envs", type=int, default=32)
     p.add_argument("--steps", type=int, default=100)
     a = p.parse_args()
-    if not envs.is_mjx(a.env):
-        sys.exit(f"--env {a.env!r}: not an MJX env; allowed: {', '.join(envs.mjx_names())}")
+    try:
+        envs.require_mjx(a.env, "--env")
+    except envs.ConfigError as e:
+        sys.exit(f"error: {e}")
     caps = [int(c) for c in a.caps.split(",")]
     if a.steps <= 10 or any(c < 1 for c in caps):
         sys.exit(f"--steps {a.steps} must be > 10 and --caps {a.caps!r} each >= 1")

@@ -240,9 +240,7 @@ def build_config(args, method: str, default_queries: int | None):
             cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(
                 cfg.ppo, actor_out_scale=args.actor_out_scale))
         if args.ls_iterations is not None:
-            if not envs.is_mjx(args.env):
-                raise ConfigError(f"--ls-iterations {args.ls_iterations}: {args.env} is not an "
-                                  f"MJX env; allowed with: {', '.join(envs.mjx_names())}")
+            envs.require_mjx(args.env, f"--ls-iterations {args.ls_iterations}")
             cfg = cfg.with_env(ls_iterations=args.ls_iterations)
         if args.chunk:
             cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
