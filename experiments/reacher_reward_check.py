@@ -94,7 +94,7 @@ print("test pairs ordered as the true return orders them by the control cost alo
       "the %s alone %.3f" % (agree(C), FEAT, agree(D)))
 dyn = DynamicParams.from_config(cfg, method="baseline", queries=400)
 F = len(env.feature_names)
-buf = QueryBuffer(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(400, bool),
+buf = QueryBuffer.create(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(400, bool),
                   Explanation(jnp.zeros((400, F), bool), jnp.zeros((400, F)), jnp.zeros((400, F), bool)))
 params = prog.init(jax.random.PRNGKey(1), dyn).reward_params
 stats = labelled_obs_stats(buf, RunningStats.create((segs["obs"].shape[-1],)))

@@ -72,6 +72,13 @@ def _add_run_options(t, multi: bool) -> None:
     t.add_argument("--alpha-plus", type=float, default=None, help="weight of L+ (predilect, llm-only)")
     t.add_argument("--alpha-minus", type=float, default=None, help="weight of L- (predilect, llm-only)")
     t.add_argument("--highlight-lambda", type=float, default=None, help="highlight window discount")
+    t.add_argument("--highlight-form", default=None,
+                   help="form of L+ and L-: paper (eq. 7 as printed), bounded (window against "
+                        "its segment, softplus), bounded-scaled (the same on the preference "
+                        "term's logit scale); docs/design.md")
+    t.add_argument("--explainer", default=None,
+                   help="simulated explainer: threshold (the paper's), comparative (what "
+                        "separates the two segments), oracle (windows on the true reward)")
     t.add_argument("--highlight-length", type=_positive_int("--highlight-length"), default=None,
                    help="highlight window length L (steps)")
     t.add_argument("--seeds", type=_positive_int("--seeds"), default=1 if not multi else 5,
@@ -132,6 +139,10 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--queries", type=_csv(int, "--queries"), default=None,
                    help="comma-separated budgets (default: 100,200,400, or a quarter, half "
                         "and all of the preset's max_queries if that is smaller)")
+    w.add_argument("--grid", action="append", default=None, metavar="NAME=v1,v2,...",
+                   help="cross the runs with every value of a dynamic setting (repeatable; "
+                        "one compilation for the whole grid): alpha, alpha_plus, alpha_minus, "
+                        "lambda, highlight_form, explainer, explainer_noise, error_rate")
     w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every"), default=5,
                    help="chunks between checkpoints (default: 5; always at the end)")
     w.add_argument("--max-batch", type=_positive_int("--max-batch"), default=None,
@@ -226,7 +237,8 @@ def build_config(args, method: str, default_queries: int | None):
         cfg = dataclasses.replace(cfg, pref=pref,
                                   queries=default_queries or min(400, pref.max_queries))
         for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
-                           ("highlight_lambda", "highlight_lambda")):
+                           ("highlight_lambda", "highlight_lambda"),
+                           ("highlight_form", "highlight_form"), ("explainer", "explainer_mode")):
             if getattr(args, opt) is not None:
                 cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
         if args.explain_features:
@@ -275,7 +287,8 @@ _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
                "max_queries", "explain_features", "ensemble", "session_interval",
-               "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations")
+               "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations", "grid",
+               "highlight_form", "explainer")
 
 
 def cmd_sweep(args) -> int:
@@ -300,11 +313,12 @@ def cmd_sweep(args) -> int:
     _check_common(args)
     from predilect_jax import results
     from predilect_jax.ppo import ConfigError
-    from predilect_jax.sweep import Sweep, build_grid, check_methods, pinned_budgets
+    from predilect_jax.sweep import Sweep, build_grid, check_methods, parse_grid, pinned_budgets
     from predilect_jax.train import TrainConfig
 
     try:
         check_methods(args.methods)
+        grid = parse_grid(args.grid)
     except ConfigError as e:
         raise UsageError(str(e)) from None
     if args.queries is None:
@@ -314,7 +328,7 @@ def cmd_sweep(args) -> int:
     cfg = build_config(args, "baseline", max(args.queries + pinned_budgets(args.methods)))
     try:
         specs = build_grid(args.methods, args.queries, args.seeds, cfg.pref.max_queries,
-                           args.seed)
+                           args.seed, grid)
     except ConfigError as e:
         raise UsageError(str(e)) from None
     train_json = results.json_form(cfg)

@@ -75,15 +75,59 @@ def window_sums(rewards: jax.Array, h: Highlights) -> jax.Array:
     return (gathered * h.weight).sum(-1)
 
 
-def highlight_losses(rewards: jax.Array, h: Highlights) -> tuple[jax.Array, jax.Array]:
-    """(L+, L-) with the paper's stated intent: minimising L+ raises the reward on positive
-    windows, minimising L- lowers it on negative ones.
+FORMS = ("paper", "bounded", "bounded-scaled")
+"""Highlight loss forms (a dynamic per-run code, ``FORMS.index(name)``):
 
-    L+ = -mean over positive windows of sum_l lambda^l r; L- = +mean over negative windows.
-    Both are 0 when there is no window of their kind.
+* ``paper``: eq. 7 as printed (with the stated sign): L+ = -mean over positive windows of
+  sum_l lambda^l r, L- = +mean over negative windows. It targets an absolute reward level: the
+  Bradley-Terry term is blind to a constant added to every reward, so L+ alone sets the level
+  and drives a tanh reward towards +1 everywhere the policy goes (docs/design.md).
+* ``bounded``: the window against the rest of its own segment. z = sum_l lambda^l (r_{j-l} -
+  mean_t r_t) over the preferred segment; L+ = mean softplus(-z), L- = mean softplus(z). Adding
+  a constant to every reward leaves it unchanged; each term is bounded below by 0.
+* ``bounded-scaled``: ``bounded`` with z multiplied by T / sum_l lambda^l, so that a per-step
+  reward gap between the window and its segment gives the same logit as the same gap between
+  two segments gives the Bradley-Terry term (whose logit sums T steps). Unscaled, a window of
+  L = 5 needs a per-step gap T / 4.1 = 12 times larger than the preference term for the same
+  loss, which pushes a tanh reward to its bounds.
+"""
+
+
+def form_code(name: str) -> int:
+    """The dynamic code of highlight form ``name``."""
+    if name not in FORMS:
+        from predilect_jax.ppo import ConfigError
+
+        raise ConfigError(f"unknown highlight form {name!r}; allowed: {', '.join(FORMS)}")
+    return FORMS.index(name)
+
+
+def window_weight_sums(h: Highlights) -> jax.Array:
+    """sum_l lambda^l over each window's steps inside the segment: ``[Q, F]``."""
+    return h.weight.sum(-1)
+
+
+def highlight_losses(rewards: jax.Array, h: Highlights,
+                     form: jax.Array | int = 0) -> tuple[jax.Array, jax.Array]:
+    """(L+, L-) with the paper's stated intent: minimising L+ raises the reward on positive
+    windows, minimising L- lowers it on negative ones (relative to the rest of the segment in
+    the bounded forms).
+
+    Args:
+      rewards: ``[Q, T]`` predicted per-step rewards of the preferred segments.
+      h: their highlights (``find_batch``; already masked to labelled queries).
+      form: ``FORMS`` code, a dynamic scalar.
+
+    Both are means over the windows of their kind, 0 when there is none.
     """
-    sums = window_sums(rewards, h)
+    sums = window_sums(rewards, h)  # [Q, F]
+    wsum = window_weight_sums(h)  # [Q, F]
+    t = rewards.shape[-1]
+    z = sums - wsum * rewards.mean(-1, keepdims=True)
+    z = jnp.where(form == 2, z * t / jnp.maximum(wsum, 1e-6), z)
+    plus = jnp.where(form == 0, -sums, jax.nn.softplus(-z))
+    minus = jnp.where(form == 0, sums, jax.nn.softplus(z))
     pos, neg = h.positive.astype(sums.dtype), h.negative.astype(sums.dtype)
-    l_plus = -(sums * pos).sum() / jnp.maximum(pos.sum(), 1.0)
-    l_minus = (sums * neg).sum() / jnp.maximum(neg.sum(), 1.0)
+    l_plus = (plus * pos).sum() / jnp.maximum(pos.sum(), 1.0)
+    l_minus = (minus * neg).sum() / jnp.maximum(neg.sum(), 1.0)
     return l_plus, l_minus

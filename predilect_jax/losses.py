@@ -36,7 +36,8 @@ def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
 
 def predilect_loss(return_1: jax.Array, return_2: jax.Array, label: jax.Array, valid: jax.Array,
                    preferred_rewards: jax.Array, h: Highlights, ce_weight: jax.Array,
-                   alpha_plus: jax.Array, alpha_minus: jax.Array) -> jax.Array:
+                   alpha_plus: jax.Array, alpha_minus: jax.Array,
+                   form: jax.Array | int = 0) -> jax.Array:
     """L = ce_weight * L_CE + alpha_plus * L+ + alpha_minus * L- (eq. 7), one reward model.
 
     L+ and L- follow the paper's stated intent (``highlights.highlight_losses``): minimising
@@ -47,7 +48,8 @@ def predilect_loss(return_1: jax.Array, return_2: jax.Array, label: jax.Array, v
       return_1, return_2: ``[Q]`` predicted segment returns. label: ``[Q]`` in {0, 0.5, 1}.
       valid: ``[Q]`` labelled queries. preferred_rewards: ``[Q, T]`` predicted per-step rewards
       of the preferred segments. h: their highlights (already masked to valid queries).
+      form: ``highlights.FORMS`` code of L+ and L-.
     """
     ce = masked_mean(preference_cross_entropy(return_1, return_2, label), valid)
-    l_plus, l_minus = highlight_losses(preferred_rewards, h)
+    l_plus, l_minus = highlight_losses(preferred_rewards, h, form)
     return ce_weight * ce + alpha_plus * l_plus + alpha_minus * l_minus

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -41,9 +42,24 @@ def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.nanmean(curves, axis=0), sweep_lib.ci95_columns(curves)
 
 
-def _group_curves(specs, data, method, queries, smooth, metric="episode_return"):
+def _styles(labels, method_of) -> dict[str, tuple[Any, str]]:
+    """(colour, line style) per curve label: a method's colour for a method alone; with grid
+    settings, one colour per label from a qualitative map, ppo-true dashed."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10"]
+    plain = all(lab == method_of[lab] for lab in labels)
+    out = {}
+    for i, lab in enumerate(labels):
+        m = method_of[lab]
+        color = _COLORS.get(m) if plain or m == "ppo-true" else cmap(i % 10)
+        out[lab] = (color, "--" if m == "ppo-true" else "-")
+    return out
+
+
+def _group_curves(specs, data, label, queries, smooth, metric="episode_return"):
     runs = [data[s.name] for s in specs
-            if s.method == method and s.queries == queries and s.name in data]
+            if s.label == label and s.queries == queries and s.name in data]
     if not runs:
         return None
     u = min(len(r[metric]) for r in runs)
@@ -63,7 +79,9 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
 
     meta, specs, data = sweep_lib.load(folder)
     out.mkdir(parents=True, exist_ok=True)
-    methods = list(dict.fromkeys(s.method for s in specs))
+    labels = list(dict.fromkeys(s.label for s in specs))  # a method, or a method and settings
+    method_of = {s.label: s.method for s in specs}
+    styles = _styles(labels, method_of)
     budgets = sorted({s.queries for s in specs if s.method != "ppo-true"}) or [0]
     longest = max((len(d["episode_return"]) for d in data.values()), default=1)
     if data and metric not in next(iter(data.values())):
@@ -74,16 +92,16 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
     fig, axes = plt.subplots(1, len(budgets), figsize=(5 * len(budgets), 4), squeeze=False,
                              sharey=True)
     for ax, q in zip(axes[0], budgets):
-        for m in methods:
-            g = _group_curves(specs, data, m, 0 if m == "ppo-true" else q, k, metric)
+        for m in labels:
+            g = _group_curves(specs, data, m, 0 if method_of[m] == "ppo-true" else q, k, metric)
             if g is None:
                 continue
             steps, curves = g
             mean, half = _band(curves)
             label = f"{m} (n={curves.shape[0]})"
-            ax.plot(steps, mean, color=_COLORS.get(m), label=label,
-                    linestyle="--" if m == "ppo-true" else "-")
-            ax.fill_between(steps, mean - half, mean + half, color=_COLORS.get(m), alpha=0.2)
+            color, style = styles[m]
+            ax.plot(steps, mean, color=color, label=label, linestyle=style)
+            ax.fill_between(steps, mean - half, mean + half, color=color, alpha=0.2)
         ax.set_title(f"{meta['env']}: {q} queries" if q else meta["env"])
         ax.set_xlabel("env steps")
         ax.grid(alpha=0.3)
@@ -109,20 +127,21 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
 
     rows = sweep_lib.summarize(folder)
     fig, ax = plt.subplots(figsize=(5, 4))
-    for m in methods:
-        pts = [r for r in rows if r["method"] == m and r["final_return_mean"] is not None]
+    for m in labels:
+        pts = [r for r in rows if sweep_lib.row_label(r) == m and r["final_return_mean"] is not None]
         if not pts:
             continue
-        if m == "ppo-true":
+        color, style = styles[m]
+        if method_of[m] == "ppo-true":
             r = pts[0]
-            ax.axhline(r["final_return_mean"], color=_COLORS.get(m), linestyle="--",
+            ax.axhline(r["final_return_mean"], color=color, linestyle="--",
                        label=f"{m} (n={r['seeds']})")
             continue
         pts.sort(key=lambda r: r["queries"])
         x = [r["queries"] for r in pts]
         y = [r["final_return_mean"] for r in pts]
         e = [r["final_return_ci95"] or 0.0 for r in pts]
-        ax.errorbar(x, y, yerr=e, marker="o", capsize=3, color=_COLORS.get(m), label=m)
+        ax.errorbar(x, y, yerr=e, marker="o", capsize=3, color=color, linestyle=style, label=m)
     ax.set_xlabel("queries (preference budget)")
     ax.set_ylabel("final true return (mean, 95% CI)")
     ax.set_title(f"{meta['env']}: return vs queries")

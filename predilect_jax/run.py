@@ -150,7 +150,7 @@ class SweepDisplay:
                 v = m["episode_return"][r]
                 v = v[np.isfinite(v)]
                 if v.size:
-                    groups.setdefault((s.method, s.queries), []).append(float(v[-1]))
+                    groups.setdefault((s.label, s.queries), []).append(float(v[-1]))
             for k, v in groups.items():
                 self.recent[k] = {"runs": len(v), "ret": float(np.mean(v))}
             done = info["steps_done"]
@@ -170,8 +170,10 @@ class SweepDisplay:
         for col in ("method", "queries", "seeds", "final return", "95% CI", "AUC"):
             t.add_column(col)
         f = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
+        from predilect_jax.sweep import row_label
+
         for r in summary:
-            t.add_row(r["method"], str(r["queries"] or "-"), str(r["seeds"]),
+            t.add_row(row_label(r), str(r["queries"] or "-"), str(r["seeds"]),
                       f(r["final_return_mean"]), "± " + f(r["final_return_ci95"]), f(r["auc"]))
         Console().print(t)
         wall = sum(v["wall_seconds"] for v in timing.values())

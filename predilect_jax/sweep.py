@@ -45,13 +45,136 @@ from predilect_jax.train import (METHODS, DynamicParams, TrainConfig, TrainProgr
 
 @dataclasses.dataclass(frozen=True)
 class RunSpec:
+    """One run of a grid. ``settings``: ((axis, value), ...) of the ``--grid`` axes that apply
+    to its method (``GRID_AXES``), in the grid's axis order."""
+
     method: str
     queries: int
     seed: int
+    settings: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self):  # sweep.json stores the settings as lists
+        object.__setattr__(self, "settings", tuple((str(k), v) for k, v in self.settings))
 
     @property
     def name(self) -> str:
-        return f"{self.method}-q{self.queries}-s{self.seed}"
+        return f"{self.method}-q{self.queries}-s{self.seed}" + "".join(
+            f"-{k}={v}" for k, v in self.settings)
+
+    @property
+    def label(self) -> str:
+        """The method and its settings, without budget and seed: what a curve is drawn for."""
+        if not self.settings:
+            return self.method
+        return f"{self.method} " + " ".join(f"{k}={v}" for k, v in self.settings)
+
+    @property
+    def group(self) -> tuple:
+        """The runs that differ only in their seed share it."""
+        return (self.method, self.queries, self.settings)
+
+
+# --- grid axes: dynamic settings a sweep may vary -----------------------------------------
+_HIGHLIGHT_METHODS = ("predilect", "llm-only")
+_LEARNED = ("baseline", "predilect", "llm-only")
+
+
+def _number(lo, hi, lo_open=False):
+    def parse(axis, text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise ConfigError(f"--grid {axis}: {text!r} is not a number") from None
+        if not ((lo < v if lo_open else lo <= v) and v <= hi):
+            left = "(" if lo_open else "["
+            raise ConfigError(f"--grid {axis}={text}: must be in {left}{lo}, {hi}]")
+        return v
+    return parse
+
+
+def _choice(options):
+    def parse(axis, text):
+        if text not in options:
+            raise ConfigError(f"--grid {axis}={text}: unknown; allowed: {', '.join(options)}")
+        return text
+    return parse
+
+
+@dataclasses.dataclass(frozen=True)
+class GridAxis:
+    """A dynamic setting: its parser, the methods it applies to, and the keyword arguments of
+    ``DynamicParams.from_config`` it becomes."""
+
+    parse: Callable[[str, str], Any]
+    methods: tuple[str, ...]
+    params: Callable[[Any], dict[str, Any]]
+
+
+def _grid_axes() -> dict[str, GridAxis]:
+    from predilect_jax import highlights, teacher
+
+    return {
+        "alpha": GridAxis(_number(0.0, float("inf")), _HIGHLIGHT_METHODS,
+                          lambda v: {"alpha_plus": v, "alpha_minus": v}),
+        "alpha_plus": GridAxis(_number(0.0, float("inf")), _HIGHLIGHT_METHODS,
+                               lambda v: {"alpha_plus": v}),
+        "alpha_minus": GridAxis(_number(0.0, float("inf")), _HIGHLIGHT_METHODS,
+                                lambda v: {"alpha_minus": v}),
+        "lambda": GridAxis(_number(0.0, 1.0, lo_open=True), _HIGHLIGHT_METHODS,
+                           lambda v: {"highlight_lambda": v}),
+        "highlight_form": GridAxis(_choice(highlights.FORMS), _HIGHLIGHT_METHODS,
+                                   lambda v: {"highlight_form": v}),
+        "explainer": GridAxis(_choice(teacher.EXPLAINER_MODES), _HIGHLIGHT_METHODS,
+                              lambda v: {"explainer_mode": v}),
+        "explainer_noise": GridAxis(_choice(tuple(teacher.EXPLAINER_NOISE)), _HIGHLIGHT_METHODS,
+                                    lambda v: {"explainer_noise": v}),
+        "error_rate": GridAxis(_number(0.0, 1.0), _LEARNED, lambda v: {"error_rate": v}),
+    }
+
+
+GRID_AXIS_NAMES = ("alpha", "alpha_plus", "alpha_minus", "lambda", "highlight_form",
+                   "explainer", "explainer_noise", "error_rate")
+
+
+def parse_grid(entries: list[str] | None) -> dict[str, list[Any]]:
+    """``["alpha=0.1,1", "highlight_form=paper,bounded"]`` -> ``{"alpha": [0.1, 1.0], ...}``,
+    each value checked; one ConfigError line naming the bad entry and what is allowed."""
+    axes = _grid_axes()
+    out: dict[str, list[Any]] = {}
+    for entry in entries or []:
+        name, sep, values = entry.partition("=")
+        name = name.strip().replace("-", "_")
+        if not sep or not values.strip():
+            raise ConfigError(f"--grid {entry!r}: write NAME=v1,v2,... with NAME one of "
+                              f"{', '.join(GRID_AXIS_NAMES)}")
+        if name not in axes:
+            raise ConfigError(f"--grid {name!r}: unknown setting; allowed: "
+                              f"{', '.join(GRID_AXIS_NAMES)}")
+        if name in out:
+            raise ConfigError(f"--grid {name}: given twice")
+        vals = [axes[name].parse(name, v.strip()) for v in values.split(",")]
+        if len(set(vals)) != len(vals):
+            raise ConfigError(f"--grid {entry!r}: a value is listed twice")
+        out[name] = vals
+    if "alpha" in out and ({"alpha_plus", "alpha_minus"} & set(out)):
+        raise ConfigError("--grid alpha sets alpha_plus and alpha_minus both; give alpha or "
+                          "alpha_plus / alpha_minus, not both")
+    return out
+
+
+def row_label(row: dict[str, Any]) -> str:
+    """A summary row's method and grid settings, as ``RunSpec.label`` writes them."""
+    given = [(k, row[k]) for k in GRID_AXIS_NAMES if row.get(k) is not None]
+    return row["method"] + "".join(f" {k}={v}" for k, v in given)
+
+
+def settings_params(settings) -> dict[str, Any]:
+    """``DynamicParams.from_config`` keyword arguments of a run's settings."""
+    axes = _grid_axes()
+    kw: dict[str, Any] = {}
+    for k, v in settings:
+        kw.update(axes[k].params(v))
+    return kw
 
 
 def split_method(entry: str) -> tuple[str, int | None]:
@@ -86,13 +209,19 @@ def pinned_budgets(methods: list[str]) -> list[int]:
 
 
 def build_grid(methods: list[str], queries: list[int], seeds: int, max_queries: int,
-               first_seed: int = 0) -> list[RunSpec]:
+               first_seed: int = 0, grid: dict[str, list[Any]] | None = None) -> list[RunSpec]:
     """Runs of the grid, in the order of ``methods``.
 
     An entry ``METHOD`` runs every budget of ``queries``; ``METHOD:QUERIES`` runs that budget
     only (so a grid need not be a full product, e.g. ``predilect:200,baseline:400``);
-    ``ppo-true`` does not use queries and runs once per seed (queries 0).
+    ``ppo-true`` does not use queries and runs once per seed (queries 0). ``grid``
+    (``parse_grid``) crosses each method with every combination of the axes that apply to it
+    (``GridAxis.methods``); a method no axis applies to runs once per budget and seed.
     """
+    import itertools
+
+    grid = grid or {}
+    axes = _grid_axes()
     check_methods(methods)
     if not seeds > 0:
         raise ConfigError(f"seeds = {seeds!r}: must be > 0")
@@ -108,16 +237,21 @@ def build_grid(methods: list[str], queries: list[int], seeds: int, max_queries: 
     specs, seen = [], set()
     for m, q in entries:
         budgets = [0] if m == "ppo-true" else [q] if q is not None else sorted(set(queries))
+        mine = [k for k in grid if m in axes[k].methods]
+        combos = list(itertools.product(*(grid[k] for k in mine)))
         for b in budgets:
             if (m, b) in seen:
                 raise ConfigError(f"methods: {m} with {b} queries is listed twice")
             seen.add((m, b))
-            specs += [RunSpec(m, b, first_seed + s) for s in range(seeds)]
+            for combo in combos:
+                settings = tuple(zip(mine, combo))
+                specs += [RunSpec(m, b, first_seed + s, settings) for s in range(seeds)]
     return specs
 
 
 def grid_params(cfg: TrainConfig, specs: list[RunSpec]) -> tuple[DynamicParams, jax.Array]:
-    dyn = stack_params([DynamicParams.from_config(cfg, method=s.method, queries=s.queries)
+    dyn = stack_params([DynamicParams.from_config(cfg, method=s.method, queries=s.queries,
+                                                  **settings_params(s.settings))
                         for s in specs])
     keys = jax.vmap(jax.random.PRNGKey)(jnp.asarray([s.seed for s in specs], jnp.uint32))
     return dyn, keys
@@ -470,40 +604,78 @@ def summarize(folder: Path) -> list[dict[str, Any]]:
     """Writes summary.json and summary.md from the runs' metrics; returns the summary rows."""
     folder = Path(folder)
     meta, specs, data = load(folder)
-    groups: dict[tuple[str, int], list[RunSpec]] = {}
+    groups: dict[tuple, list[RunSpec]] = {}
     for s in specs:
-        groups.setdefault((s.method, s.queries), []).append(s)
+        groups.setdefault(s.group, []).append(s)
+    axes = list(dict.fromkeys(k for s in specs for k, _ in s.settings))
     rows = []
-    for (method, q), members in groups.items():
+    for (method, q, settings), members in groups.items():
         runs = [data[s.name] for s in members if s.name in data]
         finals = np.asarray([results.last_returns(r["episode_return"][None])[0] for r in runs])
         aucs = np.asarray([auc(r["env_steps"], r["episode_return"]) for r in runs])
         steps = int(min(r["env_steps"][-1] for r in runs)) if runs else 0
         ok = finals[np.isfinite(finals)] if runs else np.asarray([])
+        given = dict(settings)
         rows.append({
-            "env": meta["env"], "method": method, "queries": q, "seeds": len(runs),
+            "env": meta["env"], "method": method, "queries": q,
+            **{k: given.get(k) for k in axes}, "seeds": len(runs),
             "env_steps": steps,
             "final_return_mean": float(ok.mean()) if ok.size else None,
             "final_return_ci95": ci95(finals) if runs else None,
             "final_return_per_seed": [None if not np.isfinite(x) else float(x) for x in finals],
             "auc": float(np.nanmean(aucs)) if np.isfinite(aucs).any() else None,
             "auc_ci95": ci95(aucs) if runs else None,
+            **{f"{k}_last10": _last_tenth_mean(runs, k) for k in SUMMARY_DIAGNOSTICS},
         })
     results.write_json(folder / "summary.json", rows)
+    _write_summary_csv(folder / "summary.csv", rows)
     fmt = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
     lines = [f"# Sweep summary: {meta['env']}", "",
              f"{len(specs)} runs, {meta.get('steps_per_run', 0):,} env steps per run; final "
              "return = mean true episode return over the last 10% of updates; CI = 95% "
              "confidence half-width over seeds (Student t); AUC = mean true return over "
              "training.", "",
-             "| method | queries | seeds | env steps | final return | 95% CI | AUC |",
-             "|---|---|---|---|---|---|---|"]
+             "| method | queries | " + "".join(f"{k} | " for k in axes)
+             + "seeds | env steps | final return | 95% CI | AUC | accuracy | saturated |",
+             "|---|---|" + "---|" * len(axes) + "---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['method']} | {r['queries'] or '-'} | {r['seeds']} | "
-                     f"{r['env_steps']:,} | {fmt(r['final_return_mean'])} | "
-                     f"± {fmt(r['final_return_ci95'])} | {fmt(r['auc'])} |")
+        lines.append(f"| {r['method']} | {r['queries'] or '-'} | "
+                     + "".join(f"{'-' if r[k] is None else r[k]} | " for k in axes)
+                     + f"{r['seeds']} | {r['env_steps']:,} | {fmt(r['final_return_mean'])} | "
+                     f"± {fmt(r['final_return_ci95'])} | {fmt(r['auc'])} | "
+                     f"{fmt(r['reward_accuracy_last10'])} | "
+                     f"{fmt(r['reward_saturation_last10'])} |")
+    lines += ["", "accuracy, saturated: reward-model accuracy on fresh pairs and the fraction "
+              "of policy steps with learned |r| > 0.95, means over the last 10% of updates."]
     (folder / "summary.md").write_text("\n".join(lines) + "\n")
     return rows
+
+
+SUMMARY_DIAGNOSTICS = ("reward_accuracy", "reward_correlation", "reward_spearman",
+                       "reward_saturation", "grad_cosine", "explained_fraction")
+
+
+def _last_tenth_mean(runs: list[dict[str, np.ndarray]], column: str) -> float | None:
+    """Mean over runs of a metrics column's mean over the last 10% of updates (NaNs skipped);
+    None where no run logs it."""
+    vals = []
+    for r in runs:
+        x = r.get(column)
+        if x is None or not len(x):
+            continue
+        tail = x[-max(1, len(x) // 10):]
+        if np.isfinite(tail).any():
+            vals.append(float(np.nanmean(tail)))
+    return float(np.mean(vals)) if vals else None
+
+
+def _write_summary_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    cols = [k for k in rows[0] if k != "final_return_per_seed"] if rows else []
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow(["" if r[k] is None else r[k] for k in cols])
 
 
 # --- merging the parts of a grid -------------------------------------------------------------
@@ -555,7 +727,8 @@ def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
                                   f"(predilect sweep --resume {p})")
             grid.append(s)
     order = {m: i for i, m in enumerate(dict.fromkeys(s["method"] for s in grid))}
-    grid.sort(key=lambda s: (order[s["method"]], s["queries"], s["seed"]))
+    grid.sort(key=lambda s: (order[s["method"]], s["queries"], str(s.get("settings", ())),
+                             s["seed"]))
     out.mkdir(parents=True, exist_ok=True)
     for s in grid:
         name = RunSpec(**s).name

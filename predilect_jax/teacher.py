@@ -78,6 +78,8 @@ class ExplainerParams:
         inverted.
       feature_mask: ``[F]``, 1 where the explainer may mention the feature (0 silences it,
         hallucinations included).
+      mode: ``EXPLAINER_MODES`` code (dynamic scalar): 0 ``threshold``, 1 ``comparative``,
+        2 ``oracle`` (see ``explain``).
     """
 
     threshold_high: jax.Array
@@ -87,15 +89,31 @@ class ExplainerParams:
     sentiment_flip: jax.Array
     value_flip: jax.Array
     feature_mask: jax.Array
+    mode: jax.Array
 
     @classmethod
     def create(cls, threshold_high, threshold_low, omission=0.0, hallucination=0.0,
-               sentiment_flip=0.0, value_flip=0.0, feature_mask=None):
+               sentiment_flip=0.0, value_flip=0.0, feature_mask=None, mode="threshold"):
         f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
         high = f(threshold_high)
         mask = jnp.ones_like(high) if feature_mask is None else f(feature_mask)
         return cls(high, f(threshold_low), f(omission), f(hallucination),
-                   f(sentiment_flip), f(value_flip), mask)
+                   f(sentiment_flip), f(value_flip), mask,
+                   jnp.asarray(mode_code(mode) if isinstance(mode, str) else mode, jnp.int32))
+
+
+EXPLAINER_MODES = ("threshold", "comparative", "oracle")
+"""How the simulated teacher explains a preference (``explain``)."""
+
+
+def mode_code(name: str) -> int:
+    """The dynamic code of explainer mode ``name``."""
+    if name not in EXPLAINER_MODES:
+        from predilect_jax.ppo import ConfigError
+
+        raise ConfigError(f"unknown explainer mode {name!r}; allowed: "
+                          f"{', '.join(EXPLAINER_MODES)}")
+    return EXPLAINER_MODES.index(name)
 
 
 # Noise rates of the paper's LLM against a human labeller (Table 4): features missed
@@ -127,14 +145,46 @@ def rule_explanation(features: jax.Array, directions, p: ExplainerParams):
     return Explanation(present=good | bad, sentiment=sentiment, high=high)
 
 
-def explain(rng: jax.Array, features: jax.Array, directions, p: ExplainerParams):
-    """``rule_explanation`` with the noise model applied independently per triple."""
-    e = rule_explanation(features, directions, p)
+def comparative_explanation(preferred: jax.Array, other: jax.Array, directions) -> Explanation:
+    """Triples that say why the preferred segment beat the other: features ``[..., T, F]`` of
+    both, compared by their means over the segment.
+
+    A feature with a direction on which the preferred segment is better (mean higher where
+    higher is better, lower where lower is better) gets a positive triple whose window is at the
+    preferred segment's best extreme; one on which it is worse (the teacher chose it for another
+    reason, or erred) gets a negative triple at its worst extreme. Equal means and features
+    without a direction get none. Returns ``Explanation`` arrays ``[..., F]``.
+    """
+    d = jnp.asarray(directions, jnp.float32)
+    diff = d * (preferred.mean(-2) - other.mean(-2))
+    good, bad = (diff > 0) & (d != 0), (diff < 0) & (d != 0)
+    up, down = d > 0, d < 0
+    return Explanation(present=good | bad, sentiment=jnp.where(good, 1.0, -1.0),
+                       high=jnp.where(good, up, down))
+
+
+def explain(rng: jax.Array, features: jax.Array, directions, p: ExplainerParams,
+            other_features: jax.Array | None = None) -> Explanation:
+    """Triples about the preferred segment, features ``[..., T, F]`` (``other_features``: the
+    segment it was preferred to, for the comparative mode), noise applied per triple.
+
+    Modes (``p.mode``): ``threshold`` is the paper's appendix (``rule_explanation``: a feature
+    is mentioned when the segment's extreme passes a threshold, whatever the other segment did);
+    ``comparative`` mentions what separates the two (``comparative_explanation``); ``oracle``
+    mentions no feature: its windows come from the true reward (``oracle_explanation``).
+    """
+    rule = rule_explanation(features, directions, p)
+    if other_features is None:
+        other_features = features
+    comp = comparative_explanation(features, other_features, directions)
+    is_comp = p.mode == 1
+    e = jax.tree.map(lambda a, b: jnp.where(is_comp, b, a), rule, comp)
+    e = e.replace(present=e.present & (p.mode != 2))
     k = jax.random.split(rng, 5)
     shape = e.present.shape
     u = lambda i: jax.random.uniform(k[i], shape)  # noqa: E731
     omit = u(0) < p.omission
-    add = u(1) < p.hallucination
+    add = (u(1) < p.hallucination) & (p.mode != 2)
     rand_sent = jnp.where(jax.random.bernoulli(k[4], 0.5, shape), 1.0, -1.0)
     rand_high = jax.random.bernoulli(jax.random.fold_in(k[4], 1), 0.5, shape)
     flip_s = u(2) < p.sentiment_flip
@@ -143,3 +193,27 @@ def explain(rng: jax.Array, features: jax.Array, directions, p: ExplainerParams)
     sentiment = jnp.where(e.present, jnp.where(flip_s, -e.sentiment, e.sentiment), rand_sent)
     high = jnp.where(e.present, e.high ^ flip_v, rand_high)
     return Explanation(present=present, sentiment=sentiment, high=high)
+
+
+# --- oracle highlights ------------------------------------------------------------------------
+def oracle_explanation(mode: jax.Array, lead: tuple[int, ...]) -> Explanation:
+    """The oracle's two triples per query, ``[*lead, 2]``: a positive window where the true
+    reward is highest and a negative one where it is lowest (``oracle_metrics``); present only
+    in the ``oracle`` mode. No noise: it is the diagnostic of what perfect highlights give."""
+    on = jnp.broadcast_to(mode == 2, (*lead, 2))
+    return Explanation(present=on, sentiment=jnp.broadcast_to(jnp.array([1.0, -1.0]), on.shape),
+                       high=jnp.broadcast_to(jnp.array([True, False]), on.shape))
+
+
+def oracle_metrics(true_reward: jax.Array, length: int, lam: jax.Array) -> jax.Array:
+    """Per-step metrics ``[..., T, 2]`` whose argmax (channel 0) / argmin (channel 1) is the end
+    of the window with the highest / lowest discounted true return sum_l lambda^l r_{t-l}
+    (l < ``length``). Steps before a whole window fits get -1e9 / +1e9, so a partial window at
+    the segment start is never picked."""
+    t = true_reward.shape[-1]
+    s = jnp.zeros_like(true_reward)
+    for l in range(length):
+        shifted = jnp.pad(true_reward, [(0, 0)] * (true_reward.ndim - 1) + [(l, 0)])[..., :t]
+        s = s + lam ** l * shifted
+    full = jnp.arange(t) >= length - 1
+    return jnp.stack([jnp.where(full, s, -1e9), jnp.where(full, s, 1e9)], axis=-1)

@@ -70,6 +70,8 @@ class TrainConfig:
         ``presets.THRESHOLDS`` of the env.
       explain_features: env features the explainer may mention (None: all), e.g. only the
         safety feature ``("human_distance",)`` for the paper's H2 experiment.
+      highlight_form: default form of L+ and L- (``highlights.FORMS``).
+      explainer_mode: default mode of the simulated explainer (``teacher.EXPLAINER_MODES``).
     """
 
     env: str = "reacher"
@@ -87,6 +89,8 @@ class TrainConfig:
     explainer_noise: str = "none"
     thresholds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     explain_features: tuple[str, ...] | None = None
+    highlight_form: str = "paper"
+    explainer_mode: str = "threshold"
 
     def explainer_mask(self) -> tuple[float, ...]:
         """1.0 for each env feature the explainer may mention (``explain_features``; all if None)."""
@@ -186,6 +190,8 @@ class TrainConfig:
         if self.explainer_noise not in teacher.EXPLAINER_NOISE:
             raise ConfigError(f"unknown explainer_noise {self.explainer_noise!r}; allowed: "
                               f"{', '.join(teacher.EXPLAINER_NOISE)}")
+        highlights.form_code(self.highlight_form)
+        teacher.mode_code(self.explainer_mode)
         for name in ("alpha_plus", "alpha_minus"):
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"{name} = {getattr(self, name)!r}: must be >= 0")
@@ -228,6 +234,7 @@ class DynamicParams:
     ce_weight, alpha_plus, alpha_minus: weights of L_CE, L+ and L- (eq. 7); a method is a
       choice of these, so methods share one compiled program.
     highlight_lambda: discount of highlight windows.
+    highlight_form: ``highlights.FORMS`` code of L+ and L-.
     """
 
     ppo: PPOParams
@@ -240,10 +247,12 @@ class DynamicParams:
     alpha_plus: jax.Array
     alpha_minus: jax.Array
     highlight_lambda: jax.Array
+    highlight_form: jax.Array
 
     @classmethod
     def from_config(cls, cfg: TrainConfig, method: str | None = None, queries: int | None = None,
                     error_rate: float | None = None, explainer_noise: str | None = None,
+                    highlight_form: str | None = None, explainer_mode: str | None = None,
                     **changes) -> DynamicParams:
         """Params of one run. ``changes`` replace top-level fields (e.g. ``alpha_plus=0.5``)."""
         method = method or cfg.method
@@ -265,7 +274,8 @@ class DynamicParams:
             ppo=PPOParams.from_config(cfg.ppo),
             teacher=teacher.TeacherParams.create(error_rate=error_rate),
             explainer=teacher.ExplainerParams.create(
-                high, low, feature_mask=mask, **teacher.EXPLAINER_NOISE[noise]),
+                high, low, feature_mask=mask, mode=explainer_mode or cfg.explainer_mode,
+                **teacher.EXPLAINER_NOISE[noise]),
             budget=jnp.asarray(queries if method != "ppo-true" else 0, jnp.int32),
             reward_lr=f(3e-4),
             use_learned_reward=f(0.0 if method == "ppo-true" else 1.0),
@@ -273,8 +283,12 @@ class DynamicParams:
             alpha_plus=f(cfg.alpha_plus if uses_highlights else 0.0),
             alpha_minus=f(cfg.alpha_minus if uses_highlights else 0.0),
             highlight_lambda=f(cfg.highlight_lambda),
+            highlight_form=jnp.asarray(highlights.form_code(highlight_form or cfg.highlight_form),
+                                       jnp.int32),
         )
-        return out.replace(**{k: jax.tree.map(f, v) for k, v in changes.items()})
+        ints = {"highlight_form"}
+        return out.replace(**{k: jax.tree.map(jnp.int32 if k in ints else f, v)
+                              for k, v in changes.items()})
 
 
 @struct.dataclass
@@ -283,6 +297,28 @@ class QueryBuffer:
     label: jax.Array  # [M] 1 = first segment preferred, 0 = second, 0.5 = tie
     valid: jax.Array  # [M] labelled and not skipped
     explanation: Explanation  # [M, F] triples about the preferred segment (none for ties)
+    oracle: Explanation  # [M, 2] the oracle's triples (teacher.oracle_explanation)
+
+    @classmethod
+    def create(cls, pairs: segments.Segments, label, valid, explanation: Explanation,
+               oracle: Explanation | None = None) -> QueryBuffer:
+        """A buffer; ``oracle`` defaults to no oracle triples (a human's or an LLM's labels)."""
+        if oracle is None:
+            lead = label.shape
+            oracle = Explanation(jnp.zeros((*lead, 2), bool), jnp.zeros((*lead, 2)),
+                                 jnp.zeros((*lead, 2), bool))
+        return cls(pairs, label, valid, explanation, oracle)
+
+    def highlights(self, length: int, lam: jax.Array) -> highlights.Highlights:
+        """Windows ``[M, F + 2]`` of the labelled queries' preferred segments: the
+        explanation's over the env features, then the oracle's two over the true reward."""
+        pref = preferred(self.pairs, self.label)
+        h = highlights.find_batch(pref.features, pref.restart,
+                                  mask_explanation(self.explanation, self.valid), length, lam)
+        ho = highlights.find_batch(teacher.oracle_metrics(pref.true_reward, length, lam),
+                                   pref.restart, mask_explanation(self.oracle, self.valid),
+                                   length, lam)
+        return jax.tree.map(lambda a, b: jnp.concatenate([a, b], axis=1), h, ho)
 
 
 @struct.dataclass
@@ -345,10 +381,11 @@ class TrainProgram:
             reward_opt_state=self.reward_optimizer(dyn.reward_lr).init(rparams),
             segments=segments.init_buffer(b, p.segment_capacity, p.segment_length, obs_size,
                                           act_size, nf),
-            queries=QueryBuffer(pairs, jnp.zeros(p.max_queries), jnp.zeros(p.max_queries, bool),
-                                Explanation(jnp.zeros((p.max_queries, nf), bool),
-                                            jnp.zeros((p.max_queries, nf)),
-                                            jnp.zeros((p.max_queries, nf), bool))),
+            queries=QueryBuffer.create(pairs, jnp.zeros(p.max_queries),
+                                       jnp.zeros(p.max_queries, bool),
+                                       Explanation(jnp.zeros((p.max_queries, nf), bool),
+                                                   jnp.zeros((p.max_queries, nf)),
+                                                   jnp.zeros((p.max_queries, nf), bool))),
             queries_used=jnp.zeros((), jnp.int32),
             learned_running=jnp.zeros(b),
             learned_episode_return=jnp.zeros(b),
@@ -374,21 +411,27 @@ class TrainProgram:
         """``segment_returns`` with the reward model of ``state``."""
         return self.segment_returns(state.reward_params, state.reward_obs_stats, segs)
 
+    def reward_loss_parts(self, params, obs_stats: RunningStats, batch: QueryBuffer,
+                          dyn: DynamicParams) -> tuple[jax.Array, jax.Array, jax.Array]:
+        """(L_CE, L+, L-) of each ensemble member, ``[K]`` each, unweighted."""
+        rewards = self.rewards(params, obs_stats, batch.pairs.obs,
+                               batch.pairs.action)  # [K, b, 2, T]
+        h = batch.highlights(self.config.pref.highlight_length, dyn.highlight_lambda)
+
+        def member(r):  # r [b, 2, T]
+            ce = masked_mean(preference_cross_entropy(r.sum(-1)[:, 0], r.sum(-1)[:, 1],
+                                                      batch.label), batch.valid)
+            l_plus, l_minus = highlights.highlight_losses(pick_preferred(r, batch.label), h,
+                                                          dyn.highlight_form)
+            return ce, l_plus, l_minus
+
+        return jax.vmap(member)(rewards)
+
     def reward_loss(self, params, obs_stats: RunningStats, batch: QueryBuffer,
                     dyn: DynamicParams) -> jax.Array:
         """eq. 7 summed over ensemble members: ce_weight L_CE + alpha+ L+ + alpha- L-."""
-        rewards = self.rewards(params, obs_stats, batch.pairs.obs,
-                               batch.pairs.action)  # [K, b, 2, T]
-        pref = preferred(batch.pairs, batch.label)
-        h = highlights.find_batch(pref.features, pref.restart,
-                                  mask_explanation(batch.explanation, batch.valid),
-                                  self.config.pref.highlight_length, dyn.highlight_lambda)
-        def member(r):  # r [b, 2, T]
-            r_pref = pick_preferred(r, batch.label)
-            return predilect_loss(r.sum(-1)[:, 0], r.sum(-1)[:, 1], batch.label, batch.valid,
-                                  r_pref, h, dyn.ce_weight, dyn.alpha_plus, dyn.alpha_minus)
-
-        return jax.vmap(member)(rewards).sum()
+        ce, l_plus, l_minus = self.reward_loss_parts(params, obs_stats, batch, dyn)
+        return (dyn.ce_weight * ce + dyn.alpha_plus * l_plus + dyn.alpha_minus * l_minus).sum()
 
     def train_reward(self, state: TrainState, dyn: DynamicParams, epochs) -> TrainState:
         p = self.config.pref
@@ -441,8 +484,11 @@ class TrainProgram:
         label, answered = teacher.answer(k_teach, pairs.true_reward[:, 0],
                                          pairs.true_reward[:, 1], dyn.teacher)
         expl = teacher.explain(k_expl, preferred(pairs, label).features,
-                               self.env.feature_directions, dyn.explainer)
+                               self.env.feature_directions, dyn.explainer,
+                               other_features=rejected(pairs, label).features)
         expl = mask_explanation(expl, label != 0.5)  # a tie prefers no segment
+        oracle = mask_explanation(teacher.oracle_explanation(dyn.explainer.mode, (s,)),
+                                  label != 0.5)
         per_session = (dyn.budget + p.num_sessions - 1) // p.num_sessions
         n_new = jnp.clip(jnp.minimum(per_session, dyn.budget - state.queries_used), 0, s)
         i = jnp.arange(s)
@@ -454,6 +500,8 @@ class TrainProgram:
             valid=q.valid.at[dest].set(answered & ok[:s], mode="drop"),
             explanation=jax.tree.map(lambda buf, new: buf.at[dest].set(new, mode="drop"),
                                      q.explanation, expl),
+            oracle=jax.tree.map(lambda buf, new: buf.at[dest].set(new, mode="drop"),
+                                q.oracle, oracle),
         )
         state = state.replace(queries=q, queries_used=state.queries_used + n_new, rng=rng)
         return self.train_reward(state, dyn, epochs)
@@ -464,7 +512,8 @@ class TrainProgram:
         learned = self.rewards(params, obs_stats, obs, action).mean(0)
         return jnp.where(use_learned > 0, learned, true_reward)
 
-    def evaluate(self, state: TrainState, rng: jax.Array, traj) -> dict[str, jax.Array]:
+    def evaluate(self, state: TrainState, rng: jax.Array, traj,
+                 dyn: DynamicParams) -> dict[str, jax.Array]:
         """Reward-model quality on fresh pairs labelled by a noiseless teacher, and the
         correlation of learned and true per-step reward on the latest rollout."""
         n = self.config.pref.eval_pairs
@@ -478,13 +527,47 @@ class TrainProgram:
         learned = self.rewards(state.reward_params, state.reward_obs_stats, traj.obs,
                                traj.action).mean(0).ravel()
         true_r = traj.true_reward.ravel()
-        lc, tc = learned - learned.mean(), true_r - true_r.mean()
-        corr = (lc * tc).sum() / jnp.sqrt((lc**2).sum() * (tc**2).sum() + 1e-12)
         return {
             "reward_accuracy": jnp.where(strict.any(), masked_mean(correct, strict), jnp.nan),
             "reward_ce": jnp.where(ok.any(), masked_mean(ce, ok[:n]), jnp.nan),
-            "reward_correlation": corr,
+            "reward_correlation": pearson(learned, true_r),
+            "reward_spearman": pearson(ranks(learned), ranks(true_r)),
+            "reward_saturation": (jnp.abs(learned) > 0.95).mean(),
+            **self.loss_diagnostics(state, dyn, rng),
         }
+
+    def loss_diagnostics(self, state: TrainState, dyn: DynamicParams,
+                         rng: jax.Array) -> dict[str, jax.Array]:
+        """On up to ``pref.eval_pairs`` labelled queries drawn at random: L_CE, L+ and L-
+        (unweighted, ensemble mean) and the cosine between the gradients of L_CE and of
+        L+ + L- on the reward model's parameters (negative: the highlights pull against the
+        preferences). NaN before any query is labelled, and the cosine also when the batch has
+        no window."""
+        q = state.queries
+        n = min(self.config.pref.eval_pairs, self.config.pref.max_queries)
+        m = q.valid.shape[0]
+        order = jnp.argsort(jnp.where(q.valid, jax.random.uniform(rng, (m,)), 2.0))[:n]
+        batch = jax.tree.map(lambda a: a[order], q)
+        stats = state.reward_obs_stats
+        if self.config.pref.reward_obs_norm:
+            stats = labelled_obs_stats(q, stats)
+
+        def parts(prm):
+            return self.reward_loss_parts(prm, stats, batch, dyn)
+
+        ce, lp, lm = parts(state.reward_params)
+        g_ce = jax.grad(lambda prm: parts(prm)[0].sum())(state.reward_params)
+        g_h = jax.grad(lambda prm: (parts(prm)[1] + parts(prm)[2]).sum())(state.reward_params)
+        flat = lambda g: jnp.concatenate([x.ravel() for x in jax.tree.leaves(g)])  # noqa: E731
+        a, b = flat(g_ce), flat(g_h)
+        cos = (a * b).sum() / jnp.sqrt((a * a).sum() * (b * b).sum() + 1e-30)
+        h = batch.highlights(self.config.pref.highlight_length, dyn.highlight_lambda)
+        any_labelled = batch.valid.any()
+        any_window = (h.positive | h.negative).any()
+        nan = lambda x: jnp.where(any_labelled, x, jnp.nan)  # noqa: E731
+        return {"loss_ce": nan(ce.mean()), "loss_plus": nan(lp.mean()),
+                "loss_minus": nan(lm.mean()),
+                "grad_cosine": jnp.where(any_labelled & any_window, cos, jnp.nan)}
 
     def update(self, state: TrainState, dyn: DynamicParams, u: jax.Array):
         """One PPO update (index ``u``, unbatched) and, if scheduled, a feedback session."""
@@ -514,7 +597,7 @@ class TrainProgram:
         epochs = jnp.sum(jnp.where(hit, sched_e, 0))
         state = jax.lax.cond(hit.any(), lambda s: self.feedback_session(s, dyn, epochs),
                              lambda s: s, state)
-        metrics.update(self.evaluate(state, k_eval, traj))
+        metrics.update(self.evaluate(state, k_eval, traj, dyn))
         metrics["learned_return"] = jnp.mean(state.learned_episode_return)
         metrics["queries_used"] = state.queries_used
         metrics["labelled_queries"] = state.queries.valid.sum()
@@ -522,8 +605,12 @@ class TrainProgram:
             metrics[f"feature_{name}"] = traj.features[..., i].mean()
         for name, v in traj.logged.items():
             metrics[name] = v.mean()
-        metrics["explained_queries"] = (
-            state.queries.valid & state.queries.explanation.present.any(-1)).sum()
+        explained = (state.queries.valid & (state.queries.explanation.present.any(-1)
+                                            | state.queries.oracle.present.any(-1))).sum()
+        metrics["explained_queries"] = explained
+        metrics["explained_fraction"] = jnp.where(
+            metrics["labelled_queries"] > 0,
+            explained / jnp.maximum(metrics["labelled_queries"], 1), jnp.nan)
         metrics["positive_highlights"], metrics["negative_highlights"] = highlight_counts(
             state.queries, self.config.pref.highlight_length, dyn.highlight_lambda)
         return state, metrics
@@ -573,6 +660,11 @@ def preferred(pairs: segments.Segments, label: jax.Array) -> segments.Segments:
     return jax.tree.map(lambda x: pick_preferred(x, label), pairs)
 
 
+def rejected(pairs: segments.Segments, label: jax.Array) -> segments.Segments:
+    """The other segment of each pair (the second for a tie)."""
+    return jax.tree.map(lambda x: pick_preferred(x[:, ::-1], label), pairs)
+
+
 def labelled_obs_stats(q: QueryBuffer, previous: RunningStats) -> RunningStats:
     """Mean and variance ``[O]`` of the observations of all labelled query segments (the
     reward model's training data); ``previous`` where none is labelled yet."""
@@ -590,10 +682,19 @@ def highlight_counts(q: QueryBuffer, length: int, lam: jax.Array) -> tuple[jax.A
     """Numbers of positive and negative highlight windows over the labelled queries: what L+
     and L- act on where alpha+ and alpha- are not 0. Windows across an episode restart are
     masked by ``highlights.find`` and not counted."""
-    h = highlights.find_batch(pick_preferred(q.pairs.features, q.label),
-                              pick_preferred(q.pairs.restart, q.label),
-                              mask_explanation(q.explanation, q.valid), length, lam)
+    h = q.highlights(length, lam)
     return h.positive.sum(), h.negative.sum()
+
+
+def pearson(x: jax.Array, y: jax.Array) -> jax.Array:
+    """Pearson correlation of two flat arrays (0 where one is constant)."""
+    xc, yc = x - x.mean(), y - y.mean()
+    return (xc * yc).sum() / jnp.sqrt((xc**2).sum() * (yc**2).sum() + 1e-12)
+
+
+def ranks(x: jax.Array) -> jax.Array:
+    """Ranks 0..n-1 of a flat array (ties broken by position), for Spearman correlation."""
+    return jnp.argsort(jnp.argsort(x)).astype(jnp.float32)
 
 
 def mask_explanation(e: Explanation, keep: jax.Array) -> Explanation:

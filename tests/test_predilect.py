@@ -126,7 +126,7 @@ def test_program_reward_loss_moves_preferred_window(program, label, sentiment, s
     feats = jax.random.normal(k[1], (1, 2, t, nf))
     pairs = segments.Segments(obs, jnp.zeros((1, 2, t, prog.env.action_size)), jnp.zeros((1, 2, t)),
                               feats, jnp.zeros((1, 2, t)))
-    batch = QueryBuffer(pairs, jnp.array([label]), jnp.array([True]),
+    batch = QueryBuffer.create(pairs, jnp.array([label]), jnp.array([True]),
                         Explanation(jnp.ones((1, nf), bool), jnp.full((1, nf), sentiment),
                                     jnp.ones((1, nf), bool)))
     which = 0 if label >= 0.5 else 1
@@ -162,7 +162,7 @@ def test_highlight_counts_split_by_kind_over_labelled_queries_only():
     expl = Explanation(jnp.array([[1, 1], [1, 0], [1, 1], [1, 0]], bool),
                        jnp.array([[1.0, -1.0], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0]]),
                        jnp.ones((m, f), bool))
-    q = QueryBuffer(pairs, jnp.array([1.0, 0.0, 1.0, 1.0]), jnp.array([True, True, False, True]),
+    q = QueryBuffer.create(pairs, jnp.array([1.0, 0.0, 1.0, 1.0]), jnp.array([True, True, False, True]),
                     expl)
     pos, neg = highlight_counts(q, 3, jnp.float32(0.9))
     assert (int(pos), int(neg)) == (2, 1)

@@ -172,7 +172,7 @@ def _query_buffer(obs, valid):
     z = jnp.zeros((m, 2, t))
     pairs = segments.Segments(obs, jnp.zeros((m, 2, t, 1)), z, z[..., None], z)
     none = jnp.zeros((m, 1), bool)
-    return QueryBuffer(pairs, jnp.ones(m), valid, Explanation(none, jnp.zeros((m, 1)), none))
+    return QueryBuffer.create(pairs, jnp.ones(m), valid, Explanation(none, jnp.zeros((m, 1)), none))
 
 
 def test_reward_obs_stats_are_those_of_the_labelled_segments_only():

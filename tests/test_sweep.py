@@ -351,3 +351,86 @@ def test_parts_of_a_grid_merge_into_the_whole(reference, tmp_path, capsys):
     assert "baseline-q10-s1" in refused(tmp_path / "m5", a, short)
     assert cli.main(["sweep", "--resume", str(merged), "--quiet"]) == 2
     assert "merged folder" in capsys.readouterr().err
+
+
+# --- --grid: sweeps over dynamic settings --------------------------------------------------
+
+def test_grid_axes_cross_only_the_methods_they_apply_to():
+    from predilect_jax.sweep import parse_grid
+
+    grid = parse_grid(["alpha=0.1,1", "highlight_form=paper,bounded", "error_rate=0.1,0.2"])
+    specs = build_grid(["baseline", "predilect", "ppo-true"], [20], 1, 40, grid=grid)
+    by = {}
+    for s in specs:
+        by.setdefault(s.method, []).append(dict(s.settings))
+    assert by["ppo-true"] == [{}]
+    assert by["baseline"] == [{"error_rate": 0.1}, {"error_rate": 0.2}]
+    assert len(by["predilect"]) == 8 and {"alpha": 1.0, "highlight_form": "bounded",
+                                          "error_rate": 0.2} in by["predilect"]
+    assert len({s.name for s in specs}) == len(specs)
+
+
+def test_a_grid_of_two_axes_is_one_compilation():
+    from predilect_jax.sweep import grid_params, parse_grid
+    from predilect_jax.train import TrainConfig, make_train, vmap_chunk
+
+    cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2,
+                                  queries=20)
+    prog = make_train(cfg)
+    chunk = jax.jit(vmap_chunk(prog))
+    init = jax.jit(jax.vmap(prog.init))
+    for axes in (["alpha=0.1,1", "highlight_form=paper,bounded-scaled"],
+                 ["lambda=0.5,0.9", "explainer=comparative,oracle"]):
+        specs = build_grid(["predilect"], [20], 1, 40, grid=parse_grid(axes))
+        assert len(specs) == 4
+        dyn, keys = grid_params(cfg, specs)
+        state = init(keys, dyn)
+        state, m = chunk(state, dyn, jnp.int32(0))
+        assert np.isfinite(np.asarray(m["policy_loss"])).all()
+    assert chunk._cache_size() == 1 and init._cache_size() == 1
+
+
+@pytest.mark.parametrize("grid,message", [
+    ("temperature=1,2", "--grid 'temperature': unknown setting; allowed: alpha, alpha_plus"),
+    ("alpha=0.1,x", "--grid alpha: 'x' is not a number"),
+    ("alpha=-1", "--grid alpha=-1: must be in [0.0, inf]"),
+    ("lambda=0", "--grid lambda=0: must be in (0.0, 1.0]"),
+    ("highlight_form=soft", "--grid highlight_form=soft: unknown; allowed: paper, bounded"),
+    ("explainer=gpt", "--grid explainer=gpt: unknown; allowed: threshold, comparative, oracle"),
+    ("alpha", "write NAME=v1,v2,... with NAME one of alpha"),
+    ("alpha=1,1", "a value is listed twice"),
+])
+def test_bad_grid_settings_give_one_line_errors(grid, message, capsys, tmp_path):
+    base = ["sweep", "--env", "target", "--preset", "smoke", "--out", str(tmp_path)]
+    assert cli.main(base + ["--grid", grid]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+    assert not any(tmp_path.iterdir())
+
+
+def test_grid_settings_are_recorded_summarised_plotted_and_merged(tmp_path, capsys):
+    extra = ["--methods", "baseline,predilect", "--queries", "10", "--grid", "alpha=0.5,2",
+             "--grid", "explainer=threshold,comparative"]
+    parts = []
+    for seed in (0, 1):
+        base = ["sweep", "--env", "target", "--preset", "smoke", "--steps", "1024", "--chunk",
+                "4", "--seeds", "1", "--seed", str(seed), "--quiet"]
+        assert cli.main(base + extra + ["--out", str(tmp_path / f"p{seed}")]) == 0
+        parts.append(next((tmp_path / f"p{seed}").glob("target-sweep-*")))
+    meta = json.loads((parts[0] / "sweep.json").read_text())
+    assert meta["args"]["grid"] == ["alpha=0.5,2", "explainer=threshold,comparative"]
+    assert sum(1 for s in meta["grid"] if s["method"] == "predilect") == 4
+    rows = json.loads((parts[0] / "summary.json").read_text())
+    keyed = {(r["method"], r["alpha"], r["explainer"]) for r in rows}
+    assert keyed == {("baseline", None, None), ("predilect", 0.5, "threshold"),
+                     ("predilect", 0.5, "comparative"), ("predilect", 2.0, "threshold"),
+                     ("predilect", 2.0, "comparative")}
+    header = (parts[0] / "summary.csv").read_text().splitlines()[0].split(",")
+    assert {"alpha", "explainer", "final_return_mean", "reward_saturation_last10"} <= set(header)
+    assert "| alpha | explainer |" in (parts[0] / "summary.md").read_text()
+    merged = tmp_path / "merged"
+    assert cli.main(["merge", str(merged), *map(str, parts)]) == 0
+    rows = json.loads((merged / "summary.json").read_text())
+    assert len(rows) == 5 and all(r["seeds"] == 2 for r in rows)
+    assert cli.main(["plot", str(merged)]) == 0
+    assert (merged / "plots" / "curves.png").stat().st_size > 0

@@ -92,7 +92,7 @@ def build_queries(query_dir: str | Path, rows: list[dict], backend, none: str = 
         raise ConfigError("no usable answers (every answer is unfinished, an attention check, "
                           "or a dropped 'none')")
     idx = np.asarray(picked)
-    buf = QueryBuffer(
+    buf = QueryBuffer.create(
         pairs=queries_lib.to_segments(arrays, idx), label=jnp.asarray(labels, jnp.float32),
         valid=jnp.ones(len(idx), bool),
         explanation=Explanation(*(jnp.asarray(np.stack([e[k] for e in expl]))
