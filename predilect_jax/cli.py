@@ -142,7 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--grid", action="append", default=None, metavar="NAME=v1,v2,...",
                    help="cross the runs with every value of a dynamic setting (repeatable; "
                         "one compilation for the whole grid): alpha, alpha_plus, alpha_minus, "
-                        "lambda, highlight_form, explainer, explainer_noise, error_rate")
+                        "lambda, highlight_form, explainer, explainer_noise, error_rate, "
+                        "features (paper: the paper's explained features, all: every env "
+                        "feature)")
     w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every"), default=5,
                    help="chunks between checkpoints (default: 5; always at the end)")
     w.add_argument("--max-batch", type=_positive_int("--max-batch"), default=None,

@@ -100,11 +100,32 @@ LAMBDA = 0.9
 # A segment's minimum below "low" / maximum above "high" makes the simulated teacher mention
 # that feature (docs/design.md says how they were chosen).
 THRESHOLDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
-    "halfcheetah": ((-0.5,), (1.0,)),  # x_velocity, m/s
-    "reacher": ((0.05,), (0.3,)),  # fingertip_distance, m
-    "walker2d": ((-0.5, 0.9), (1.0, 1.3)),  # x_velocity m/s, torso_height m
+    # control_effort (sum(a^2), last): from 50-step segments of actions uniform in [-1, 1]
+    # ("flailing") and clip(N(0, 0.3)) ("calm"), 96 segments each; the explainer compares a
+    # segment's min with low and its max with high, and a min below low (praise) wins.
+    # 6 actions: high 2.0 = uniform per-step median 1.97 (calm per-step p95 1.13; max > 2.0 in
+    # 5% of calm, 100% of uniform segments); low 0.2 = calm per-step p10 (min < 0.2 in 100% of
+    # calm, 3% of uniform segments; the calm median 0.48 would praise 44% of uniform ones).
+    # Reacher, 2 actions: high 1.0 = uniform per-step p75 0.96 (uniform mean 0.67 is exceeded
+    # by the max of 71% of calm segments; 1.0 by 21%, uniform 100%); low 0.005 ~ calm per-step
+    # p5 0.009 (a 2-d min is near 0 under any policy: min < 0.005 in 74% of calm, 15% of
+    # uniform segments).
+    "halfcheetah": ((-0.5, 0.2), (1.0, 2.0)),  # x_velocity m/s, control_effort
+    "reacher": ((0.05, 0.005), (0.3, 1.0)),  # fingertip_distance m, control_effort
+    "walker2d": ((-0.5, 0.9, 0.2), (1.0, 1.3, 2.0)),  # x_velocity m/s, torso_height m, effort
     "social_nav": ((0.7, 0.3, 0.0), (6.0, 3.0, 0.0)),  # goal m, human m, speed (never)
     "target": ((0.1,), (0.5,)),  # target_error
+}
+
+
+# The features the paper's simulated teacher explains (its appendix: Cheetah the x-axis
+# velocity, Reacher the fingertip-goal distance); the envs expose more (control effort).
+PAPER_FEATURES: dict[str, tuple[str, ...]] = {
+    "halfcheetah": ("x_velocity",),
+    "reacher": ("fingertip_distance",),
+    "walker2d": ("x_velocity", "torso_height"),
+    "social_nav": ("goal_distance", "human_distance", "speed"),
+    "target": ("target_error",),
 }
 
 

@@ -129,11 +129,13 @@ def _grid_axes() -> dict[str, GridAxis]:
         "explainer_noise": GridAxis(_choice(tuple(teacher.EXPLAINER_NOISE)), _HIGHLIGHT_METHODS,
                                     lambda v: {"explainer_noise": v}),
         "error_rate": GridAxis(_number(0.0, 1.0), _LEARNED, lambda v: {"error_rate": v}),
+        "features": GridAxis(_choice(("paper", "all")), _HIGHLIGHT_METHODS,
+                             lambda v: {"explain_features": v}),
     }
 
 
 GRID_AXIS_NAMES = ("alpha", "alpha_plus", "alpha_minus", "lambda", "highlight_form",
-                   "explainer", "explainer_noise", "error_rate")
+                   "explainer", "explainer_noise", "error_rate", "features")
 
 
 def parse_grid(entries: list[str] | None) -> dict[str, list[Any]]:

@@ -253,8 +253,11 @@ class DynamicParams:
     def from_config(cls, cfg: TrainConfig, method: str | None = None, queries: int | None = None,
                     error_rate: float | None = None, explainer_noise: str | None = None,
                     highlight_form: str | None = None, explainer_mode: str | None = None,
+                    explain_features: str | tuple[str, ...] | None = None,
                     **changes) -> DynamicParams:
-        """Params of one run. ``changes`` replace top-level fields (e.g. ``alpha_plus=0.5``)."""
+        """Params of one run. ``changes`` replace top-level fields (e.g. ``alpha_plus=0.5``).
+        ``explain_features``: the features the explainer may mention, as names, or "paper"
+        (``presets.PAPER_FEATURES``) or "all"; a mask, so it never recompiles."""
         method = method or cfg.method
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
@@ -267,6 +270,12 @@ class DynamicParams:
             raise ConfigError(f"unknown explainer noise {noise!r}; allowed: "
                               f"{', '.join(teacher.EXPLAINER_NOISE)}")
         low, high = cfg.resolved_thresholds()
+        if explain_features is not None:
+            names = {"paper": presets.PAPER_FEATURES.get(cfg.env), "all": None}.get(
+                explain_features, explain_features) if isinstance(explain_features, str) else (
+                explain_features)
+            cfg = dataclasses.replace(cfg, explain_features=None if names is None
+                                      else tuple(names))
         mask = cfg.explainer_mask()
         uses_highlights = method in ("predilect", "llm-only")
         f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
