@@ -3,7 +3,8 @@
 obs ``[17]``: qpos[1:] (8) then qvel (9). action ``[6]`` in [-1, 1].
 reward: forward_reward_weight * x_velocity - ctrl_cost_weight * sum(action^2), with
 x_velocity = (qpos[0]' - qpos[0]) / dt and dt = 5 * 0.01 s. Never terminates; the time limit
-(1000 steps) is the wrapper's. Features: ``x_velocity`` (m/s).
+(1000 steps) is the wrapper's. Features: ``x_velocity`` (m/s), ``control_effort``
+(sum(action^2) of the clipped action applied in the step; 0 at reset).
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ class HalfCheetahConfig(MjxEnvConfig):
 class HalfCheetah(MjxEnv):
     xml_file = "half_cheetah.xml"
     n_frames = 5
-    feature_names = ("x_velocity",)
-    feature_directions = (1,)  # faster forward is better
+    feature_names = ("x_velocity", "control_effort")
+    feature_directions = (1, -1)  # faster forward is better; less effort is better
 
     def __init__(self, config: HalfCheetahConfig = HalfCheetahConfig()):
         super().__init__(config)
@@ -45,7 +46,7 @@ class HalfCheetah(MjxEnv):
         data = self.pipeline_init(qpos, qvel)
         zero = jnp.zeros(())
         metrics = {"reward/run": zero, "reward/ctrl": zero, "x_position": data.qpos[0]}
-        return self.make_state(data, self._get_obs(data), zero, zero, jnp.zeros(1), metrics)
+        return self.make_state(data, self._get_obs(data), zero, zero, jnp.zeros(2), metrics)
 
     def step(self, state: State, action: jax.Array) -> State:
         data0 = state.pipeline_state
@@ -63,12 +64,15 @@ class HalfCheetah(MjxEnv):
         return jnp.concatenate([data.qpos[1:], data.qvel])
 
     def _get_features(self, data0, data) -> jax.Array:
-        return jnp.stack([(data.qpos[0] - data0.qpos[0]) / self.dt])
+        # data.ctrl is the clipped action the step applied
+        return jnp.stack([(data.qpos[0] - data0.qpos[0]) / self.dt,
+                          jnp.sum(jnp.square(data.ctrl))])
 
 
 def _language():
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-    from predilect_jax.language.cues import FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW
+    from predilect_jax.language.cues import (EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
+                                             FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW)
 
     return TaskLanguage(
         task="halfcheetah",
@@ -82,6 +86,9 @@ def _language():
             low=SPEED_LOW + FORWARD_LOW + ("moved back", "in reverse", "reverse*", "flip*",
                                            "upside down", "on its back", "fell over", "flop*",
                                            "wiggl*", "wobbl*", "twitch*")),
+            LanguageFeature(
+                "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                high=EFFORT_HIGH, low=EFFORT_LOW),
         ),
     )
 

@@ -3,7 +3,8 @@
 obs ``[11]``: cos(q[:2]), sin(q[:2]), target (x, y), qvel[:2], fingertip - target (x, y, z).
 action ``[2]`` in [-1, 1]. reward: -||fingertip - target|| - sum(action^2), evaluated after the
 step (Gym v5; v4 used the state before it). The target is uniform in a disk of radius 0.2 (Gym's
-rejection sampling). Episodes last 50 steps. Features: ``fingertip_distance`` (m).
+rejection sampling). Episodes last 50 steps. Features: ``fingertip_distance`` (m),
+``control_effort`` (sum(action^2) of the clipped action applied in the step; 0 at reset).
 """
 
 from __future__ import annotations
@@ -32,8 +33,8 @@ class ReacherConfig(MjxEnvConfig):
 class Reacher(MjxEnv):
     xml_file = "reacher.xml"
     n_frames = 2
-    feature_names = ("fingertip_distance",)
-    feature_directions = (-1,)  # closer is better
+    feature_names = ("fingertip_distance", "control_effort")
+    feature_directions = (-1, -1)  # closer is better; less effort is better
 
     def __init__(self, config: ReacherConfig = ReacherConfig()):
         super().__init__(config)
@@ -53,17 +54,18 @@ class Reacher(MjxEnv):
         zero = jnp.zeros(())
         metrics = {"reward/dist": zero, "reward/ctrl": zero}
         return self.make_state(
-            data, self._get_obs(data), zero, zero, self._get_features(data), metrics
+            data, self._get_obs(data), zero, zero, self._get_features(data, zero), metrics
         )
 
     def step(self, state: State, action: jax.Array) -> State:
         data = self.pipeline_step(state.pipeline_state, action)
-        dist = -self.config.reward_dist_weight * self._get_features(data)[0]
+        # data.ctrl is the clipped action the step applied
+        features = self._get_features(data, jnp.sum(jnp.square(data.ctrl)))
+        dist = -self.config.reward_dist_weight * features[0]
         ctrl = -self.config.reward_control_weight * jnp.sum(jnp.square(action))
         metrics = {"reward/dist": dist, "reward/ctrl": ctrl}
         return self.make_state(
-            data, self._get_obs(data), dist + ctrl, jnp.zeros(()), self._get_features(data),
-            metrics, state,
+            data, self._get_obs(data), dist + ctrl, jnp.zeros(()), features, metrics, state,
         )
 
     def _tip_to_target(self, data) -> jax.Array:
@@ -75,11 +77,12 @@ class Reacher(MjxEnv):
             jnp.cos(theta), jnp.sin(theta), data.qpos[2:], data.qvel[:2], self._tip_to_target(data)
         ])
 
-    def _get_features(self, data) -> jax.Array:
-        return jnp.stack([jnp.linalg.norm(self._tip_to_target(data))])
+    def _get_features(self, data, effort: jax.Array) -> jax.Array:
+        return jnp.stack([jnp.linalg.norm(self._tip_to_target(data)), effort])
 
 
 def _language():
+    from predilect_jax.language.cues import EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
 
     return TaskLanguage(
@@ -104,6 +107,10 @@ def _language():
                  "stayed on", "stayed at", "held its position", "pointed at", "landed on",
                  "toward* the target", "toward* the goal", "toward* the dot",
                  "toward* the point", "to the target", "to the dot", "to the point")),
+            LanguageFeature(
+                "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                # "flail*" stays with the distance to target (an arm flailing around misses it)
+                high=tuple(p for p in EFFORT_HIGH if p != "flail*"), low=EFFORT_LOW),
         ),
     )
 

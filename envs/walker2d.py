@@ -4,7 +4,8 @@ obs ``[17]``: torso height z, qpos[2:] (7), clip(qvel, -10, 10) (9); z is the to
 height (Gym's qpos[1] with its joint reference of 1.25). action ``[6]`` in [-1, 1].
 reward: x_velocity + healthy_reward - 1e-3 * sum(action^2); the episode terminates when z leaves
 (0.8, 2.0) or the torso angle leaves (-1, 1). dt = 4 * 0.002 s; time limit 1000 steps.
-Features: ``x_velocity`` (m/s), ``torso_height`` (m).
+Features: ``x_velocity`` (m/s), ``torso_height`` (m), ``control_effort`` (sum(action^2) of the
+clipped action applied in the step; 0 at reset).
 """
 
 from __future__ import annotations
@@ -36,8 +37,8 @@ class Walker2dConfig(MjxEnvConfig):
 class Walker2d(MjxEnv):
     xml_file = "walker2d.xml"
     n_frames = 4
-    feature_names = ("x_velocity", "torso_height")
-    feature_directions = (1, 1)  # faster; upright (a low torso means falling)
+    feature_names = ("x_velocity", "torso_height", "control_effort")
+    feature_directions = (1, 1, -1)  # faster; upright (a low torso means falling); less effort
 
     def __init__(self, config: Walker2dConfig = Walker2dConfig()):
         super().__init__(config)
@@ -52,7 +53,7 @@ class Walker2d(MjxEnv):
         data = self.pipeline_init(qpos, qvel)
         zero = jnp.zeros(())
         metrics = {"reward/forward": zero, "reward/healthy": zero, "reward/ctrl": zero}
-        features = jnp.stack([zero, self._height(data)])
+        features = jnp.stack([zero, self._height(data), zero])
         return self.make_state(data, self._get_obs(data), zero, zero, features, metrics)
 
     def step(self, state: State, action: jax.Array) -> State:
@@ -70,7 +71,8 @@ class Walker2d(MjxEnv):
             "reward/ctrl": ctrl,
         }
         reward = forward + c.healthy_reward + ctrl
-        features = jnp.stack([x_velocity, z])
+        # data.ctrl is the clipped action the step applied
+        features = jnp.stack([x_velocity, z, jnp.sum(jnp.square(data.ctrl))])
         return self.make_state(
             data, self._get_obs(data), reward, 1.0 - healthy, features, metrics, state
         )
@@ -86,7 +88,8 @@ class Walker2d(MjxEnv):
 
 def _language():
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-    from predilect_jax.language.cues import FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW
+    from predilect_jax.language.cues import (EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
+                                             FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW)
 
     return TaskLanguage(
         task="walker2d",
@@ -111,6 +114,10 @@ def _language():
                      "face first", "went down", "faceplant*", "low to the ground",
                      "lost its balance", "lost balance", "unstable", "wobbly", "tip* over",
                      "tipped", "keel* over", "fell over", "flat on")),
+            LanguageFeature(
+                "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                # "steady motion" would take "steady" from the torso height's "stead*"
+                high=EFFORT_HIGH, low=tuple(p for p in EFFORT_LOW if p != "steady motion")),
         ),
     )
 

@@ -103,16 +103,17 @@ def _gym_step(name, env, m, d, action):
         mujoco.mj_step(m, d)
     dt = m.opt.timestep * env.n_frames
     ctrl = np.sum(np.square(action))
+    effort = np.sum(np.square(d.ctrl))  # the control_effort feature: of the clipped action
     if name == "halfcheetah":
         xv = (d.qpos[0] - x0) / dt
-        return xv - 0.1 * ctrl, [xv], False
+        return xv - 0.1 * ctrl, [xv, effort], False
     if name == "reacher":
         vec = d.body("fingertip").xpos - d.body("target").xpos
-        return -np.linalg.norm(vec) - ctrl, [np.linalg.norm(vec)], False
+        return -np.linalg.norm(vec) - ctrl, [np.linalg.norm(vec), effort], False
     xv = (d.qpos[0] - x0) / dt
     z, angle = d.body("torso").xpos[2], d.qpos[2]
     healthy = 0.8 < z < 2.0 and abs(angle) < 1.0
-    return xv + 1.0 - 1e-3 * ctrl, [xv, z], not healthy
+    return xv + 1.0 - 1e-3 * ctrl, [xv, z, effort], not healthy
 
 
 @pytest.mark.parametrize("name", MJX)
@@ -137,6 +138,21 @@ def test_reward_and_features_match_gym_formula(name):
         d.qpos[:] = np.asarray(state.pipeline_state.qpos)
         d.qvel[:] = np.asarray(state.pipeline_state.qvel)
         mujoco.mj_forward(m, d)
+
+
+@pytest.mark.parametrize("name", MJX)
+def test_control_effort_is_the_last_feature_sum_of_squared_clipped_actions(name):
+    env = envs.make(name)
+    assert env.feature_names[-1] == "control_effort" and env.feature_directions[-1] == -1
+    s = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), 2))
+    np.testing.assert_array_equal(s.info["features"][:, -1], [0.0, 0.0])
+    step = jax.jit(jax.vmap(env.step))
+    for k in range(2):  # partly outside [-1, 1]: the env applies (and the feature sees) a clip
+        a = jax.random.uniform(jax.random.PRNGKey(k + 1), (2, env.action_size), minval=-1.5,
+                               maxval=1.5)
+        s = step(s, a)
+        want = np.sum(np.square(np.clip(np.asarray(a), -1, 1)), -1)
+        np.testing.assert_allclose(s.info["features"][:, -1], want, rtol=1e-6)
 
 
 @pytest.mark.parametrize("name,obs_size", [("reacher", 11), ("halfcheetah", 17), ("walker2d", 17)])

@@ -27,6 +27,19 @@ FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing st
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere")
 
+# control effort (sum of squared actions) of the MuJoCo bodies (reacher, cheetah, walker).
+# Words other features claim stay theirs: "calm*" and "gentle" (SPEED_LOW), "stead*" (walker's
+# torso height), "wobbl*", "wiggl*", "twitch*" (cheetah's speed); an env drops from these the
+# phrases its other features already use (reacher's "flail*").
+EFFORT_SYNONYMS = ("effort", "energy", "control cost", "energy use", "exertion", "torque")
+EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effort",
+               "wasted energy", "wast* effort", "wast* energy", "erratic*", "frantic*",
+               "jitter*", "shak*", "convuls*", "violent*", "chaotic*", "a lot of effort",
+               "lots of effort", "too much effort", "so much effort", "overexert*")
+EFFORT_LOW = ("smooth*", "efficient*", "effortless*", "fluid*", "graceful*", "steady motion",
+              "relaxed", "little effort", "less effort", "minimal effort", "economical*",
+              "saved energy", "sav* energy", "conserv* energy", "controlled motion")
+
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
             "avoided", "avoiding", "avoids", "prevent", "prevented", "prevents", "preventing",
