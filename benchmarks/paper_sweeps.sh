@@ -13,7 +13,9 @@
 # time-sharing the card; CKPT_EVERY sets --checkpoint-every (a stop at the time limit always
 # writes one); FIRST_SEED=5 with SEEDS=5 runs seeds 5-9 (one part of a grid split over sessions;
 # `predilect merge` joins the parts' folders); LS_ITERATIONS=4 passes --ls-iterations 4 (the MJX
-# solver's line-search cap; 2.5x the grid's speed on HalfCheetah, docs/benchmarks.md).
+# solver's line-search cap; 2.5x the grid's speed on HalfCheetah, docs/benchmarks.md);
+# NAME=confirm names the folders ENV-confirm-*; EXTRA="--explainer comparative ..." adds
+# options to both envs' sweeps.
 set -u
 mode=${1:?start or resume}
 budget=${2:-540}
@@ -30,10 +32,10 @@ for env in ${ENVS:-halfcheetah reacher}; do
   if [ "$mode" = start ]; then
     args=(--env "$env" --preset paper --methods "$methods"
           --queries 100,200,400 --seeds "$seeds" --seed "${FIRST_SEED:-0}" --chunk 25
-          --checkpoint-every "${CKPT_EVERY:-4}" --out runs/gpu --name "$env-paper"
-          ${LS_ITERATIONS:+--ls-iterations "$LS_ITERATIONS"})
+          --checkpoint-every "${CKPT_EVERY:-4}" --out runs/gpu --name "$env-${NAME:-paper}"
+          ${LS_ITERATIONS:+--ls-iterations "$LS_ITERATIONS"} ${EXTRA:-})
   else
-    args=(--resume "$(ls -d runs/gpu/"$env"-paper-* | tail -1)")
+    args=(--resume "$(ls -d runs/gpu/"$env"-"${NAME:-paper}"-* | tail -1)")
   fi
   timeout -k 5 $(( limit + 15 )) python3 -m predilect_jax.cli sweep "${args[@]}" \
       --time-limit "$limit" >> "$out/$env.log" 2>&1 &

@@ -28,3 +28,7 @@ done
 for p in "${pids[@]}"; do wait "$p"; echo "exit $?" >> "$out/exits"; done
 tar czf "$out/sel.tgz" --exclude=checkpoints runs/sel
 tail -n 4 "$out"/*.log
+if python3 experiments/select_setting.py $(ls -d runs/sel/*-selection-* | sort) > "$out/selection.md" 2>&1; then
+  cat "$out/selection.md"
+  python3 experiments/select_setting.py --shell $(ls -d runs/sel/*-selection-* | sort) > "$out/chosen.env"
+fi

@@ -89,8 +89,8 @@ def _add_run_options(t, multi: bool) -> None:
     t.add_argument("--chunk", type=_positive_int("--chunk"), default=None,
                    help="PPO updates per compiled chunk (progress is drawn between chunks)")
     t.add_argument("--explain-features", type=_csv(str, "--explain-features"), default=None,
-                   help="env features the simulated explainer may mention, comma-separated "
-                        "(default: all)")
+                   help="env features the simulated explainer may mention, comma-separated, "
+                        "or 'paper' for the paper's (default: all)")
     t.add_argument("--max-queries", type=_positive_int("--max-queries"), default=None,
                    help="size of the query buffer, the largest allowed budget (default: the "
                         "preset's)")
@@ -213,6 +213,7 @@ def build_config(args, method: str, default_queries: int | None):
     import dataclasses
 
     import envs
+    from predilect_jax import presets
     from predilect_jax.ppo import ConfigError
     from predilect_jax.train import TrainConfig
 
@@ -243,7 +244,9 @@ def build_config(args, method: str, default_queries: int | None):
                            ("highlight_form", "highlight_form"), ("explainer", "explainer_mode")):
             if getattr(args, opt) is not None:
                 cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
-        if args.explain_features:
+        if args.explain_features == ["paper"]:
+            cfg = dataclasses.replace(cfg, explain_features=presets.PAPER_FEATURES[args.env])
+        elif args.explain_features:
             cfg = dataclasses.replace(cfg, explain_features=tuple(args.explain_features))
             cfg.explainer_mask()
         if args.steps:

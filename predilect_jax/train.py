@@ -44,9 +44,12 @@ predilect: preferences plus highlights from explanations (eq. 7). llm-only: high
 no preference term (paper Table 3)."""
 
 
-RECORDED_BEFORE = {("pref", "reward_obs_norm"): False}
+RECORDED_BEFORE = {("pref", "reward_obs_norm"): False, (None, "highlight_form"): "paper",
+                   (None, "explainer_mode"): "threshold"}
 """Fields whose default is not what runs recorded before the field existed did: the reward
-model saw raw observations until ``pref.reward_obs_norm`` came (default on)."""
+model saw raw observations until ``pref.reward_obs_norm`` came (default on); highlights took
+eq. 7's literal form from the threshold explainer until ``highlight_form`` and
+``explainer_mode`` came. ``(None, name)`` is a top-level field."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,7 +128,9 @@ class TrainConfig:
 
         d = {k: dict(v) if isinstance(v, dict) else v for k, v in d.items()}
         for (part, name), before in RECORDED_BEFORE.items():
-            if isinstance(d.get(part), dict) and name not in d[part]:
+            if part is None:
+                d.setdefault(name, before)
+            elif isinstance(d.get(part), dict) and name not in d[part]:
                 d[part][name] = before
 
         def tup(x):

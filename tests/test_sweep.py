@@ -180,13 +180,19 @@ def test_sharded_over_fake_cpu_devices_equals_one_device(reference, tmp_path, de
     same_shape, p = sweep_cli(tmp_path / "one", "--max-batch", str(per_device))
     assert p.returncode == 0, p.stderr[-3000:]
     a = csvs(folder)
-    # rtol 1e-3: by update 3 the rounding has grown to ~1.5e-4 in the episode return
+    # rtol 1e-3: by update 3 the rounding has grown to ~1.5e-4 in the episode return. A rank
+    # correlation is not continuous in its inputs: rounding that swaps two nearly equal learned
+    # rewards moves it by about 2 / n^2 per swap (n = 256 steps here), so it gets atol 5e-3.
+    header = a[next(iter(a))].splitlines()[0].split(",")
+    atol = np.where(np.asarray(header) == "reward_spearman", 5e-3, 1e-4)
     for ref, rows, rtol in ((csvs(same_shape), 4, 1e-3), (csvs(reference), 4, 1e-3)):
         assert a.keys() == ref.keys()
         for name in a:
             x = np.genfromtxt(a[name].splitlines(), delimiter=",", skip_header=1)[:rows]
             y = np.genfromtxt(ref[name].splitlines(), delimiter=",", skip_header=1)[:rows]
-            np.testing.assert_allclose(x, y, rtol=rtol, atol=1e-4, err_msg=name)
+            ok = np.isclose(x, y, rtol=rtol, atol=atol) | (np.isnan(x) & np.isnan(y))
+            assert ok.all(), (name, [header[i] for i in np.nonzero(~ok.all(0))[0]],
+                              x[~ok], y[~ok])
 
 
 def test_max_batch_splits_the_grid_and_says_so(tmp_path):
