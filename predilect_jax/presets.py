@@ -22,7 +22,7 @@ from typing import Any
 from predilect_jax.config import PrefConfig
 from predilect_jax.ppo import ConfigError, PPOConfig
 
-PRESETS = ("paper", "smoke")
+PRESETS = ("paper", "paper-literal", "smoke")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,6 +31,7 @@ class Preset:
     total_steps: int
     env_overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
     pref: PrefConfig = PrefConfig()
+    train: dict[str, Any] = dataclasses.field(default_factory=dict)  # TrainConfig fields
 
 
 _CHEETAH = PPOConfig(
@@ -90,7 +91,24 @@ _SMOKE = {
                      2048, {}, dataclasses.replace(_SMOKE_PREF, segment_length=10)),
 }
 
-_TABLES = {"paper": _PAPER, "smoke": _SMOKE}
+# The features the paper's simulated teacher explains (its appendix: Cheetah the x-axis
+# velocity, Reacher the fingertip-goal distance); the envs expose more (control effort).
+PAPER_FEATURES: dict[str, tuple[str, ...]] = {
+    "halfcheetah": ("x_velocity",),
+    "reacher": ("fingertip_distance",),
+    "walker2d": ("x_velocity", "torso_height"),
+    "social_nav": ("goal_distance", "human_distance", "speed"),
+    "target": ("target_error",),
+}
+
+# ``paper-literal``: the paper preset with highlights exactly as the paper states them: eq. 7's
+# form (with its stated sign), the appendix's threshold explainer, the paper's features only.
+LITERAL_HIGHLIGHTS = {"highlight_form": "paper", "explainer_mode": "threshold"}
+_LITERAL = {env: dataclasses.replace(p, train={**LITERAL_HIGHLIGHTS,
+                                               "explain_features": PAPER_FEATURES[env]})
+            for env, p in _PAPER.items()}
+
+_TABLES = {"paper": _PAPER, "paper-literal": _LITERAL, "smoke": _SMOKE}
 
 # Highlight defaults (the paper gives none): weight of L+ and L-, and window discount.
 ALPHA = 1.0
@@ -115,17 +133,6 @@ THRESHOLDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
     "walker2d": ((-0.5, 0.9, 0.2), (1.0, 1.3, 2.0)),  # x_velocity m/s, torso_height m, effort
     "social_nav": ((0.7, 0.3, 0.0), (6.0, 3.0, 0.0)),  # goal m, human m, speed (never)
     "target": ((0.1,), (0.5,)),  # target_error
-}
-
-
-# The features the paper's simulated teacher explains (its appendix: Cheetah the x-axis
-# velocity, Reacher the fingertip-goal distance); the envs expose more (control effort).
-PAPER_FEATURES: dict[str, tuple[str, ...]] = {
-    "halfcheetah": ("x_velocity",),
-    "reacher": ("fingertip_distance",),
-    "walker2d": ("x_velocity", "torso_height"),
-    "social_nav": ("goal_distance", "human_distance", "speed"),
-    "target": ("target_error",),
 }
 
 

@@ -116,7 +116,7 @@ class TrainConfig:
         p = presets.get(preset, env)
         base = cls(env=env, ppo=p.ppo, pref=p.pref, total_steps=p.total_steps,
                    env_overrides=tuple(sorted(p.env_overrides.items())),
-                   queries=min(400, p.pref.max_queries))
+                   queries=min(400, p.pref.max_queries), **p.train)
         return dataclasses.replace(base, **changes)
 
     @classmethod

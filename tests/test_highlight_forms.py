@@ -193,3 +193,39 @@ def test_highlight_form_and_explainer_are_checked_before_compiling():
         TrainConfig.from_preset("target", "smoke", highlight_form="soft").validate()
     with pytest.raises(ConfigError, match="unknown explainer mode 'gpt'; allowed: threshold"):
         TrainConfig.from_preset("target", "smoke", explainer_mode="gpt").validate()
+
+
+def test_paper_literal_preset_is_eq7_the_threshold_explainer_and_the_paper_features():
+    from predilect_jax import presets
+
+    for env in ("halfcheetah", "reacher"):
+        lit = TrainConfig.from_preset(env, "paper-literal")
+        assert (lit.highlight_form, lit.explainer_mode) == ("paper", "threshold")
+        assert lit.explain_features == presets.PAPER_FEATURES[env]
+        mask = lit.explainer_mask()
+        assert mask[-1] == 0.0 and sum(mask) == 1.0  # control effort is not explained
+        paper = TrainConfig.from_preset(env, "paper")
+        assert (lit.ppo, lit.pref, lit.total_steps) == (paper.ppo, paper.pref, paper.total_steps)
+
+
+def test_configs_recorded_before_highlight_forms_rebuild_as_the_literal_form():
+    import json
+
+    from predilect_jax.results import _jsonable
+
+    cfg = TrainConfig.from_preset("target", "smoke", highlight_form="bounded-scaled",
+                                  explainer_mode="comparative")
+    d = json.loads(json.dumps(_jsonable(cfg)))
+    older = {k: v for k, v in d.items() if k not in ("highlight_form", "explainer_mode")}
+    old = TrainConfig.from_json(older)
+    assert (old.highlight_form, old.explainer_mode) == ("paper", "threshold")
+    assert TrainConfig.from_json(d) == cfg
+
+
+def test_explain_features_paper_on_the_command_line():
+    from predilect_jax import cli
+
+    args = cli.build_parser().parse_args(["sweep", "--env", "reacher", "--preset", "smoke",
+                                          "--explain-features", "paper"])
+    cfg = cli.build_config(args, "baseline", 40)
+    assert cfg.explain_features == ("fingertip_distance",)
