@@ -346,6 +346,7 @@ class TrainState:
     queries_used: jax.Array  # budget spent so far (skipped queries included)
     learned_running: jax.Array  # [B] learned-reward return of the episode in progress
     learned_episode_return: jax.Array  # [B] learned-reward return of the last finished episode
+    loss_diagnostics: dict[str, jax.Array]  # TrainProgram.loss_diagnostics after the last session
     rng: jax.Array
 
 
@@ -403,6 +404,7 @@ class TrainProgram:
             queries_used=jnp.zeros((), jnp.int32),
             learned_running=jnp.zeros(b),
             learned_episode_return=jnp.zeros(b),
+            loss_diagnostics={k: jnp.full((), jnp.nan) for k in LOSS_DIAGNOSTICS},
             rng=k_run,
         )
 
@@ -518,7 +520,9 @@ class TrainProgram:
                                 q.oracle, oracle),
         )
         state = state.replace(queries=q, queries_used=state.queries_used + n_new, rng=rng)
-        return self.train_reward(state, dyn, epochs)
+        state = self.train_reward(state, dyn, epochs)
+        rng, k_diag = jax.random.split(state.rng)
+        return state.replace(loss_diagnostics=self.loss_diagnostics(state, dyn, k_diag), rng=rng)
 
     # ------------------------------------------------------------------------------------------
     def learned_reward_fn(self, reward_params, obs, action, next_obs, true_reward):
@@ -547,7 +551,7 @@ class TrainProgram:
             "reward_correlation": pearson(learned, true_r),
             "reward_spearman": pearson(ranks(learned), ranks(true_r)),
             "reward_saturation": (jnp.abs(learned) > 0.95).mean(),
-            **self.loss_diagnostics(state, dyn, rng),
+            **state.loss_diagnostics,
         }
 
     def loss_diagnostics(self, state: TrainState, dyn: DynamicParams,
@@ -556,7 +560,8 @@ class TrainProgram:
         (unweighted, ensemble mean) and the cosine between the gradients of L_CE and of
         L+ + L- on the reward model's parameters (negative: the highlights pull against the
         preferences). NaN before any query is labelled, and the cosine also when the batch has
-        no window."""
+        no window. Computed after each feedback session (the reward model and its data change
+        only there) and logged at every update until the next one."""
         q = state.queries
         n = min(self.config.pref.eval_pairs, self.config.pref.max_queries)
         m = q.valid.shape[0]
@@ -698,6 +703,9 @@ def highlight_counts(q: QueryBuffer, length: int, lam: jax.Array) -> tuple[jax.A
     masked by ``highlights.find`` and not counted."""
     h = q.highlights(length, lam)
     return h.positive.sum(), h.negative.sum()
+
+
+LOSS_DIAGNOSTICS = ("loss_ce", "loss_plus", "loss_minus", "grad_cosine")
 
 
 def pearson(x: jax.Array, y: jax.Array) -> jax.Array:

@@ -229,3 +229,30 @@ def test_explain_features_paper_on_the_command_line():
                                           "--explain-features", "paper"])
     cfg = cli.build_config(args, "baseline", 40)
     assert cfg.explain_features == ("fingertip_distance",)
+
+
+@pytest.mark.parametrize("sentiment,sign", [(1.0, 1), (-1.0, -1)])
+def test_gradient_cosine_tells_highlights_that_agree_from_ones_that_fight(target_program,
+                                                                          sentiment, sign):
+    """With the paper form, a positive window in the preferred segment pulls the same way as
+    the preference term (cosine > 0), a negative one against it (cosine < 0)."""
+    from predilect_jax.train import QueryBuffer
+
+    cfg, prog = target_program
+    dyn = DynamicParams.from_config(cfg, method="predilect", highlight_form="paper")
+    state = prog.init(jax.random.PRNGKey(0), dyn)
+    m, t = cfg.pref.max_queries, cfg.pref.segment_length
+    k = jax.random.split(jax.random.PRNGKey(3), 3)
+    obs = jax.random.normal(k[0], (m, 2, t, prog.env.observation_size))
+    obs = obs.at[:, 0].add(1.0)  # the preferred segments' states apart from the others
+    feats = jax.random.normal(k[1], (m, 2, t, 1))
+    pairs = segments.Segments(obs, jnp.zeros((m, 2, t, prog.env.action_size)),
+                              jnp.zeros((m, 2, t)), feats, jnp.zeros((m, 2, t)))
+    ones = jnp.ones((m, 1), bool)
+    q = QueryBuffer.create(pairs, jnp.ones(m), jnp.ones(m, bool),
+                           Explanation(ones, jnp.full((m, 1), sentiment), ones))
+    d = prog.loss_diagnostics(state.replace(queries=q), dyn, jax.random.PRNGKey(4))
+    assert np.sign(float(d["grad_cosine"])) == sign
+    assert np.isfinite([float(d[k]) for k in ("loss_ce", "loss_plus", "loss_minus")]).all()
+    empty = prog.loss_diagnostics(state, dyn, jax.random.PRNGKey(4))  # nothing labelled
+    assert np.isnan(float(empty["grad_cosine"])) and np.isnan(float(empty["loss_ce"]))
