@@ -13,6 +13,7 @@ read ``first / second / ...`` in phase order. Needs the sweep's ``runs/`` folder
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -67,7 +68,8 @@ def main(argv: list[str] | None = None) -> int:
         if missing:
             raise SystemExit(f"error: {path} has no column {missing[0]!r}; it has "
                              f"{', '.join(rows[0])}")
-        group = path.parent.name.rsplit("-s", 1)[0]  # baseline-q100-s3 -> baseline-q100
+        # baseline-q100-s3 -> baseline-q100; predilect-q200-s3-alpha=1.0 -> predilect-q200-alpha=1.0
+        group = re.sub(r"-s\d+(?=-|$)", "", path.parent.name, count=1)
         groups[group].append([run_phase_means(rows, c, phases) for c in columns])
     print("| group | runs | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))

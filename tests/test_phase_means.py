@@ -44,3 +44,14 @@ def test_unknown_column_names_the_ones_there(tmp_path):
     _write_run(tmp_path, "baseline-q100-s0", ["0.5"])
     with pytest.raises(SystemExit, match="no column 'reward_corr'.*update, reward_accuracy"):
         phase_means.main([str(tmp_path), "--columns", "reward_corr"])
+
+
+def test_runs_with_grid_settings_group_by_settings_not_by_a_dash_s(tmp_path, capsys):
+    """'bounded-scaled' holds '-s': the seed is the '-s<digits>' part only."""
+    for seed in (0, 1):
+        d = tmp_path / "runs" / f"predilect-q200-s{seed}-highlight_form=bounded-scaled"
+        d.mkdir(parents=True)
+        (d / "metrics.csv").write_text("update,x\n0,1\n1,3\n")
+    phase_means.main([str(tmp_path), "--columns", "x", "--phases", "0:1"])
+    out = capsys.readouterr().out
+    assert "| predilect-q200-highlight_form=bounded-scaled | 2 | 2.00 |" in out, out
