@@ -519,10 +519,14 @@ class TrainProgram:
             oracle=jax.tree.map(lambda buf, new: buf.at[dest].set(new, mode="drop"),
                                 q.oracle, oracle),
         )
+        new = (jnp.arange(p.max_queries) >= state.queries_used) & (
+            jnp.arange(p.max_queries) < state.queries_used + n_new)
         state = state.replace(queries=q, queries_used=state.queries_used + n_new, rng=rng)
-        state = self.train_reward(state, dyn, epochs)
-        rng, k_diag = jax.random.split(state.rng)
-        return state.replace(loss_diagnostics=self.loss_diagnostics(state, dyn, k_diag), rng=rng)
+        rng, k_pre, k_post = jax.random.split(state.rng, 3)
+        before = self.loss_diagnostics(state, dyn, k_pre, among=new)
+        state = self.train_reward(state.replace(rng=rng), dyn, epochs)
+        after = self.loss_diagnostics(state, dyn, k_post)
+        return state.replace(loss_diagnostics={**after, "grad_cosine": before["grad_cosine"]})
 
     # ------------------------------------------------------------------------------------------
     def learned_reward_fn(self, reward_params, obs, action, next_obs, true_reward):
@@ -554,19 +558,25 @@ class TrainProgram:
             **state.loss_diagnostics,
         }
 
-    def loss_diagnostics(self, state: TrainState, dyn: DynamicParams,
-                         rng: jax.Array) -> dict[str, jax.Array]:
-        """On up to ``pref.eval_pairs`` labelled queries drawn at random: L_CE, L+ and L-
-        (unweighted, ensemble mean) and the cosine between the gradients of L_CE and of
-        L+ + L- on the reward model's parameters (negative: the highlights pull against the
-        preferences). NaN before any query is labelled, and the cosine also when the batch has
-        no window. Computed after each feedback session (the reward model and its data change
-        only there) and logged at every update until the next one."""
+    def loss_diagnostics(self, state: TrainState, dyn: DynamicParams, rng: jax.Array,
+                         among: jax.Array | None = None) -> dict[str, jax.Array]:
+        """On up to ``pref.eval_pairs`` labelled queries drawn at random (from ``among``
+        ``[M]`` where given): L_CE, L+ and L- (unweighted, ensemble mean) and the cosine
+        between the gradients of L_CE and of L+ + L- on the reward model's parameters. NaN
+        where no query is labelled, and the cosine also where the batch has no window.
+
+        ``feedback_session`` takes the cosine on the session's new queries *before* training
+        on them (negative: on data the model has not fitted, the highlights pull against the
+        preferences) and the losses on all labelled queries after training. After training
+        the cosine says nothing: at a minimum of L_CE + alpha L_h the two gradients cancel,
+        so it is near -1 by construction."""
         q = state.queries
         n = min(self.config.pref.eval_pairs, self.config.pref.max_queries)
         m = q.valid.shape[0]
-        order = jnp.argsort(jnp.where(q.valid, jax.random.uniform(rng, (m,)), 2.0))[:n]
+        pool = q.valid if among is None else q.valid & among
+        order = jnp.argsort(jnp.where(pool, jax.random.uniform(rng, (m,)), 2.0))[:n]
         batch = jax.tree.map(lambda a: a[order], q)
+        batch = batch.replace(valid=pool[order])
         stats = state.reward_obs_stats
         if self.config.pref.reward_obs_norm:
             stats = labelled_obs_stats(q, stats)
