@@ -244,10 +244,10 @@ def build_config(args, method: str, default_queries: int | None):
                            ("highlight_form", "highlight_form"), ("explainer", "explainer_mode")):
             if getattr(args, opt) is not None:
                 cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
-        if args.explain_features == ["paper"]:
-            cfg = dataclasses.replace(cfg, explain_features=presets.PAPER_FEATURES[args.env])
-        elif args.explain_features:
-            cfg = dataclasses.replace(cfg, explain_features=tuple(args.explain_features))
+        if args.explain_features:
+            spec = args.explain_features
+            cfg = dataclasses.replace(cfg, explain_features=presets.explain_features(
+                args.env, spec[0] if spec == ["paper"] else spec))
             cfg.explainer_mask()
         if args.steps:
             cfg = dataclasses.replace(cfg, total_steps=args.steps)

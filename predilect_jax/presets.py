@@ -136,6 +136,16 @@ THRESHOLDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
 }
 
 
+def explain_features(env: str, spec) -> tuple[str, ...] | None:
+    """The explainer's feature names for ``spec``: "paper" (``PAPER_FEATURES``), "all" or None
+    (every feature: None), or names as given."""
+    if spec is None or (isinstance(spec, str) and spec == "all"):
+        return None
+    if isinstance(spec, str) and spec == "paper":
+        return PAPER_FEATURES[env]
+    return (spec,) if isinstance(spec, str) else tuple(spec)
+
+
 def get(preset: str, env: str) -> Preset:
     """The preset ``preset`` for environment ``env``."""
     if preset not in _TABLES:

@@ -276,11 +276,8 @@ class DynamicParams:
                               f"{', '.join(teacher.EXPLAINER_NOISE)}")
         low, high = cfg.resolved_thresholds()
         if explain_features is not None:
-            names = {"paper": presets.PAPER_FEATURES.get(cfg.env), "all": None}.get(
-                explain_features, explain_features) if isinstance(explain_features, str) else (
-                explain_features)
-            cfg = dataclasses.replace(cfg, explain_features=None if names is None
-                                      else tuple(names))
+            cfg = dataclasses.replace(
+                cfg, explain_features=presets.explain_features(cfg.env, explain_features))
         mask = cfg.explainer_mask()
         uses_highlights = method in ("predilect", "llm-only")
         f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
@@ -300,9 +297,7 @@ class DynamicParams:
             highlight_form=jnp.asarray(highlights.form_code(highlight_form or cfg.highlight_form),
                                        jnp.int32),
         )
-        ints = {"highlight_form"}
-        return out.replace(**{k: jax.tree.map(jnp.int32 if k in ints else f, v)
-                              for k, v in changes.items()})
+        return out.replace(**{k: jax.tree.map(f, v) for k, v in changes.items()})
 
 
 @struct.dataclass
@@ -584,9 +579,12 @@ class TrainProgram:
         def parts(prm):
             return self.reward_loss_parts(prm, stats, batch, dyn)
 
-        ce, lp, lm = parts(state.reward_params)
-        g_ce = jax.grad(lambda prm: parts(prm)[0].sum())(state.reward_params)
-        g_h = jax.grad(lambda prm: (parts(prm)[1] + parts(prm)[2]).sum())(state.reward_params)
+        def ce_and_parts(prm):
+            ce, lp, lm = parts(prm)
+            return ce.sum(), (ce, lp, lm)
+
+        g_ce, (ce, lp, lm) = jax.grad(ce_and_parts, has_aux=True)(state.reward_params)
+        g_h = jax.grad(lambda prm: sum(x.sum() for x in parts(prm)[1:]))(state.reward_params)
         flat = lambda g: jnp.concatenate([x.ravel() for x in jax.tree.leaves(g)])  # noqa: E731
         a, b = flat(g_ce), flat(g_h)
         cos = (a * b).sum() / jnp.sqrt((a * a).sum() * (b * b).sum() + 1e-30)
