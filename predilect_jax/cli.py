@@ -58,11 +58,12 @@ def _csv(kind, name):
     return parse
 
 
-def _add_run_options(t, multi: bool) -> None:
-    """Options shared by ``train`` and ``sweep``."""
+def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | None = None) -> None:
+    """Options shared by ``train``, ``sweep`` and ``compare``."""
+    preset = preset or ("paper" if multi else "smoke")
     t.add_argument("--env", default="reacher", help="environment name (default: reacher)")
-    t.add_argument("--preset", default="smoke" if not multi else "paper",
-                   help=f"paper | smoke (default: {'smoke' if not multi else 'paper'})")
+    t.add_argument("--preset", default=preset,
+                   help=f"paper | paper-literal | smoke (default: {preset})")
     t.add_argument("--steps", type=_positive_int("--steps"), default=None,
                    help="env steps per run (default: the preset's)")
     t.add_argument("--error-rate", type=float, default=0.1,
@@ -81,7 +82,8 @@ def _add_run_options(t, multi: bool) -> None:
                         "separates the two segments), oracle (windows on the true reward)")
     t.add_argument("--highlight-length", type=_positive_int("--highlight-length"), default=None,
                    help="highlight window length L (steps)")
-    t.add_argument("--seeds", type=_positive_int("--seeds"), default=1 if not multi else 5,
+    t.add_argument("--seeds", type=_positive_int("--seeds"),
+                   default=seeds or (5 if multi else 1),
                    help="number of seeds, run together as one vmapped program")
     t.add_argument("--seed", type=int, default=0, help="first seed")
     t.add_argument("--num-envs", type=_positive_int("--num-envs"), default=None,
@@ -90,7 +92,7 @@ def _add_run_options(t, multi: bool) -> None:
                    help="PPO updates per compiled chunk (progress is drawn between chunks)")
     t.add_argument("--explain-features", type=_csv(str, "--explain-features"), default=None,
                    help="env features the simulated explainer may mention, comma-separated, "
-                        "or 'paper' for the paper's (default: all)")
+                        "'paper' for the paper's or 'all' (default: all)")
     t.add_argument("--max-queries", type=_positive_int("--max-queries"), default=None,
                    help="size of the query buffer, the largest allowed budget (default: the "
                         "preset's)")
@@ -157,6 +159,14 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--name", default=None, help="sweep folder name prefix (default: ENV-sweep)")
     w.add_argument("--distributed", action="store_true",
                    help="call jax.distributed.initialize() first (multi-host runs)")
+
+    c = sub.add_parser("compare", help="PREDILECT against the preference-only baseline at one "
+                                       "budget, side by side (CPU-sized by default)")
+    _add_run_options(c, multi=True, preset="smoke", seeds=3)
+    c.add_argument("--queries", type=_positive_int("--queries"), default=None,
+                   help="query budget of both methods (default: the preset's max_queries)")
+    c.add_argument("--ppo-true", action="store_true",
+                   help="also run PPO on the true reward (the ceiling)")
 
     from predilect_jax.feedback.cli import add_commands
 
@@ -247,7 +257,7 @@ def build_config(args, method: str, default_queries: int | None):
         if args.explain_features:
             spec = args.explain_features
             cfg = dataclasses.replace(cfg, explain_features=presets.explain_features(
-                args.env, spec[0] if spec == ["paper"] else spec))
+                args.env, spec[0] if spec in (["paper"], ["all"]) else spec))
             cfg.explainer_mask()
         if args.steps:
             cfg = dataclasses.replace(cfg, total_steps=args.steps)
@@ -297,6 +307,44 @@ _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha
 
 
 def cmd_sweep(args) -> int:
+    return 0 if _sweep(args)["complete"] else 3
+
+
+def cmd_compare(args) -> int:
+    """A sweep of baseline and predilect at one budget (plus ppo-true on request), then the
+    two final returns side by side."""
+    _check_common(args)
+    if args.queries is None:
+        args.queries = build_config(args, "baseline", None).pref.max_queries
+    args.queries = [args.queries]
+    args.methods = ["baseline", "predilect"] + (["ppo-true"] if args.ppo_true else [])
+    args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
+    args.checkpoint_every, args.max_batch = 5, None
+    args.name = f"{args.env}-compare"
+    out = _sweep(args)
+    rows = {r["method"]: r for r in out["summary"]}
+    print(compare_line(rows["predilect"], rows["baseline"]))
+    return 0 if out["complete"] else 3
+
+
+def compare_line(pred: dict, base: dict) -> str:
+    """One line: PREDILECT's and the baseline's final true return (summary rows) and their
+    difference; the intervals are the rows' 95% CIs over seeds (none with one seed)."""
+    d = pred["final_return_mean"] - base["final_return_mean"]
+    ci_p, ci_b = pred["final_return_ci95"], base["final_return_ci95"]
+    if ci_p is None or ci_b is None:
+        verdict = "one seed, no intervals"
+    elif abs(d) > ci_p + ci_b:
+        verdict = f"PREDILECT {'higher' if d > 0 else 'lower'}, the 95% intervals apart"
+    else:
+        verdict = "the 95% intervals overlap"
+    pm = lambda ci: "" if ci is None else f" ± {ci:.2f}"  # noqa: E731
+    return (f"PREDILECT {pred['final_return_mean']:.2f}{pm(ci_p)} vs baseline "
+            f"{base['final_return_mean']:.2f}{pm(ci_b)} ({pred['queries']} queries, "
+            f"{pred['seeds']} seeds): difference {d:+.2f}, {verdict}")
+
+
+def _sweep(args) -> dict:
     import dataclasses
     import json
 
@@ -366,7 +414,7 @@ def cmd_sweep(args) -> int:
     with display:
         out = sweep.run()
     display.final(out["summary"], out["timing"])
-    return 0 if out["complete"] else 3
+    return out
 
 
 def _backend(args):
@@ -471,7 +519,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
-        return {"train": cmd_train, "sweep": cmd_sweep, "plot": cmd_plot, "merge": cmd_merge,
+        return {"train": cmd_train, "sweep": cmd_sweep, "compare": cmd_compare, "plot": cmd_plot, "merge": cmd_merge,
                 "explain": cmd_explain,
                 "llm-eval": cmd_llm_eval, "feedback": cmd_feedback}[args.command](args)
     except UsageError as e:

@@ -106,3 +106,44 @@ def test_provenance_names_the_code_that_ran(tmp_path):
     env = results.environment_info()
     assert env["source_sha256"] == here and len(here) == 64
     assert env["git_dirty"] in (True, False, None)
+
+
+def test_explain_features_all_paper_and_names():
+    from predilect_jax.cli import UsageError, build_config, build_parser
+
+    def feats(*opt):
+        args = build_parser().parse_args(["sweep", "--env", "reacher", *opt])
+        return build_config(args, "predilect", 200).explain_features
+
+    assert feats() is None and feats("--explain-features", "all") is None
+    assert feats("--explain-features", "paper") == ("fingertip_distance",)
+    assert feats("--explain-features", "control_effort") == ("control_effort",)
+    with pytest.raises(UsageError, match="unknown feature 'speed'; allowed: fingertip_distance"):
+        feats("--explain-features", "speed")
+
+
+def test_compare_runs_both_methods_and_prints_them_side_by_side(tmp_path, capsys):
+    rc = main(["compare", "--env", "target", "--steps", "2048", "--seeds", "2", "--queries", "20",
+               "--out", str(tmp_path), "--quiet"])
+    assert rc == 0
+    (folder,) = list(tmp_path.iterdir())
+    summary = json.loads((folder / "summary.json").read_text())
+    assert sorted((r["method"], r["queries"], r["seeds"]) for r in summary) == [
+        ("baseline", 20, 2), ("predilect", 20, 2)]
+    rows = {r["method"]: r for r in summary}
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    p, b = rows["predilect"]["final_return_mean"], rows["baseline"]["final_return_mean"]
+    assert last.startswith(f"PREDILECT {p:.2f} ± ") and f"vs baseline {b:.2f} ± " in last
+    assert f"difference {p - b:+.2f}" in last and "(20 queries, 2 seeds)" in last
+
+
+def test_compare_line_says_which_way_and_whether_the_intervals_part():
+    from predilect_jax.cli import compare_line
+
+    row = lambda m, ci: {"final_return_mean": m, "final_return_ci95": ci, "queries": 200,  # noqa: E731
+                         "seeds": 5}
+    assert "PREDILECT higher, the 95% intervals apart" in compare_line(row(10, 1), row(5, 1))
+    assert "PREDILECT lower, the 95% intervals apart" in compare_line(row(-10, 1), row(5, 1))
+    assert "the 95% intervals overlap" in compare_line(row(6, 1), row(5, 1))
+    assert "difference -15.00" in compare_line(row(-10, 1), row(5, 1))
+    assert "one seed, no intervals" in compare_line(row(6, None), row(5, None))
