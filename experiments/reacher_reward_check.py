@@ -40,9 +40,11 @@ from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, labell
                                  make_train)
 
 ap = argparse.ArgumentParser()
-ap.add_argument("--policy", choices=("random", "init"), default="random")
-ap.add_argument("--env", choices=("reacher", "halfcheetah"), default="reacher",
-                help="halfcheetah: the same check; its feature is the forward velocity")
+ap.add_argument("--policy", choices=("random", "init", "mix"), default="random")
+ap.add_argument("--env", choices=("reacher", "halfcheetah", "social_nav"), default="reacher",
+                help="halfcheetah: the same check; its feature is the forward velocity; "
+                     "social_nav: its feature is the distance to the star")
+ap.add_argument("--labels", type=int, default=400, help="labelled training pairs")
 ap.add_argument("--epochs", type=int, default=200)
 ap.add_argument("--raw-obs", action="store_true",
                 help="feed the reward model raw observations (--no-reward-obs-norm), not "
@@ -61,6 +63,12 @@ ppo_state = prog.ppo.init(jax.random.PRNGKey(7), PPOParams.from_config(cfg.ppo))
 def step(state, k):
     if POLICY == "random":
         a = jnp.clip(0.3 * jax.random.normal(k, (n, A)), -1, 1)   # small random actions
+    elif POLICY == "mix":  # social_nav: env i heads for the star with prob. i/n, else random
+        ka, kb = jax.random.split(k)
+        goal = state.obs[:, :2] / (jnp.linalg.norm(state.obs[:, :2], axis=-1, keepdims=True) + 1e-6)
+        greedy = jnp.concatenate([goal, jnp.zeros((n, A - 2))], -1)
+        rand = jax.random.uniform(ka, (n, A), minval=-1, maxval=1)
+        a = jnp.where(jax.random.uniform(kb, (n, 1)) < jnp.arange(n)[:, None] / n, greedy, rand)
     else:
         mean, log_std, _ = prog.ppo.network.apply(
             ppo_state.params, ppo_state.obs_stats.normalize(state.obs))
@@ -85,17 +93,18 @@ def pairs(m):
     r = p["true_reward"].sum(-1)
     label = (r[:, 0] > r[:, 1]).astype(np.float32)
     return p, label
-train_p, train_l = pairs(400); test_p, test_l = pairs(2000)
+NL = ARGS.labels
+train_p, train_l = pairs(NL); test_p, test_l = pairs(2000)
 # how far each part of the reward alone orders the test pairs (what a model of it could reach)
 R = test_p["true_reward"].sum(-1)
 C = -(np.clip(test_p["action"], -1, 1) ** 2).sum(-1).sum(-1); D = SIGN * test_p["features"][..., 0].sum(-1)
 agree = lambda x: np.mean((x[:, 0] > x[:, 1]) == (R[:, 0] > R[:, 1]))
 print("test pairs ordered as the true return orders them by the control cost alone %.3f, by "
       "the %s alone %.3f" % (agree(C), FEAT, agree(D)))
-dyn = DynamicParams.from_config(cfg, method="baseline", queries=400)
+dyn = DynamicParams.from_config(cfg, method="baseline", queries=min(NL, cfg.pref.max_queries))
 F = len(env.feature_names)
-buf = QueryBuffer.create(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(400, bool),
-                  Explanation(jnp.zeros((400, F), bool), jnp.zeros((400, F)), jnp.zeros((400, F), bool)))
+buf = QueryBuffer.create(Segments(**{k: jnp.asarray(v) for k, v in train_p.items()}), jnp.asarray(train_l), jnp.ones(NL, bool),
+                  Explanation(jnp.zeros((NL, F), bool), jnp.zeros((NL, F)), jnp.zeros((NL, F), bool)))
 params = prog.init(jax.random.PRNGKey(1), dyn).reward_params
 stats = labelled_obs_stats(buf, RunningStats.create((segs["obs"].shape[-1],)))
 tx = optax.adam(3e-4); opt = tx.init(params)
@@ -118,8 +127,8 @@ def evaluate(params):
     return train_acc, acc, c(step_r, tr_), c(step_r, feat), c(step_r, -ctrl), step_r.std()
 print("epoch 0 train_acc %.3f acc %.3f corr_true %.3f corr_feat %.3f corr_-ctrl %.3f std %.3f" % evaluate(params))
 for ep in range(1, ARGS.epochs + 1):
-    perm = rng.permutation(400)
-    for j in range(0, 400, 128):
+    perm = rng.permutation(NL)
+    for j in range(0, NL, 128):
         idx = perm[j:j+128]
         if len(idx) < 128: idx = np.concatenate([idx, perm[:128-len(idx)]])
         params, opt = sgd(params, opt, jnp.asarray(idx))

@@ -73,8 +73,11 @@ class TrainConfig:
         ``presets.THRESHOLDS`` of the env.
       explain_features: env features the explainer may mention (None: all), e.g. only the
         safety feature ``("human_distance",)`` for the paper's H2 experiment.
-      highlight_form: default form of L+ and L- (``highlights.FORMS``).
-      explainer_mode: default mode of the simulated explainer (``teacher.EXPLAINER_MODES``).
+      highlight_form: default form of L+ and L- (``highlights.FORMS``); "bounded-scaled", the
+        selected setting (``experiments/results/selection/README.md``); the paper's literal
+        form is ``--preset paper-literal``.
+      explainer_mode: default mode of the simulated explainer (``teacher.EXPLAINER_MODES``);
+        "comparative", selected with the form.
     """
 
     env: str = "reacher"
@@ -92,8 +95,8 @@ class TrainConfig:
     explainer_noise: str = "none"
     thresholds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     explain_features: tuple[str, ...] | None = None
-    highlight_form: str = "paper"
-    explainer_mode: str = "threshold"
+    highlight_form: str = "bounded-scaled"
+    explainer_mode: str = "comparative"
 
     def explainer_mask(self) -> tuple[float, ...]:
         """1.0 for each env feature the explainer may mention (``explain_features``; all if None)."""
