@@ -146,7 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "one compilation for the whole grid): alpha, alpha_plus, alpha_minus, "
                         "lambda, highlight_form, explainer, explainer_noise, error_rate, "
                         "features (paper: the paper's explained features, all: every env "
-                        "feature)")
+                        "feature, or names joined by +, e.g. human_distance+speed)")
     w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every"), default=5,
                    help="chunks between checkpoints (default: 5; always at the end)")
     w.add_argument("--max-batch", type=_positive_int("--max-batch"), default=None,
@@ -366,7 +366,8 @@ def _sweep(args) -> dict:
     _check_common(args)
     from predilect_jax import results
     from predilect_jax.ppo import ConfigError
-    from predilect_jax.sweep import Sweep, build_grid, check_methods, parse_grid, pinned_budgets
+    from predilect_jax.sweep import (Sweep, build_grid, check_methods, check_settings, parse_grid,
+                                     pinned_budgets)
     from predilect_jax.train import TrainConfig
 
     try:
@@ -382,6 +383,7 @@ def _sweep(args) -> dict:
     try:
         specs = build_grid(args.methods, args.queries, args.seeds, cfg.pref.max_queries,
                            args.seed, grid)
+        check_settings(cfg, specs)
     except ConfigError as e:
         raise UsageError(str(e)) from None
     train_json = results.json_form(cfg)

@@ -100,6 +100,21 @@ def _choice(options):
     return parse
 
 
+def _features(axis, text):
+    """``paper``, ``all`` or env feature names joined by ``+`` (checked against the env when
+    the grid's params are built: ``check_settings``)."""
+    names = text.split("+")
+    if text not in ("paper", "all") and not all(n.isidentifier() for n in names):
+        raise ConfigError(f"--grid {axis}={text}: must be paper, all or feature names joined "
+                          "by +, e.g. human_distance+goal_distance")
+    return text
+
+
+def feature_spec(value: str) -> str | tuple[str, ...]:
+    """A ``features`` grid value as ``DynamicParams.from_config`` takes it."""
+    return value if value in ("paper", "all") else tuple(value.split("+"))
+
+
 @dataclasses.dataclass(frozen=True)
 class GridAxis:
     """A dynamic setting: its parser, the methods it applies to, and the keyword arguments of
@@ -129,8 +144,8 @@ def _grid_axes() -> dict[str, GridAxis]:
         "explainer_noise": GridAxis(_choice(tuple(teacher.EXPLAINER_NOISE)), _HIGHLIGHT_METHODS,
                                     lambda v: {"explainer_noise": v}),
         "error_rate": GridAxis(_number(0.0, 1.0), _LEARNED, lambda v: {"error_rate": v}),
-        "features": GridAxis(_choice(("paper", "all")), _HIGHLIGHT_METHODS,
-                             lambda v: {"explain_features": v}),
+        "features": GridAxis(_features, _HIGHLIGHT_METHODS,
+                             lambda v: {"explain_features": feature_spec(v)}),
     }
 
 
@@ -249,6 +264,13 @@ def build_grid(methods: list[str], queries: list[int], seeds: int, max_queries: 
                 settings = tuple(zip(mine, combo))
                 specs += [RunSpec(m, b, first_seed + s, settings) for s in range(seeds)]
     return specs
+
+
+def check_settings(cfg: TrainConfig, specs: list[RunSpec]) -> None:
+    """Raise ConfigError for a run whose settings this env rejects (e.g. an unknown feature
+    name), before anything compiles; each distinct (method, settings) is built once."""
+    for method, settings in dict.fromkeys((s.method, s.settings) for s in specs):
+        DynamicParams.from_config(cfg, method=method, **settings_params(settings))
 
 
 def grid_params(cfg: TrainConfig, specs: list[RunSpec]) -> tuple[DynamicParams, jax.Array]:

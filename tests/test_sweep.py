@@ -405,6 +405,8 @@ def test_a_grid_of_two_axes_is_one_compilation():
     ("explainer=gpt", "--grid explainer=gpt: unknown; allowed: threshold, comparative, oracle"),
     ("alpha", "write NAME=v1,v2,... with NAME one of alpha"),
     ("alpha=1,1", "a value is listed twice"),
+    ("features=all,speed", "explain_features: unknown feature 'speed'; allowed: target_error"),
+    ("features=all,a b", "--grid features=a b: must be paper, all or feature names joined by +"),
 ])
 def test_bad_grid_settings_give_one_line_errors(grid, message, capsys, tmp_path):
     base = ["sweep", "--env", "target", "--preset", "smoke", "--out", str(tmp_path)]
@@ -440,3 +442,24 @@ def test_grid_settings_are_recorded_summarised_plotted_and_merged(tmp_path, caps
     assert len(rows) == 5 and all(r["seeds"] == 2 for r in rows)
     assert cli.main(["plot", str(merged)]) == 0
     assert (merged / "plots" / "curves.png").stat().st_size > 0
+
+
+def test_features_axis_takes_feature_names():
+    """``features=all,human_distance`` (the paper's H2: every feature vs safety only) gives two
+    predilect groups whose explainer masks differ, and names joined by + select several."""
+    from predilect_jax import sweep as sweep_lib
+    from predilect_jax.sweep import feature_spec, parse_grid
+    from predilect_jax.train import DynamicParams, TrainConfig
+
+    grid = parse_grid(["features=all,human_distance,goal_distance+speed"])
+    specs = build_grid(["predilect", "baseline"], [10], 1, 40, 0, grid)
+    cfg = TrainConfig.from_preset("social_nav", "smoke", method="predilect", queries=10)
+    sweep_lib.check_settings(cfg, specs)
+    masks = {s.label: np.asarray(DynamicParams.from_config(
+        cfg, method=s.method, **sweep_lib.settings_params(s.settings)).explainer.feature_mask)
+        for s in specs}
+    assert masks["predilect features=all"].tolist() == [1, 1, 1]
+    assert masks["predilect features=human_distance"].tolist() == [0, 1, 0]
+    assert masks["predilect features=goal_distance+speed"].tolist() == [1, 0, 1]
+    assert "baseline" in masks  # the baseline takes no features setting
+    assert feature_spec("paper") == "paper" and feature_spec("a+b") == ("a", "b")
