@@ -58,10 +58,11 @@ def _csv(kind, name):
     return parse
 
 
-def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | None = None) -> None:
+def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | None = None,
+                     env: str = "reacher") -> None:
     """Options shared by ``train``, ``sweep`` and ``compare``."""
     preset = preset or ("paper" if multi else "smoke")
-    t.add_argument("--env", default="reacher", help="environment name (default: reacher)")
+    t.add_argument("--env", default=env, help=f"environment name (default: {env})")
     t.add_argument("--preset", default=preset,
                    help=f"paper | paper-literal | smoke (default: {preset})")
     t.add_argument("--steps", type=_positive_int("--steps"), default=None,
@@ -161,10 +162,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="call jax.distributed.initialize() first (multi-host runs)")
 
     c = sub.add_parser("compare", help="PREDILECT against the preference-only baseline at one "
-                                       "budget, side by side (CPU-sized by default)")
-    _add_run_options(c, multi=True, preset="smoke", seeds=3)
-    c.add_argument("--queries", type=_positive_int("--queries"), default=None,
-                   help="query budget of both methods (default: the preset's max_queries)")
+                                       "budget, side by side (by default on the target task: "
+                                       "about two minutes on a 2-core CPU)")
+    _add_run_options(c, multi=True, preset="paper", seeds=3, env="target")
+    c.add_argument("--queries", type=_positive_int("--queries"), default=100,
+                   help="query budget of both methods (default: 100)")
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
 
@@ -314,8 +316,6 @@ def cmd_compare(args) -> int:
     """A sweep of baseline and predilect at one budget (plus ppo-true on request), then the
     two final returns side by side."""
     _check_common(args)
-    if args.queries is None:
-        args.queries = build_config(args, "baseline", None).pref.max_queries
     args.queries = [args.queries]
     args.methods = ["baseline", "predilect"] + (["ppo-true"] if args.ppo_true else [])
     args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
