@@ -43,6 +43,30 @@ def _positive_int(name):
     return parse
 
 
+def _float(name, lo=float("-inf"), hi=float("inf"), lo_open=False):
+    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+    def parse(text):
+        import math
+
+        left = "(" if lo_open else "["
+        allowed = f"must be a finite number in {left}{lo:g}, {hi:g}]"
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: {allowed}") from None
+        if not (math.isfinite(v) and (lo < v if lo_open else lo <= v) and v <= hi):
+            raise argparse.ArgumentTypeError(f"{name} = {text}: {allowed}")
+        return v
+
+    return parse
+
+
+def _check_out(path: str, option: str = "--out") -> None:
+    """An output folder given on the command line must be a folder or not exist yet."""
+    if Path(path).exists() and not Path(path).is_dir():
+        raise UsageError(f"{option} {path!r}: exists and is not a folder")
+
+
 def _csv(kind, name):
     def parse(text):
         items = [x.strip() for x in text.split(",") if x.strip()]
@@ -67,13 +91,14 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                    help=f"paper | paper-literal | smoke (default: {preset})")
     t.add_argument("--steps", type=_positive_int("--steps"), default=None,
                    help="env steps per run (default: the preset's)")
-    t.add_argument("--error-rate", type=float, default=0.1,
+    t.add_argument("--error-rate", type=_float("--error-rate", 0.0, 1.0), default=0.1,
                    help="simulated teacher's error rate, in [0, 1] (default: 0.1)")
     t.add_argument("--explainer-noise", default="none",
                    help="simulated explainer noise: none | llm (the paper's Table 4 rates)")
-    t.add_argument("--alpha-plus", type=float, default=None, help="weight of L+ (predilect, llm-only)")
-    t.add_argument("--alpha-minus", type=float, default=None, help="weight of L- (predilect, llm-only)")
-    t.add_argument("--highlight-lambda", type=float, default=None, help="highlight window discount")
+    t.add_argument("--alpha-plus", type=_float("--alpha-plus", 0.0), default=None, help="weight of L+ (predilect, llm-only)")
+    t.add_argument("--alpha-minus", type=_float("--alpha-minus", 0.0), default=None, help="weight of L- (predilect, llm-only)")
+    t.add_argument("--highlight-lambda", type=_float("--highlight-lambda", 0.0, 1.0, lo_open=True),
+                   default=None, help="highlight window discount")
     t.add_argument("--highlight-form", default=None,
                    help="form of L+ and L-: paper (eq. 7 as printed), bounded (window against "
                         "its segment, softplus), bounded-scaled (the same on the preference "
@@ -103,7 +128,8 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
     t.add_argument("--ensemble", type=_positive_int("--ensemble"), default=None,
                    help="reward-model ensemble members (default: the preset's, 1); an "
                         "ensemble lets `feedback queries --select disagreement` pick pairs")
-    t.add_argument("--actor-out-scale", type=float, default=None, metavar="S",
+    t.add_argument("--actor-out-scale", type=_float("--actor-out-scale", 0.0, lo_open=True),
+                   default=None, metavar="S",
                    help="scale of the policy output layer's initial weights (default 1: "
                         "flax's init; 0.01 starts with action means near 0, like SB3)")
     # the choices are config.REWARD_INPUTS, spelled out so that building the parser imports no jax
@@ -154,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="at most this many runs per compiled batch (default: as memory allows)")
     w.add_argument("--resume", default=None, metavar="SWEEP_DIR",
                    help="continue the sweep in SWEEP_DIR from its last good checkpoint")
-    w.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
+    w.add_argument("--time-limit", type=_float("--time-limit", 0.0, lo_open=True), default=None,
+                   metavar="SECONDS",
                    help="stop cleanly (checkpoint written) before this much wall time has "
                         "passed; exit status 3; continue with --resume")
     w.add_argument("--name", default=None, help="sweep folder name prefix (default: ENV-sweep)")
@@ -229,6 +256,7 @@ def build_config(args, method: str, default_queries: int | None):
     from predilect_jax.ppo import ConfigError
     from predilect_jax.train import TrainConfig
 
+    _check_out(args.out)
     try:
         cfg = TrainConfig.from_preset(args.env, args.preset, method=method,
                                       error_rate=args.error_rate,
@@ -484,6 +512,8 @@ def cmd_plot(args) -> int:
         raise UsageError(f"{args.sweep_dir!r}: no sweep.json there (not a sweep folder)")
     from predilect_jax import plots
 
+    if args.out:
+        _check_out(args.out)
     try:
         written = plots.plot_sweep(folder, Path(args.out) if args.out else folder / "plots",
                                    smooth=args.smooth, metric=args.metric)

@@ -44,6 +44,7 @@ predilect: preferences plus highlights from explanations (eq. 7). llm-only: high
 no preference term (paper Table 3)."""
 
 
+MAX_STEPS = 2**31 - 1  # env steps per run; the update and session counters inside are int32
 RECORDED_BEFORE = {("pref", "reward_obs_norm"): False, (None, "highlight_form"): "paper",
                    (None, "explainer_mode"): "threshold"}
 """Fields whose default is not what runs recorded before the field existed did: the reward
@@ -185,8 +186,8 @@ class TrainConfig:
             raise ConfigError(f"unknown env {self.env!r}; allowed: {', '.join(envs.names())}")
         if self.method not in METHODS:
             raise ConfigError(f"unknown method {self.method!r}; allowed: {', '.join(METHODS)}")
-        if not self.total_steps > 0:
-            raise ConfigError(f"total_steps = {self.total_steps!r}: must be > 0")
+        if not 0 < self.total_steps <= MAX_STEPS:
+            raise ConfigError(f"total_steps = {self.total_steps!r}: must be in [1, {MAX_STEPS}]")
         if not self.updates_per_chunk > 0:
             raise ConfigError(f"updates_per_chunk = {self.updates_per_chunk!r}: must be > 0")
         self.ppo.validate()
@@ -201,8 +202,8 @@ class TrainConfig:
         highlights.form_code(self.highlight_form)
         teacher.mode_code(self.explainer_mode)
         for name in ("alpha_plus", "alpha_minus"):
-            if not getattr(self, name) >= 0:
-                raise ConfigError(f"{name} = {getattr(self, name)!r}: must be >= 0")
+            if not 0 <= getattr(self, name) < float("inf"):
+                raise ConfigError(f"{name} = {getattr(self, name)!r}: must be finite and >= 0")
         if not 0 < self.highlight_lambda <= 1:
             raise ConfigError(f"highlight_lambda = {self.highlight_lambda!r}: must be in (0, 1]")
         low, high = self.resolved_thresholds()

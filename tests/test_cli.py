@@ -4,6 +4,7 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -44,16 +45,29 @@ def test_train_baseline_spends_the_budget(tmp_path):
     (["train", "--highlight-form", "soft"], "unknown highlight form 'soft'; allowed: paper, bounded, bounded-scaled"),
     (["train", "--explainer", "gpt"], "unknown explainer mode 'gpt'; allowed: threshold, comparative, oracle"),
     (["train", "--method", "magic"], "--method 'magic' is unknown; allowed: ppo-true, baseline"),
-    (["train", "--error-rate", "1.5"], "error_rate = 1.5: must be in [0, 1]"),
+    (["train", "--error-rate", "1.5"], "--error-rate = 1.5: must be a finite number in [0, 1]"),
     (["train", "--seeds", "0"], "--seeds = 0: must be a positive integer"),
-    (["train", "--actor-out-scale", "-1"], "ppo.actor_out_scale = -1.0: must be > 0"),
+    (["train", "--actor-out-scale", "-1"], "--actor-out-scale = -1: must be a finite number in (0, inf]"),
     (["train", "--env", "social_nav", "--ls-iterations", "4"],
      "--ls-iterations 4: social_nav is not an MJX env; allowed with: halfcheetah, reacher, walker2d"),
     (["train", "--ls-iterations", "0"], "--ls-iterations = 0: must be a positive integer"),
+    (["train", "--steps", "100000000000000000000"],
+     "total_steps = 100000000000000000000: must be in [1, 2147483647]"),
+    (["train", "--alpha-plus", "inf"], "--alpha-plus = inf: must be a finite number in [0, inf]"),
+    (["train", "--alpha-minus", "-0.5"], "--alpha-minus = -0.5: must be a finite number in [0, inf]"),
+    (["train", "--error-rate", "nan"], "--error-rate = nan: must be a finite number in [0, 1]"),
+    (["train", "--highlight-lambda", "0"], "--highlight-lambda = 0: must be a finite number in (0, 1]"),
+    (["sweep", "--time-limit", "nan"], "--time-limit = nan: must be a finite number in (0, inf]"),
+    (["sweep", "--time-limit", "-1"], "--time-limit = -1: must be a finite number in (0, inf]"),
+    (["feedback", "serve", "--port", "70000"], "--port = '70000': must be an integer in [1, 65535]"),
+    (["train", "--out", "pyproject.toml"], "--out 'pyproject.toml': exists and is not a folder"),
+    (["plot", "experiments/results/social_nav-h2-confirm", "--out", "pyproject.toml"],
+     "--out 'pyproject.toml': exists and is not a folder"),
 ])
 def test_bad_values_give_one_line_errors(argv, expected):
     out = subprocess.run([sys.executable, "-m", "predilect_jax.cli", *argv],
-                         capture_output=True, text=True, timeout=120)
+                         capture_output=True, text=True, timeout=120,
+                         cwd=Path(__file__).resolve().parents[1])  # the paths below are relative
     assert out.returncode == 2
     lines = [l for l in out.stderr.splitlines() if l.strip()]
     assert len(lines) == 1, out.stderr

@@ -7,6 +7,14 @@ import sys
 from pathlib import Path
 
 
+def _port(text: str) -> int:
+    import argparse
+
+    if not (text.isdigit() and 1 <= int(text) <= 65535):
+        raise argparse.ArgumentTypeError(f"--port = {text!r}: must be an integer in [1, 65535]")
+    return int(text)
+
+
 def add_commands(sub, positive_int) -> None:
     fb = sub.add_parser("feedback", help="human feedback: query videos, labelling server, "
                                          "training from answers")
@@ -36,7 +44,7 @@ def add_commands(sub, positive_int) -> None:
     s.add_argument("--answers", default=None,
                    help="SQLite answer database (default: QUERIES/answers.db)")
     s.add_argument("--host", default="127.0.0.1", help="bind address (default: 127.0.0.1)")
-    s.add_argument("--port", type=positive_int("--port"), default=8000)
+    s.add_argument("--port", type=_port, default=8000)
     s.add_argument("--attention-check", action="store_true",
                    help="add one pair showing the same video twice (expected answer: none)")
 
