@@ -22,6 +22,7 @@ mkdir -p "$out" runs/sel runs/gpu
 export PYTHONUNBUFFERED=1 XLA_PYTHON_CLIENT_PREALLOCATE=false
 export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-$PWD/.cache/jax}
 left() { echo $(( budget - ($(date +%s) - t0) - 25 )); }
+home() { [ "$1" = sel ] && echo runs/sel || echo runs/gpu; }  # where KIND's folders go
 
 # run_part KIND ENV LIMIT: start or resume one env's grid of KIND (sel | confirm) in the
 # background; its pid goes to $pid.
@@ -54,7 +55,7 @@ run_part() {
   ( timeout -k 5 $(( limit + 15 )) "${cmd[@]}" "${args[@]}" --time-limit "$limit" \
       >> "$out/$kind-$env.log" 2>&1
     rc=$?; echo "$kind $env exit $rc" >> "$out/exits"
-    [ $rc = 0 ] && touch "runs/$( [ "$kind" = sel ] && echo sel || echo gpu )/$env.done" ) &
+    [ $rc = 0 ] && touch "$(home "$kind")/$env.done" ) &
   pid=$!
 }
 
@@ -62,7 +63,7 @@ run_part() {
 run_stage() {
   local kind=$1 pids=() env
   for env in halfcheetah reacher; do
-    [ -e "runs/$( [ "$kind" = sel ] && echo sel || echo gpu )/$env.done" ] && continue
+    [ -e "$(home "$kind")/$env.done" ] && continue
     run_part "$kind" "$env" "$(left)"
     pids+=("$pid")
   done

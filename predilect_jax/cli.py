@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -46,8 +47,6 @@ def _positive_int(name):
 def _float(name, lo=float("-inf"), hi=float("inf"), lo_open=False):
     """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
     def parse(text):
-        import math
-
         left = "(" if lo_open else "["
         allowed = f"must be a finite number in {left}{lo:g}, {hi:g}]"
         try:
@@ -285,9 +284,8 @@ def build_config(args, method: str, default_queries: int | None):
             if getattr(args, opt) is not None:
                 cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
         if args.explain_features:
-            spec = args.explain_features
             cfg = dataclasses.replace(cfg, explain_features=presets.explain_features(
-                args.env, spec[0] if spec in (["paper"], ["all"]) else spec))
+                args.env, args.explain_features))
             cfg.explainer_mask()
         if args.steps:
             cfg = dataclasses.replace(cfg, total_steps=args.steps)
@@ -551,8 +549,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
-        return {"train": cmd_train, "sweep": cmd_sweep, "compare": cmd_compare, "plot": cmd_plot, "merge": cmd_merge,
-                "explain": cmd_explain,
+        return {"train": cmd_train, "sweep": cmd_sweep, "compare": cmd_compare,
+                "plot": cmd_plot, "merge": cmd_merge, "explain": cmd_explain,
                 "llm-eval": cmd_llm_eval, "feedback": cmd_feedback}[args.command](args)
     except UsageError as e:
         print(f"predilect: error: {e}", file=sys.stderr)

@@ -138,12 +138,16 @@ THRESHOLDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
 
 def explain_features(env: str, spec) -> tuple[str, ...] | None:
     """The explainer's feature names for ``spec``: "paper" (``PAPER_FEATURES``), "all" or None
-    (every feature: None), or names as given."""
-    if spec is None or (isinstance(spec, str) and spec == "all"):
+    (every feature: None), or names, as a sequence or one string joined by "+" (a ``--grid
+    features=`` value); ["paper"] and ["all"] (a comma list of one) are the words."""
+    if spec is None:
         return None
-    if isinstance(spec, str) and spec == "paper":
+    names = spec.split("+") if isinstance(spec, str) else list(spec)
+    if names == ["all"]:
+        return None
+    if names == ["paper"]:
         return PAPER_FEATURES[env]
-    return (spec,) if isinstance(spec, str) else tuple(spec)
+    return tuple(names)
 
 
 def get(preset: str, env: str) -> Preset:

@@ -110,11 +110,6 @@ def _features(axis, text):
     return text
 
 
-def feature_spec(value: str) -> str | tuple[str, ...]:
-    """A ``features`` grid value as ``DynamicParams.from_config`` takes it."""
-    return value if value in ("paper", "all") else tuple(value.split("+"))
-
-
 @dataclasses.dataclass(frozen=True)
 class GridAxis:
     """A dynamic setting: its parser, the methods it applies to, and the keyword arguments of
@@ -145,7 +140,7 @@ def _grid_axes() -> dict[str, GridAxis]:
                                     lambda v: {"explainer_noise": v}),
         "error_rate": GridAxis(_number(0.0, 1.0), _LEARNED, lambda v: {"error_rate": v}),
         "features": GridAxis(_features, _HIGHLIGHT_METHODS,
-                             lambda v: {"explain_features": feature_spec(v)}),
+                             lambda v: {"explain_features": v}),
     }
 
 

@@ -448,7 +448,8 @@ def test_features_axis_takes_feature_names():
     """``features=all,human_distance`` (the paper's H2: every feature vs safety only) gives two
     predilect groups whose explainer masks differ, and names joined by + select several."""
     from predilect_jax import sweep as sweep_lib
-    from predilect_jax.sweep import feature_spec, parse_grid
+    from predilect_jax.presets import explain_features
+    from predilect_jax.sweep import parse_grid
     from predilect_jax.train import DynamicParams, TrainConfig
 
     grid = parse_grid(["features=all,human_distance,goal_distance+speed"])
@@ -462,4 +463,5 @@ def test_features_axis_takes_feature_names():
     assert masks["predilect features=human_distance"].tolist() == [0, 1, 0]
     assert masks["predilect features=goal_distance+speed"].tolist() == [1, 0, 1]
     assert "baseline" in masks  # the baseline takes no features setting
-    assert feature_spec("paper") == "paper" and feature_spec("a+b") == ("a", "b")
+    assert explain_features("reacher", "paper") == ("fingertip_distance",)
+    assert explain_features("reacher", "a+b") == ("a", "b")
