@@ -13,6 +13,9 @@
 #    seeds 10-19: baseline, predilect and llm-only at 100/200/400 queries plus ppo-true, paper
 #    preset, HalfCheetah with --ls-iterations 4 (runs/gpu/ENV-confirm-*, marked ENV.done).
 # Everything but the checkpoints comes back under $OUT (sel.tgz, confirm.tgz, logs).
+# DEFAULTS=1 confirms the shipped defaults (TrainConfig's highlight form and explainer mode, every
+# feature) first and runs the selection grids after it with the time left, as a check of the
+# choice rather than its source.
 # PRESET=smoke STEPS=2048 checks the chain on a CPU in minutes.
 set -u
 budget=${1:-570}
@@ -70,19 +73,40 @@ run_stage() {
   for p in "${pids[@]}"; do wait "$p"; done
 }
 
-run_stage sel
-if [ -e runs/sel/halfcheetah.done ] && [ -e runs/sel/reacher.done ]; then
-  sel=$(ls -d runs/sel/*-selection-* | sort)
-  if [ ! -e runs/sel/chosen.env ]; then
-    # shellcheck disable=SC2086
-    python3 experiments/select_setting.py $sel > runs/sel/selection.md 2>&1 &&
+run_select() {
+  run_stage sel
+  if [ -e runs/sel/halfcheetah.done ] && [ -e runs/sel/reacher.done ]; then
+    sel=$(ls -d runs/sel/*-selection-* | sort)
+    if [ ! -e runs/sel/selection.md ]; then
+      # shellcheck disable=SC2086
+      python3 experiments/select_setting.py $sel > runs/sel/selection.md 2>&1
+    fi
+    if [ ! -e runs/sel/chosen.env ]; then
+      # shellcheck disable=SC2086
       python3 experiments/select_setting.py --shell $sel > runs/sel/chosen.env
+    fi
+    cp runs/sel/selection.md "$out/" 2>/dev/null
+    cat runs/sel/selection.md
   fi
-  cp runs/sel/selection.md "$out/" 2>/dev/null
-  cat runs/sel/selection.md
+}
+run_confirm() {
   if [ -s runs/sel/chosen.env ] && [ "$(left)" -gt 150 ]; then
     run_stage confirm
   fi
+}
+if [ -n "${DEFAULTS:-}" ]; then
+  [ -e runs/sel/chosen.env ] || python3 -c "
+from predilect_jax.train import TrainConfig
+c = TrainConfig()
+print(f'FORM={c.highlight_form} EXPLAINER={c.explainer_mode} FEATURES=all')" > runs/sel/chosen.env
+  cat runs/sel/chosen.env
+  run_confirm
+  if [ -e runs/gpu/halfcheetah.done ] && [ -e runs/gpu/reacher.done ] && [ "$(left)" -gt 150 ]; then
+    run_select
+  fi
+else
+  run_select
+  run_confirm
 fi
 tar czf "$out/sel.tgz" --exclude=checkpoints runs/sel
 tar czf "$out/confirm.tgz" --exclude=checkpoints runs/gpu
