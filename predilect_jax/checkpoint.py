@@ -99,10 +99,13 @@ class Checkpoints:
             return f"{self._step_dir(step)}: no manifest {mpath.name} (the save did not finish)"
         try:
             manifest = json.loads(mpath.read_text())
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, RecursionError) as e:
             return f"{mpath}: unreadable manifest ({e})"
+        files = manifest.get("files") if isinstance(manifest, dict) else None
+        if not isinstance(files, dict) or not files:
+            return f"{mpath}: the manifest lists no files (not written by a finished save)"
         step_dir = self._step_dir(step)
-        for rel, digest in manifest["files"].items():
+        for rel, digest in files.items():
             f = step_dir / rel
             if not f.is_file():
                 return f"{f}: missing"
@@ -153,4 +156,7 @@ class Checkpoints:
                     bad = f"{self._step_dir(step)}: orbax could not read it ({type(e).__name__}: {e})"
             problems.append(bad)
             self.report(f"checkpoint skipped: {bad}")
-        raise CheckpointError("no usable checkpoint in " f"{self.dir}: " + "; ".join(problems))
+        older = (f" (the {len(problems) - 1} older steps are unusable too, as reported above)"
+                 if len(problems) > 1 else "")
+        raise CheckpointError(f"no usable checkpoint in {self.dir}: {problems[0]}{older}; the "
+                              "files stay where they are")

@@ -66,6 +66,15 @@ def _check_out(path: str, option: str = "--out") -> None:
         raise UsageError(f"{option} {path!r}: exists and is not a folder")
 
 
+def _check_out_file(path: str, option: str = "--out") -> None:
+    """An output file given on the command line: not a folder, in a folder that exists."""
+    if Path(path).is_dir():
+        raise UsageError(f"{option} {path!r}: is a folder; give a file name")
+    parent = Path(path).parent
+    if not parent.is_dir():
+        raise UsageError(f"{option} {path!r}: the folder {str(parent)!r} does not exist")
+
+
 def _csv(kind, name):
     def parse(text):
         items = [x.strip() for x in text.split(",") if x.strip()]
@@ -149,6 +158,9 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="predilect", description="PREDILECT preference-based RL in JAX.")
+    p.add_argument("--debug", action="store_true",
+                   help="show the full traceback of an error (also: anywhere on the line, or "
+                        "PREDILECT_DEBUG=1)")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     t = sub.add_parser("train", help="train one experiment (several seeds vmapped)")
     _add_run_options(t, multi=False)
@@ -334,6 +346,41 @@ _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha
                "highlight_form", "explainer")
 
 
+def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
+    """A sweep's options as sweep.json recorded them, read back through the sweep parser so a
+    damaged or hand-edited value gets the same one-line error as on the command line."""
+    sweep = build_parser()._subparsers._group_actions[0].choices["sweep"]
+    flags = {a.dest: a for a in sweep._actions if a.option_strings}
+    argv = []
+    for k in _SWEEP_ARGS:
+        v = record.get(k)
+        if v is None or k not in flags:
+            continue
+        flag = flags[k].option_strings[0]
+        if isinstance(flags[k], argparse.BooleanOptionalAction):
+            if not isinstance(v, bool):
+                raise UsageError(f"--resume {folder!r}: sweep.json records {k} = {v!r}; "
+                                 "expected true or false")
+            argv.append(flag if v else f"--no-{flag[2:]}")
+        elif k == "grid":
+            if not isinstance(v, list) or not all(isinstance(g, str) for g in v):
+                raise UsageError(f"--resume {folder!r}: sweep.json records grid = {v!r}; "
+                                 "expected a list of NAME=v1,v2 strings")
+            for g in v:
+                argv += [flag, g]
+        elif isinstance(v, list):
+            argv += [flag, ",".join(map(str, v))]
+        elif isinstance(v, (dict, bool)):
+            raise UsageError(f"--resume {folder!r}: sweep.json records {k} = {v!r}, not a "
+                             f"value {flag} takes")
+        else:
+            argv += [flag, str(v)]
+    try:
+        return sweep.parse_args(argv)
+    except UsageError as e:
+        raise UsageError(f"--resume {folder!r}: sweep.json records a bad option: {e}") from None
+
+
 def cmd_sweep(args) -> int:
     return 0 if _sweep(args)["complete"] else 3
 
@@ -376,19 +423,20 @@ def _sweep(args) -> dict:
 
     if args.resume:
         folder = Path(args.resume)
-        meta_path = folder / "sweep.json"
-        if not meta_path.is_file():
-            raise UsageError(f"--resume {args.resume!r}: no sweep.json there (not a sweep folder)")
+        from predilect_jax.ppo import ConfigError
+        from predilect_jax.sweep import read_meta
+
         try:
-            meta = json.loads(meta_path.read_text())
-        except ValueError as e:
-            raise UsageError(f"{meta_path}: unreadable ({e})") from None
+            meta = read_meta(folder)
+        except ConfigError as e:
+            raise UsageError(f"--resume {args.resume!r}: {e}") from None
         if "merged_from" in meta:
             raise UsageError(f"--resume {args.resume!r}: a merged folder has no checkpoints; "
                              "resume its parts (listed in its sweep.json) and merge again")
+        recorded = _recorded_args(args.resume, meta["args"])
         for k in _SWEEP_ARGS:  # options added later keep their defaults for older folders
             if k in meta["args"]:
-                setattr(args, k, meta["args"][k])
+                setattr(args, k, getattr(recorded, k))
     _check_common(args)
     from predilect_jax import results
     from predilect_jax.ppo import ConfigError
@@ -450,6 +498,8 @@ def _backend(args):
 
     if args.backend not in BACKENDS:
         raise UsageError(f"--backend {args.backend!r} is unknown; allowed: {', '.join(BACKENDS)}")
+    if args.cache:
+        _check_out(args.cache, "--cache")
     return make_backend(args.backend, cache_dir=args.cache)
 
 
@@ -479,6 +529,8 @@ def cmd_llm_eval(args) -> int:
     path = Path(args.data)
     if not path.is_file():
         raise UsageError(f"--data {args.data!r}: no such file")
+    if args.out:
+        _check_out_file(args.out)
     backend = _backend(args)
     with open(path, encoding="utf-8", errors="replace") as f:
         scores, preds, errors = evaluate(f, backend)
@@ -506,9 +558,14 @@ def cmd_llm_eval(args) -> int:
 
 def cmd_plot(args) -> int:
     folder = Path(args.sweep_dir)
-    if not (folder / "sweep.json").is_file():
-        raise UsageError(f"{args.sweep_dir!r}: no sweep.json there (not a sweep folder)")
     from predilect_jax import plots
+    from predilect_jax.ppo import ConfigError
+    from predilect_jax.sweep import read_meta
+
+    try:
+        read_meta(folder)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
 
     if args.out:
         _check_out(args.out)
@@ -517,6 +574,8 @@ def cmd_plot(args) -> int:
                                    smooth=args.smooth, metric=args.metric)
     except KeyError as e:
         raise UsageError(str(e.args[0])) from None
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
     for p in written:
         print(p)
     return 0
@@ -542,7 +601,27 @@ def cmd_feedback(args) -> int:
     return run(args, UsageError)
 
 
+def _one_line(e: BaseException) -> tuple[str, int]:
+    """(message, exit status) of an error that reached the top: 2 for bad input (a value, a
+    file, a folder), 1 for anything else, which names its type and points to --debug."""
+    from predilect_jax.checkpoint import CheckpointError
+    from predilect_jax.ppo import ConfigError
+
+    if isinstance(e, (ConfigError, CheckpointError)):
+        text, status = str(e), 2
+    elif isinstance(e, OSError) and e.filename is not None:
+        text, status = f"{e.filename}: {e.strerror or e}", 2
+    else:
+        text, status = (f"{type(e).__name__}: {e} (unexpected; rerun with --debug for the "
+                        "traceback)"), 1
+    text = " ".join(text.split())
+    return (text if len(text) <= 600 else text[:597] + "..."), status
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv or os.environ.get("PREDILECT_DEBUG", "") not in ("", "0")
+    argv = [a for a in argv if a != "--debug"]
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -561,6 +640,12 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`, which stopped reading
         sys.stderr.close()
         return 0
+    except Exception as e:  # noqa: BLE001 - the one place every other error becomes a line
+        if debug:
+            raise
+        text, status = _one_line(e)
+        print(f"predilect: error: {text}", file=sys.stderr)
+        return status
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import json
 import math
 import os
@@ -520,12 +521,29 @@ class Sweep:
 # --- results ---------------------------------------------------------------------------------
 
 def read_run(path: Path) -> dict[str, np.ndarray]:
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
+    """A run's metrics.csv as columns ``{name: [rows]}`` (blank cells NaN); a ConfigError
+    naming the file and line when a row is not numbers under the header. A last row without
+    its newline is one a running sweep is still writing, and is left out."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except (csv.Error, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: not a metrics table ({e})") from None
+    if text and not text.endswith("\n"):
+        rows = rows[:-1]  # a row still being written by a running sweep
+    if len(rows) < 2:
         return {}
-    return {k: np.asarray([float(r[k]) if r[k] != "" else np.nan for r in rows])
-            for k in rows[0]}
+    header, cols = rows[0], [[] for _ in rows[0]]
+    for line, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise ConfigError(f"{path}:{line}: {len(row)} cells under a header of "
+                              f"{len(header)} (the file is garbled or cut short)")
+        for col, cell in zip(cols, row):
+            try:
+                col.append(float(cell) if cell != "" else np.nan)
+            except ValueError:
+                raise ConfigError(f"{path}:{line}: {cell[:40]!r} is not a number") from None
+    return {k: np.asarray(c) for k, c in zip(header, cols)}
 
 
 def ci95_columns(x: np.ndarray) -> np.ndarray:
@@ -565,6 +583,42 @@ def auc(env_steps: np.ndarray, returns: np.ndarray) -> float:
     return float(np.trapezoid(r, x) / (x[-1] - x[0]))
 
 
+_META_TYPES = {"args": dict, "train": dict, "env": str, "grid": list}
+
+
+def read_meta(folder: str | Path) -> dict[str, Any]:
+    """A sweep folder's ``sweep.json``, checked: a ConfigError naming the file and what is
+    wrong when it is missing, not JSON, or lacks a field a sweep needs (``args``, ``train``,
+    ``env``, ``grid`` of runs with method, queries and seed)."""
+    path = Path(folder) / "sweep.json"
+    if not path.is_file():
+        raise ConfigError(f"{folder}: no sweep.json there (not a sweep folder)")
+    try:
+        meta = json.loads(path.read_text())
+    except (ValueError, RecursionError) as e:
+        raise ConfigError(f"{path}: unreadable ({type(e).__name__}: {str(e)[:200]})") from None
+    if not isinstance(meta, dict):
+        raise ConfigError(f"{path}: holds a {type(meta).__name__}, not a sweep's JSON object")
+    for k, t in _META_TYPES.items():
+        if k not in meta:
+            raise ConfigError(f"{path}: no {k!r} field (not written by predilect sweep, or cut "
+                              "short)")
+        if not isinstance(meta[k], t):
+            raise ConfigError(f"{path}: {k!r} is a {type(meta[k]).__name__}, expected a "
+                              f"{t.__name__}")
+    for i, s in enumerate(meta["grid"]):
+        try:
+            spec = RunSpec(**s)
+            ok = (isinstance(spec.method, str) and isinstance(spec.queries, int)
+                  and isinstance(spec.seed, int))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ConfigError(f"{path}: grid entry {i} is not a run (method, queries, seed): "
+                              f"{str(s)[:120]}")
+    return meta
+
+
 def load_run_state(folder: str | Path, run: str | None = None):
     """(program, train state) of one run of a sweep folder, from its newest good checkpoint.
 
@@ -572,9 +626,7 @@ def load_run_state(folder: str | Path, run: str | None = None):
     is that run's slice of its batch, on the default device.
     """
     folder = Path(folder)
-    if not (folder / "sweep.json").is_file():
-        raise ConfigError(f"{folder}: no sweep.json there (not a sweep folder)")
-    meta = json.loads((folder / "sweep.json").read_text())
+    meta = read_meta(folder)
     cfg = TrainConfig.from_json(meta["train"])
     specs = [RunSpec(**s) for s in meta["grid"]]
     names = [s.name for s in specs]
@@ -607,7 +659,7 @@ def load_run_state(folder: str | Path, run: str | None = None):
 
 def load(folder: Path) -> tuple[dict[str, Any], list[RunSpec], dict[str, dict[str, np.ndarray]]]:
     """The sweep's metadata, grid and the metrics written so far (runs without rows omitted)."""
-    meta = json.loads((folder / "sweep.json").read_text())
+    meta = read_meta(folder)
     specs = [RunSpec(**s) for s in meta["grid"]]
     data = {}
     for s in specs:
@@ -718,9 +770,7 @@ def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
         raise ConfigError(f"{out}: exists and is not empty (merge writes a new folder)")
     metas = []
     for p in parts:
-        if not (p / "sweep.json").is_file():
-            raise ConfigError(f"{p}: no sweep.json there (not a sweep folder)")
-        metas.append(json.loads((p / "sweep.json").read_text()))
+        metas.append(read_meta(p))
     base = metas[0]
     base_train = results.json_form(TrainConfig.from_json(base["train"]))
     owner: dict[str, Path] = {}

@@ -30,6 +30,8 @@ def read_line(raw: str) -> dict[str, Any]:
         obj = json.loads(raw)
     except ValueError as e:
         raise LineError(f"not JSON ({e.msg} at column {e.colno})") from None
+    except RecursionError:
+        raise LineError("not JSON this parser can read (nested too deeply)") from None
     if not isinstance(obj, dict):
         raise LineError("not a JSON object")
     for key, kind in (("id", str), ("task", str), ("text", str)):
