@@ -4,7 +4,7 @@ Tolerant of layout: case, spacing, quotes, markdown, missing or other brackets, 
 ``=`` or ``-`` for ``:``, ``magnitude`` for ``value``, plurals and the registry's synonyms of
 feature names. Strict on content: an item whose feature is not one of the task's, or whose
 sentiment / value is not one of the allowed words, is rejected with a reason, never guessed.
-``parse`` never raises.
+A reply that yields no triple says why (``ParseResult.reason``). ``parse`` never raises.
 """
 
 from __future__ import annotations
@@ -30,8 +30,12 @@ class Triple:
 
 @dataclasses.dataclass
 class ParseResult:
+    """triples: the accepted items; rejected: ``{"item": text, "reason": why}`` per refused item;
+    reason: why there is no triple at all ("" when there are triples)."""
+
     triples: list[Triple]
-    rejected: list[dict[str, str]]  # {"item": text, "reason": why}
+    rejected: list[dict[str, str]]
+    reason: str = ""
 
 
 _KEY = re.compile(r"\bfeatures?\b\s*[:=\-]", re.I)
@@ -77,10 +81,48 @@ def feature_index(task: TaskLanguage) -> dict[str, str]:
 def parse(output, task: TaskLanguage) -> ParseResult:
     """Triples in ``output`` (any object; non-strings give no triples) for ``task``."""
     try:
-        return _parse(output if isinstance(output, str) else "", task,
-                      None if isinstance(output, str) else type(output).__name__)
+        result = _parse(output if isinstance(output, str) else "", task,
+                        None if isinstance(output, str) else type(output).__name__)
+        if not result.triples:
+            result.reason = no_triple_reason(output, result.rejected, task)
+        return result
     except Exception as e:  # noqa: BLE001  (the contract is: never raise)
-        return ParseResult([], [{"item": "", "reason": f"parser error {type(e).__name__}: {e}"}])
+        why = f"parser error {type(e).__name__}: {e}"
+        return ParseResult([], [{"item": "", "reason": why}], why)
+
+
+_FORMAT = "[feature: ..., sentiment: ..., value: ...]"
+
+
+def no_triple_reason(output, rejected: list[dict[str, str]], task: TaskLanguage) -> str:
+    """Why ``output`` gave no triple: its rejections, else what the reply lacks."""
+    if rejected:
+        first = rejected[0]["reason"]
+        n = len(rejected)
+        return first if n == 1 else f"all {n} items rejected; first: {first}"
+    if not isinstance(output, str):
+        return f"model output is a {type(output).__name__}, not text"
+    if not output.strip():
+        return "empty reply"
+    named = mentioned_features(output, task)
+    if named:
+        return (f"no 'feature:' key in the reply (it names {', '.join(map(repr, named))}, but "
+                f"not as {_FORMAT})")
+    return f"no 'feature:' key in the reply (expected {_FORMAT})"
+
+
+def mentioned_features(text: str, task: TaskLanguage) -> list[str]:
+    """Registry names of the features whose name or synonym occurs in ``text`` as words."""
+    words = f" {_words(text)} "
+    found = []
+    for f in task.features:
+        if any(f" {_words(a)} " in words for a in (f.name, *f.synonyms) if _words(a)):
+            found.append(f.name)
+    return found
+
+
+def _words(s: str) -> str:
+    return " ".join(_singular(w) for w in re.findall(r"[a-z0-9]+", s.lower()))
 
 
 def _parse(text: str, task: TaskLanguage, bad_type: str | None) -> ParseResult:
