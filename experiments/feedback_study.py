@@ -92,7 +92,7 @@ def scripted_answer(arrays, i, rng, error, tie, text_rate, names):
     return choice, rng.choice(POOL[(names[k], bool(diff[k] > 0))])
 
 
-def screenshots(port, out_dir: Path) -> list[Path]:
+def screenshots(port, out_dir: Path, key: str) -> list[Path]:
     import shutil
 
     try:
@@ -111,7 +111,7 @@ def screenshots(port, out_dir: Path) -> list[Path]:
     with sync_playwright() as pw:
         b = pw.chromium.launch(executable_path=chromium, args=args)
         page = b.new_page(viewport={"width": 1100, "height": 620})
-        page.goto(f"http://127.0.0.1:{port}/study?participant=screenshot")
+        page.goto(f"http://127.0.0.1:{port}/study?participant=screenshot&key={key}")
         page.wait_for_timeout(1500)  # let the videos play a little
         page.screenshot(path=str(shots[0]))
         page.click("#choose-A")
@@ -141,7 +141,7 @@ def main():
     a = ap.parse_args()
 
     from predilect_jax.feedback import queries as queries_lib
-    from predilect_jax.feedback import study
+    from predilect_jax.feedback import store, study
 
     out = Path(a.out)
     qdir, db = out / "queries", out / "answers.db"
@@ -149,6 +149,7 @@ def main():
         queries_lib.export(qdir, num_pairs=a.pairs, seed=a.seed)
     meta, arrays = queries_lib.load(qdir)
     names = meta["feature_names"]
+    keys = store.enroll(db, [f"sim{k}" for k in range(a.participants)])
     server, port = start_server(qdir, db)
     try:
         rng = random.Random(a.seed)
@@ -160,7 +161,8 @@ def main():
             for qid in mine:
                 choice, text = scripted_answer(arrays, ids.index(qid), rng, a.error, a.tie,
                                                a.text_rate, names)
-                body = {"participant": f"sim{k}", "query_id": qid, "choice": choice}
+                body = {"participant": f"sim{k}", "key": keys[f"sim{k}"], "query_id": qid,
+                        "choice": choice}
                 if text is not None:
                     body["text"] = text
                 try:
@@ -174,9 +176,10 @@ def main():
     if a.screenshots:  # on a server of their own, so the study's answers stay the study's
         shot_db = out / "screenshots.db"
         shot_db.unlink(missing_ok=True)
+        shot_key = store.enroll(shot_db, ["screenshot"])["screenshot"]
         server, port = start_server(qdir, shot_db)
         try:
-            for s in screenshots(port, Path(a.screenshots)):
+            for s in screenshots(port, Path(a.screenshots), shot_key):
                 print(f"screenshot: {s}")
         finally:
             server.terminate()

@@ -583,13 +583,14 @@ def auc(env_steps: np.ndarray, returns: np.ndarray) -> float:
     return float(np.trapezoid(r, x) / (x[-1] - x[0]))
 
 
-_META_TYPES = {"args": dict, "train": dict, "env": str, "grid": list}
+_META_TYPES = {"train": dict, "env": str, "grid": list}
 
 
 def read_meta(folder: str | Path) -> dict[str, Any]:
     """A sweep folder's ``sweep.json``, checked: a ConfigError naming the file and what is
-    wrong when it is missing, not JSON, or lacks a field a sweep needs (``args``, ``train``,
-    ``env``, ``grid`` of runs with method, queries and seed)."""
+    wrong when it is missing, not JSON, or lacks a field every sweep folder has (``train``,
+    ``env``, ``grid`` of runs with method, queries and seed; ``args``, the options a resume
+    reads, is checked where it is needed)."""
     path = Path(folder) / "sweep.json"
     if not path.is_file():
         raise ConfigError(f"{folder}: no sweep.json there (not a sweep folder)")
@@ -603,7 +604,8 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
         if k not in meta:
             raise ConfigError(f"{path}: no {k!r} field (not written by predilect sweep, or cut "
                               "short)")
-        if not isinstance(meta[k], t):
+    for k, t in {**_META_TYPES, "args": dict}.items():
+        if k in meta and not isinstance(meta[k], t):
             raise ConfigError(f"{path}: {k!r} is a {type(meta[k]).__name__}, expected a "
                               f"{t.__name__}")
     for i, s in enumerate(meta["grid"]):

@@ -24,7 +24,7 @@ from predilect_jax import cli
 from predilect_jax.feedback import queries as queries_lib
 from predilect_jax.feedback import study
 from predilect_jax.feedback.server import make_app
-from predilect_jax.feedback.store import MAX_TEXT
+from predilect_jax.feedback.store import MAX_TEXT, enroll
 from predilect_jax.language.backends import make_backend
 
 starlette_testclient = pytest.importorskip("starlette.testclient")
@@ -38,8 +38,21 @@ def qdir(tmp_path_factory):
     return out
 
 
+PARTICIPANTS = ["p1", "p2", "p", "alice"]
+
+
 def client(qdir, db, **kw):
-    return starlette_testclient.TestClient(make_app(qdir, db, **kw))
+    """A test client of the app on 127.0.0.1 (an allowed host); ``c.keys``: the enrolled
+    participants' keys."""
+    app = make_app(qdir, db, **kw)
+    c = starlette_testclient.TestClient(app, base_url="http://127.0.0.1")
+    c.keys = app.state.store.enroll(PARTICIPANTS)
+    return c
+
+
+def keyed(c, d):
+    """``d`` (a form or JSON body, or query parameters) with its participant's key."""
+    return {**d, "key": c.keys.get(d.get("participant"), "")}
 
 
 def stored(db):
@@ -75,22 +88,24 @@ def test_form_click_through_stores_each_step_and_escapes_text(qdir, tmp_path):
     db = tmp_path / "a.db"
     c = client(qdir, db)
     assert "Participant id" in c.get("/").text
-    r = c.get("/study", params={"participant": "p1"})
+    r = c.get("/study", params=keyed(c, {"participant": "p1"}))
     assert "Query 1 of 3" in r.text and "/media/q000_a.gif" in r.text
-    r = c.post("/choose", data={"participant": "p1", "query_id": "q000", "choice": "B"})
+    r = c.post("/choose", data=keyed(c, {"participant": "p1", "query_id": "q000", "choice": "B"}))
     assert "why you preferred video B" in r.text and "/media/q000_b.gif" in r.text
     assert "/media/q000_a.gif" not in r.text  # only the chosen video stays on screen
     assert stored(db) == [("p1", "q000", "B", None, 0)]  # committed before the page moved on
-    r = c.post("/explain", data={"participant": "p1", "query_id": "q000",
-                                 "text": "<script>alert('x')</script> it kept away from people"})
+    r = c.post("/explain", data=keyed(c, {
+        "participant": "p1", "query_id": "q000", "choice": "B",
+        "text": "<script>alert('x')</script> it kept away from people"}))
     assert "Query 2 of 3" in r.text
-    c.post("/choose", data={"participant": "p1", "query_id": "q001", "choice": "none"})
-    c.post("/choose", data={"participant": "p1", "query_id": "q002", "choice": "A"})
+    c.post("/choose", data=keyed(c, {"participant": "p1", "query_id": "q001", "choice": "none"}))
+    c.post("/choose", data=keyed(c, {"participant": "p1", "query_id": "q002", "choice": "A"}))
     # a restart of the app (same database) resumes on the pending text page
     c = client(qdir, db)
-    r = c.get("/study", params={"participant": "p1"})
+    r = c.get("/study", params=keyed(c, {"participant": "p1"}))
     assert "why you preferred video A" in r.text and "Query 3 of 3" in r.text
-    r = c.post("/explain", data={"participant": "p1", "query_id": "q002", "text": ""})
+    r = c.post("/explain", data=keyed(c, {"participant": "p1", "query_id": "q002",
+                                          "choice": "A", "text": ""}))
     assert "Thank you" in r.text
     assert "&lt;script&gt;alert(&#x27;x&#x27;)&lt;/script&gt;" in r.text and "<script>" not in r.text
     assert [row[:3] for row in stored(db)] == [("p1", "q000", "B"), ("p1", "q001", "none"),
@@ -110,7 +125,8 @@ def test_form_click_through_stores_each_step_and_escapes_text(qdir, tmp_path):
 ])
 def test_bad_api_requests_are_refused_and_store_nothing(qdir, tmp_path, body, status, message):
     db = tmp_path / "a.db"
-    r = client(qdir, db).post("/api/answer", json=body)
+    c = client(qdir, db)
+    r = c.post("/api/answer", json=keyed(c, body))
     assert r.status_code == status and message in r.json()["error"]
     assert stored(db) == []
 
@@ -120,13 +136,16 @@ def test_bad_form_requests_and_bodies_are_refused(qdir, tmp_path):
     c = client(qdir, db)
     assert c.post("/api/answer", content=b"{not json").status_code == 422
     assert c.post("/api/answer", content=b"x" * 70_000).status_code == 413
-    r = c.post("/choose", data={"participant": "p1", "query_id": "q000", "choice": "maybe"})
+    r = c.post("/choose", data=keyed(c, {"participant": "p1", "query_id": "q000",
+                                         "choice": "maybe"}))
     assert r.status_code == 422 and "choice &#x27;maybe&#x27;" in r.text
-    r = c.post("/explain", data={"participant": "p1", "query_id": "q000", "text": "why"})
+    r = c.post("/explain", data=keyed(c, {"participant": "p1", "query_id": "q000",
+                                          "choice": "A", "text": "why"}))
     assert r.status_code == 409  # no choice yet
     assert stored(db) == []
-    c.post("/api/answer", json={"participant": "p1", "query_id": "q000", "choice": "A"})
-    r = c.post("/api/answer", json={"participant": "p1", "query_id": "q000", "choice": "B"})
+    c.post("/api/answer", json=keyed(c, {"participant": "p1", "query_id": "q000", "choice": "A"}))
+    r = c.post("/api/answer", json=keyed(c, {"participant": "p1", "query_id": "q000",
+                                             "choice": "B"}))
     assert r.status_code == 409  # an answer is never overwritten
     assert stored(db) == [("p1", "q000", "A", "", 1)]
 
@@ -134,9 +153,10 @@ def test_bad_form_requests_and_bodies_are_refused(qdir, tmp_path):
 def test_attention_check_is_served_and_reported(qdir, tmp_path):
     db = tmp_path / "a.db"
     c = client(qdir, db, attention_check=True)
-    assert c.get("/api/progress", params={"participant": "p"}).json()["total"] == 4
+    assert c.get("/api/progress", params=keyed(c, {"participant": "p"})).json()["total"] == 4
     for q, choice in [("q000", "A"), ("attention", "none"), ("q001", "B"), ("q002", "none")]:
-        r = c.post("/api/answer", json={"participant": "p", "query_id": q, "choice": choice})
+        r = c.post("/api/answer", json=keyed(c, {"participant": "p", "query_id": q,
+                                                 "choice": choice}))
         assert r.status_code == 200, r.text
     rep = study.report(db)
     assert rep["answers"] == 3 and rep["attention_passed"] == 1 == rep["attention_checks"]
@@ -172,9 +192,10 @@ def _post(port, body):
 
 def test_killing_the_server_between_answers_loses_nothing(qdir, tmp_path):
     db, port = tmp_path / "a.db", _free_port()
+    key = enroll(db, ["p1"])["p1"]
     p = _serve(qdir, db, port)
     try:
-        assert _post(port, {"participant": "p1", "query_id": "q000", "choice": "A",
+        assert _post(port, {"participant": "p1", "key": key, "query_id": "q000", "choice": "A",
                             "text": "faster"})["done"] == 1
     finally:
         p.send_signal(signal.SIGKILL)
@@ -182,9 +203,9 @@ def test_killing_the_server_between_answers_loses_nothing(qdir, tmp_path):
     p = _serve(qdir, db, port)
     try:
         prog = json.loads(urllib.request.urlopen(
-            f"http://127.0.0.1:{port}/api/progress?participant=p1", timeout=10).read())
+            f"http://127.0.0.1:{port}/api/progress?participant=p1&key={key}", timeout=10).read())
         assert prog["done"] == 1 and prog["next"] == "q001"
-        _post(port, {"participant": "p1", "query_id": "q001", "choice": "B"})
+        _post(port, {"participant": "p1", "key": key, "query_id": "q001", "choice": "B"})
     finally:
         p.send_signal(signal.SIGKILL)
         p.wait()
@@ -232,6 +253,7 @@ def test_browser_click_through_two_queries(live_server):
     from playwright.sync_api import sync_playwright
 
     url, db = live_server
+    key = enroll(db, ["alice"])["alice"]
     dialogs = []
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
@@ -239,6 +261,7 @@ def test_browser_click_through_two_queries(live_server):
         page.on("dialog", lambda d: (dialogs.append(d.message), d.dismiss()))
         page.goto(url + "/")
         page.fill("input[name=participant]", "alice")
+        page.fill("input[name=key]", key)
         page.click("button[type=submit]")
         assert "Query 1 of 3" in page.content()
         page.click("#choose-A")
@@ -252,7 +275,7 @@ def test_browser_click_through_two_queries(live_server):
         assert "Query 3 of 3" in page.content()
         page.reload()  # a reload resumes where the participant was
         assert "Query 3 of 3" in page.content()
-        page.goto(url + "/study?participant=alice")
+        page.goto(url + f"/study?participant=alice&key={key}")
         browser.close()
     assert not dialogs  # the stored text never ran as a script
     assert stored(db) == [("alice", "q000", "A", "<script>alert('hi')</script> it kept its "
@@ -268,7 +291,7 @@ def _recorded_answers(qdir, db):
         body = {"participant": pid, "query_id": q, "choice": choice}
         if text is not None:
             body["text"] = text
-        assert c.post("/api/answer", json=body).status_code == 200
+        assert c.post("/api/answer", json=keyed(c, body)).status_code == 200
 
 
 def test_answers_become_labels_and_explanations(qdir, tmp_path):

@@ -1,4 +1,4 @@
-"""``predilect feedback ...``: queries, serve, train, export, report."""
+"""``predilect feedback ...``: queries, serve, participants, train, export, report."""
 
 from __future__ import annotations
 
@@ -13,6 +13,37 @@ def _port(text: str) -> int:
     if not (text.isdigit() and 1 <= int(text) <= 65535):
         raise argparse.ArgumentTypeError(f"--port = {text!r}: must be an integer in [1, 65535]")
     return int(text)
+
+
+def _base_url(text: str, usage_error) -> str:
+    from urllib.parse import urlsplit
+
+    u = urlsplit(text)
+    if u.scheme not in ("http", "https") or not u.netloc or u.query or u.fragment:
+        raise usage_error(f"--url {text!r}: give the site's base, e.g. https://study.example.org")
+    return text.rstrip("/")
+
+
+def _participants(args, usage_error) -> int:
+    """``feedback participants``: enrolls ``--add`` and prints every participant's link."""
+    from predilect_jax.feedback import server, store
+
+    if not (args.answers or args.queries):
+        raise usage_error("feedback participants: give --answers DB (or --queries DIR for "
+                          "DIR/answers.db)")
+    if args.new_key and not args.add:
+        raise usage_error("--new-key: name the participants with --add NAME")
+    db = args.answers or str(Path(args.queries) / "answers.db")
+    base = _base_url(args.url, usage_error)
+    if args.add:
+        keys = store.enroll(db, args.add, new_key=args.new_key)
+    else:
+        keys = store.participant_keys(db)
+    if not keys:
+        print(f"no participants enrolled in {db}; add them with --add NAME", file=sys.stderr)
+    for pid, key in keys.items():
+        print(f"participant {pid}: {server.link(base, pid, key)}")
+    return 0
 
 
 def add_commands(sub, positive_int) -> None:
@@ -47,6 +78,27 @@ def add_commands(sub, positive_int) -> None:
     s.add_argument("--port", type=_port, default=8000)
     s.add_argument("--attention-check", action="store_true",
                    help="add one pair showing the same video twice (expected answer: none)")
+    s.add_argument("--allow-host", action="append", default=[], metavar="NAME",
+                   help="also serve requests for this host name (e.g. the public name behind "
+                        "a reverse proxy); repeatable (default: the bound address, and "
+                        "localhost / 127.0.0.1 / ::1 when bound to loopback)")
+    s.add_argument("--participant", action="append", default=[], metavar="NAME",
+                   help="enroll this participant before serving (an enrolled one keeps its "
+                        "key); repeatable. Every enrolled participant's link is printed")
+    s.add_argument("--url", default=None,
+                   help="base of the printed links (default: http://HOST:PORT)")
+
+    p = fs.add_parser("participants", help="enroll participants and print their study links")
+    p.add_argument("--answers", default=None,
+                   help="SQLite answer database (default: QUERIES/answers.db)")
+    p.add_argument("--queries", default=None, help="query folder (for the default --answers)")
+    p.add_argument("--add", nargs="+", default=[], metavar="NAME",
+                   help="enroll these participants (an enrolled one keeps its key)")
+    p.add_argument("--new-key", action="store_true",
+                   help="give the --add participants new keys: their old links stop working "
+                        "(their answers are kept)")
+    p.add_argument("--url", default="http://127.0.0.1:8000",
+                   help="base of the printed links (default: http://127.0.0.1:8000)")
 
     t = fs.add_parser("train", help="train a reward model once on the answers, then PPO on it")
     t.add_argument("--answers", required=True, help="SQLite answer database")
@@ -86,7 +138,8 @@ def run(args, usage_error) -> int:
 
     cmd = args.feedback_command
     if cmd is None:
-        raise usage_error("feedback: give a command: queries, serve, train, export, report")
+        raise usage_error("feedback: give a command: queries, serve, participants, train, "
+                          "export, report")
     try:
         if cmd == "queries":
             from predilect_jax.feedback import queries
@@ -100,12 +153,19 @@ def run(args, usage_error) -> int:
             from predilect_jax.feedback import server
 
             db = args.answers or str(Path(args.queries) / "answers.db")
-            server.serve(args.queries, db, args.host, args.port, args.attention_check)
+            server.serve(args.queries, db, args.host, args.port, args.attention_check,
+                         allow_hosts=args.allow_host, participants=args.participant,
+                         url=_base_url(args.url, usage_error) if args.url else None)
             return 0
+        if cmd == "participants":
+            return _participants(args, usage_error)
         from predilect_jax.feedback import study
 
         if cmd == "export":
-            n = study.export_csv(args.answers, args.out or sys.stdout)
+            try:
+                n = study.export_csv(args.answers, args.out or sys.stdout)
+            except OSError as e:
+                raise usage_error(f"--out {args.out!r}: {e.strerror or e}") from None
             if args.out:
                 print(f"{n} answers written to {args.out}")
             return 0

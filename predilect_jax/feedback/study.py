@@ -189,8 +189,20 @@ def pair_accuracy(run_folder: str | Path, run: str, query_dir: str | Path,
 
 # --- export and report ------------------------------------------------------------------------
 
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")  # what a spreadsheet reads as a formula
+
+
+def csv_cell(value):
+    """``value`` for a CSV cell: a string a spreadsheet would run as a formula (starting with
+    ``= + - @``, tab or carriage return) gets a leading single quote, so it shows as text."""
+    if isinstance(value, str) and value.startswith(FORMULA_START):
+        return "'" + value
+    return value
+
+
 def export_csv(answers: str | Path, out) -> int:
-    """Writes every row of the answer database as CSV to ``out`` (a path or a text file)."""
+    """Writes every row of the answer database as CSV to ``out`` (a path or a text file);
+    formula-like text cells are neutralised (``csv_cell``)."""
     rows = read_rows(answers)
     cols = ("participant", "query_id", "choice", "text", "done", "chosen_at", "done_at")
     own = isinstance(out, (str, Path))
@@ -198,7 +210,7 @@ def export_csv(answers: str | Path, out) -> int:
     try:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
-        w.writerows(rows)
+        w.writerows({k: csv_cell(v) for k, v in r.items()} for r in rows)
     finally:
         if own:
             f.close()
