@@ -71,7 +71,8 @@ class HalfCheetah(MjxEnv):
 
 def _language():
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-    from predilect_jax.language.cues import (EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
+    from predilect_jax.language.cues import (EFFORT_ALIASES, EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
+                                             FORWARD_SPEED_ALIASES,
                                              FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW)
 
     return TaskLanguage(
@@ -81,6 +82,7 @@ def _language():
         features=(LanguageFeature(
             "speed", "x_velocity", +1,
             synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace"),
+            aliases=FORWARD_SPEED_ALIASES + ("running speed",),
             high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "went far*", "got far*",
                                               "gallop*", "bound*", "leap*"),
             low=SPEED_LOW + FORWARD_LOW + ("moved back", "in reverse", "reverse*", "flip*",
@@ -88,6 +90,7 @@ def _language():
                                            "wiggl*", "wobbl*", "twitch*")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                aliases=EFFORT_ALIASES,
                 high=EFFORT_HIGH, low=EFFORT_LOW),
         ),
     )

@@ -82,7 +82,8 @@ class Reacher(MjxEnv):
 
 
 def _language():
-    from predilect_jax.language.cues import EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS
+    from predilect_jax.language.cues import (EFFORT_ALIASES, EFFORT_HIGH, EFFORT_LOW,
+                                             EFFORT_SYNONYMS)
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
 
     return TaskLanguage(
@@ -93,6 +94,9 @@ def _language():
             "distance to target", "fingertip_distance", -1,
             synonyms=("target distance", "distance to goal", "distance from target",
                       "fingertip distance", "distance"),
+            aliases=("distance to the target", "fingertip to target distance", "reach error",
+                     "distance error", "finger distance", "tip distance", "goal error",
+                     "error to target", "end effector distance"),
             high=("far", "farther", "further", "far away", "away from the target",
                   "away from the goal", "away from the dot", "away from the point",
                   "off target", "off the target", "missed", "miss*", "overshot", "overshoot*",
@@ -109,6 +113,7 @@ def _language():
                  "toward* the point", "to the target", "to the dot", "to the point")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                aliases=EFFORT_ALIASES,
                 # "flail*" stays with the distance to target (an arm flailing around misses it)
                 high=tuple(p for p in EFFORT_HIGH if p != "flail*"), low=EFFORT_LOW),
         ),

@@ -88,7 +88,8 @@ class Walker2d(MjxEnv):
 
 def _language():
     from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-    from predilect_jax.language.cues import (EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
+    from predilect_jax.language.cues import (EFFORT_ALIASES, EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
+                                             FORWARD_SPEED_ALIASES,
                                              FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW)
 
     return TaskLanguage(
@@ -99,11 +100,14 @@ def _language():
             LanguageFeature(
                 "speed", "x_velocity", +1,
                 synonyms=("forward velocity", "velocity", "forward speed", "pace"),
+                aliases=FORWARD_SPEED_ALIASES + ("walking speed", "x velocity"),
                 high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strid*"),
                 low=SPEED_LOW + FORWARD_LOW + ("shuffl*",)),
             LanguageFeature(
                 "torso height", "torso_height", +1,
                 synonyms=("height", "body height", "posture", "balance", "upright"),
+                aliases=("torso z", "z position of the torso", "torso elevation",
+                         "standing height", "uprightness", "hip height", "torso altitude"),
                 high=("upright", "stood up", "stand* up", "stayed up", "kept its balance",
                       "kept balance", "balanced", "stable", "stead*", "tall", "straight",
                       "on its feet", "on its legs", "up high", "standing", "stood",
@@ -116,6 +120,7 @@ def _language():
                      "tipped", "keel* over", "fell over", "flat on")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                aliases=EFFORT_ALIASES,
                 # "steady motion" would take "steady" from the torso height's "stead*"
                 high=EFFORT_HIGH, low=tuple(p for p in EFFORT_LOW if p != "steady motion")),
         ),

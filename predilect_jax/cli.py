@@ -219,6 +219,11 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--backend", default="offline", help="offline | openai (default: offline)")
     ex.add_argument("--cache", default=None, metavar="DIR",
                     help="store and replay answers in DIR (keyed by prompt, model, settings)")
+    ex.add_argument("--features", type=_csv(str, "--features"), default=None,
+                    metavar="NAME,NAME",
+                    help="the task's features to ask about, under your own names (e.g. "
+                         "'x-axis velocity,action magnitude'); triples come back under them "
+                         "(default: all, by the project's names)")
 
     ev = sub.add_parser("llm-eval", help="score a language backend on labelled explanations")
     ev.add_argument("--data", required=True, help="JSONL file of labelled explanations")
@@ -226,6 +231,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default=None, help="write predictions here (JSONL)")
     ev.add_argument("--cache", default=None, metavar="DIR", help="answer cache folder")
     ev.add_argument("--json", action="store_true", help="print the scores as JSON")
+    ev.add_argument("--allow-skips", action="store_true",
+                    help="exit 0 even when lines were skipped (they still count as found "
+                         "nothing; by default any skipped line makes the exit status 1)")
 
     mg = sub.add_parser("merge", help="join sweep folders that ran parts of one grid")
     mg.add_argument("out", help="the new merged sweep folder (must not exist, or be empty)")
@@ -433,6 +441,9 @@ def _sweep(args) -> dict:
         if "merged_from" in meta:
             raise UsageError(f"--resume {args.resume!r}: a merged folder has no checkpoints; "
                              "resume its parts (listed in its sweep.json) and merge again")
+        if "args" not in meta:
+            raise UsageError(f"--resume {args.resume!r}: its sweep.json records no sweep "
+                             "options ('args'); it was not started by predilect sweep")
         recorded = _recorded_args(args.resume, meta["args"])
         for k in _SWEEP_ARGS:  # options added later keep their defaults for older folders
             if k in meta["args"]:
@@ -512,9 +523,9 @@ def cmd_explain(args) -> int:
     if args.env not in envs.names():
         raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
     try:
-        task = task_language(args.env)
+        task = task_language(args.env).with_features(args.features, None)
     except KeyError as e:
-        raise UsageError(str(e.args[0])) from None
+        raise UsageError(f"--features: {e.args[0]}" if args.features else str(e.args[0])) from None
     triples, diag = _backend(args).explain(args.text, task)
     print(json.dumps({"task": args.env, "text": args.text,
                       "triples": [t.as_dict() for t in triples], "diagnostics": diag}, indent=2))
@@ -543,17 +554,35 @@ def cmd_llm_eval(args) -> int:
     if args.json:
         print(json.dumps({**scores, "skipped_lines": errors}, indent=2))
     else:
+        print(_eval_headline(scores, args.backend))
         pct = lambda v: "-" if v is None else f"{100 * v:.2f}%"  # noqa: E731
-        print(f"{scores['lines']} explanations scored ({len(errors)} lines skipped), "
-              f"backend {args.backend}")
-        print("| feature accuracy | feature false positives | sentiment accuracy | "
-              "magnitude accuracy | exact-triple recall |")
-        print("|---|---|---|---|---|")
-        print(f"| {pct(scores['feature_accuracy'])} | "
-              f"{pct(scores['feature_false_positive_rate'])} | "
-              f"{pct(scores['sentiment_accuracy'])} | {pct(scores['magnitude_accuracy'])} | "
-              f"{pct(scores['exact_triple_recall'])} |")
-    return 0 if scores["lines"] else 1
+        print("| task | items | feature accuracy | feature false positives | sentiment accuracy "
+              "| magnitude accuracy | exact-triple recall | exact items |")
+        print("|---|---|---|---|---|---|---|---|")
+        rows = [("all", scores)] + (list(scores["per_task"].items())
+                                    if len(scores["per_task"]) > 1 else [])
+        for name, s in rows:
+            print(f"| {name} | {s['items']} | {pct(s['feature_accuracy'])} | "
+                  f"{pct(s['feature_false_positive_rate'])} | "
+                  f"{pct(s['sentiment_accuracy'])} | {pct(s['magnitude_accuracy'])} | "
+                  f"{pct(s['exact_triple_recall'])} | {pct(s['exact_item_accuracy'])} |")
+    if not scores["items"]:
+        return 1
+    return 1 if scores["skipped"] and not args.allow_skips else 0
+
+
+def _eval_headline(scores: dict, backend: str) -> str:
+    """``M items: N scored, K skipped (reasons)``: what the scores below count."""
+    line = (f"{scores['items']} items, backend {backend}: {scores['lines']} scored, "
+            f"{scores['skipped']} skipped")
+    if scores["skipped"]:
+        kinds = list(scores["skip_reasons"].items())
+        shown = "; ".join(f"{n} x {k}" for k, n in kinds[:3])
+        more = f"; {len(kinds) - 3} more kinds" if len(kinds) > 3 else ""
+        line += f" ({shown}{more}), counted as found nothing"
+    if scores["backend_errors"]:
+        line += f"; {scores['backend_errors']} backend errors, counted as found nothing"
+    return line
 
 
 def cmd_plot(args) -> int:

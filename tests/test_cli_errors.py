@@ -45,7 +45,7 @@ def _edit_args(folder: Path, **changes) -> None:
 
 
 @pytest.mark.parametrize("content, expected", [
-    ("{}", "no 'args' field"),
+    ("{}", "no 'train' field"),
     ('{"env": "target", ', "unreadable"),
     ("[1, 2]", "holds a list"),
     ("[" * 100000, "unreadable (RecursionError"),
@@ -57,6 +57,14 @@ def test_damaged_sweep_json_is_one_line_for_resume_and_plot(sweep_copy, capsys, 
         assert main(argv) == 2
         line = _error_line(capsys)
         assert expected in line and "sweep.json" in line
+
+
+def test_resume_needs_the_recorded_options(sweep_copy, capsys):
+    meta = json.loads((sweep_copy / "sweep.json").read_text())
+    del meta["args"]
+    (sweep_copy / "sweep.json").write_text(json.dumps(meta))
+    assert main(["sweep", "--resume", str(sweep_copy)]) == 2
+    assert "records no sweep options ('args')" in _error_line(capsys)
 
 
 def test_sweep_json_with_a_bad_grid_entry_names_it(sweep_copy, capsys):

@@ -302,14 +302,23 @@ def test_cli_llm_eval_reports_bad_lines_and_scores_the_rest(tmp_path, capsys):
     data = tmp_path / "d.jsonl"
     data.write_text("\n".join(lines) + "\n")
     pred = tmp_path / "p.jsonl"
-    assert cli.main(["llm-eval", "--data", str(data), "--out", str(pred), "--json"]) == 0
+    # skipped lines make the exit status 1 unless --allow-skips; either way they count
+    assert cli.main(["llm-eval", "--data", str(data), "--out", str(pred), "--json"]) == 1
     cap = capsys.readouterr()
     assert f"{data}:2: skipped: not JSON" in cap.err
     assert f"{data}:3: skipped: unknown task 'mars'" in cap.err
     assert f"{data}:4: skipped: labels[0].sentiment = 'great'" in cap.err
     scores = json.loads(cap.out)
-    assert scores["lines"] == 2 and scores["feature_accuracy"] == 1.0
+    assert scores["items"] == 5 and scores["lines"] == 2 and scores["skipped"] == 3
+    # line 3's label was readable: a missed gold feature; lines 2 and 4 had none to count.
+    # Only line 1 is exact: "it was slow" reads as a plain reason (positive), labelled negative
+    assert scores["feature_accuracy"] == 2 / 3 and scores["exact_item_accuracy"] == 1 / 5
+    assert {t: v["items"] for t, v in scores["per_task"].items()} == {"mars": 1, "social_nav": 2}
     assert [json.loads(x)["id"] for x in pred.read_text().splitlines()] == ["1", "5"]
+    assert cli.main(["llm-eval", "--data", str(data), "--allow-skips"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("5 items, backend offline: 2 scored, 3 skipped (")
+    assert "counted as found nothing" in out and "| all | 5 | 66.67% |" in out
 
 
 def test_cli_llm_eval_unknown_backend_is_one_line(tmp_path, capsys):

@@ -266,7 +266,8 @@ def report(answers: str | Path, query_dir: str | Path | None = None,
             raise ConfigError("labels need the query folder (its task) and a language backend")
         meta, _ = queries_lib.load(query_dir)
         task = task_language(meta["env"])
-        gold = read_labels(labels)
+        gold = {k: [dataclasses.replace(t, feature=_resolve(task, t.feature, labels))
+                    for t in ts] for k, ts in read_labels(labels).items()}
         scores = Scores()
         for r in chosen:
             key = (r["participant"], r["query_id"])
@@ -275,6 +276,14 @@ def report(answers: str | Path, query_dir: str | Path | None = None,
                 scores.add(gold[key], pred)
         out["llm"] = scores.table()
     return out
+
+
+def _resolve(task, name: str, labels) -> str:
+    """The task's feature name for a labeller's ``name`` (any name ``resolve`` accepts)."""
+    try:
+        return task.resolve(name).name
+    except KeyError as e:
+        raise ConfigError(f"{labels}: {e.args[0]}") from None
 
 
 def report_markdown(rep: dict[str, Any]) -> str:

@@ -32,6 +32,14 @@ FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing st
 # torso height), "wobbl*", "wiggl*", "twitch*" (cheetah's speed); an env drops from these the
 # phrases its other features already use (reacher's "flail*").
 EFFORT_SYNONYMS = ("effort", "energy", "control cost", "energy use", "exertion", "torque")
+# names of the same quantity in feature lists (resolving names only; ``LanguageFeature.aliases``)
+EFFORT_ALIASES = ("action magnitude", "action norm", "l2 norm of the action",
+                  "squared action", "action cost", "ctrl cost", "control penalty",
+                  "actuator effort", "actuation", "motor torque", "joint torque",
+                  "energy consumption", "energy expenditure", "power use")
+FORWARD_SPEED_ALIASES = ("x-axis velocity", "velocity along x", "horizontal velocity",
+                         "forward progress", "forward motion", "forward reward", "x speed",
+                         "progress", "displacement per step")
 EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effort",
                "wasted energy", "wast* effort", "wast* energy", "erratic*", "frantic*",
                "jitter*", "shak*", "convuls*", "violent*", "chaotic*", "a lot of effort",

@@ -1,18 +1,23 @@
 """``llm-eval``: a backend's triples against labelled explanations, in the paper's Table 4 terms.
 
 Input lines (JSONL): ``{"id", "task", "text", "labels": [{"feature", "sentiment", "value"}],
-"context"?, "features"?}``. Metrics over all valid lines:
+"context"?, "features"?}`` (``features``: the task's features under the set's own names, any
+``TaskLanguage.resolve`` accepts; labels use the same names). Every non-blank line is an item
+and every item counts: one that cannot be scored (not JSON, bad labels, unknown task, names
+that fit no feature) found nothing. Metrics over all items:
 
 * feature accuracy: gold features the backend found / gold features;
 * feature false positives: predicted features not in the gold set / predicted features;
 * sentiment and magnitude accuracy: on the features both name, share with the same sentiment /
   value;
-* exact-triple recall: gold triples reproduced exactly / gold triples.
+* exact-triple recall: gold triples reproduced exactly / gold triples;
+* exact-item accuracy: items whose triples are exactly the gold ones / items.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from typing import Any, Iterable
 
 from predilect_jax.language.backends import Backend
@@ -59,27 +64,43 @@ def read_line(raw: str) -> dict[str, Any]:
 
 
 def line_task(obj: dict[str, Any]) -> TaskLanguage:
+    """The task of a checked line: its ``features`` (any names ``TaskLanguage.resolve``
+    accepts) and ``context`` applied. Without ``features``, labels may still name features
+    their own way: each such name stands in for the feature it resolves to."""
     try:
         task = task_language(obj["task"])
-        task = task.with_features(obj.get("features"), obj.get("context"))
+        names = obj.get("features")
+        if not names:
+            own = {}
+            for lab in obj.get("labels", []):
+                if lab["feature"] not in task.names:
+                    own[task.resolve(lab["feature"]).name] = lab["feature"]
+            names = [own.get(n, n) for n in task.names] if own else None
+        task = task.with_features(names, obj.get("context"))
     except KeyError as e:
         raise LineError(str(e.args[0]) if e.args else str(e)) from None
     for i, lab in enumerate(obj.get("labels", [])):
         if lab["feature"] not in task.names:
-            raise LineError(f"labels[{i}].feature = {lab['feature']!r}: not a feature of "
-                            f"{task.task} ({', '.join(task.names)})")
+            raise LineError(f"labels[{i}].feature = {lab['feature']!r}: not one of the line's "
+                            f"features ({', '.join(task.names)})")
     return task
 
 
 class Scores:
+    """Counts over items (explanations): gold and predicted features, agreement, exact
+    triples. An item that could not be scored (``skip``) counts as found nothing: its gold
+    features, where its labels could be read, are misses."""
+
     def __init__(self):
         self.gold = self.found = self.pred = self.false_pos = 0
         self.agree = self.sent_ok = self.value_ok = 0
         self.gold_triples = self.exact = 0
-        self.lines = 0
+        self.lines = 0  # items scored
+        self.items = self.items_exact = self.skipped = 0
 
     def add(self, gold: list[Triple], pred: list[Triple]) -> None:
         self.lines += 1
+        self.items += 1
         g = {t.feature: t for t in gold}
         p = {t.feature: t for t in pred}
         self.gold += len(g)
@@ -92,37 +113,81 @@ class Scores:
             self.value_ok += g[f].value == p[f].value
         self.gold_triples += len(g)
         self.exact += sum(1 for f, t in g.items() if p.get(f) == t)
+        self.items_exact += g == p
+
+    def skip(self, gold: list[Triple] | None) -> None:
+        """An item that was not scored; ``gold``: its labels, or None if unreadable."""
+        self.items += 1
+        self.skipped += 1
+        if gold:
+            n = len({t.feature for t in gold})
+            self.gold += n
+            self.gold_triples += n
 
     def table(self) -> dict[str, Any]:
         r = lambda a, b: a / b if b else None  # noqa: E731
         return {
+            "items": self.items,
             "lines": self.lines,
+            "skipped": self.skipped,
             "feature_accuracy": r(self.found, self.gold),
             "feature_false_positive_rate": r(self.false_pos, self.pred),
             "sentiment_accuracy": r(self.sent_ok, self.agree),
             "magnitude_accuracy": r(self.value_ok, self.agree),
             "exact_triple_recall": r(self.exact, self.gold_triples),
+            "exact_item_accuracy": r(self.items_exact, self.items),
             "counts": {"gold_features": self.gold, "predicted_features": self.pred,
                        "found": self.found, "false_positives": self.false_pos,
                        "agreed_features": self.agree},
         }
 
 
+def _gold(obj: dict[str, Any]) -> list[Triple]:
+    return [Triple(lab["feature"], lab["sentiment"], lab["value"]) for lab in obj["labels"]]
+
+
+def reason_kind(reason: str) -> str:
+    """A skip reason with its quoted values and numbers elided, to count alike reasons."""
+    return re.sub(r"\d+", "N", re.sub(r"'[^']*'", "'...'", reason))
+
+
 def evaluate(lines: Iterable[str], backend: Backend) -> tuple[dict, list[dict], list[dict]]:
-    """(scores, predictions, errors): errors name the 1-based line and the reason."""
-    scores, preds, errors = Scores(), [], []
+    """(scores, predictions, errors) over every non-blank line, each one item.
+
+    Scores are over all items: a skipped item (a line that is not JSON, has bad labels, an
+    unknown task or feature names that fit no feature) counts as found nothing. ``scores``
+    also has ``per_task`` (the same table per task), ``skip_reasons`` (``{kind: count}``) and
+    ``backend_errors`` (items whose backend call failed; scored, as found nothing). ``errors``
+    name the 1-based line and the reason.
+    """
+    total, per_task, preds, errors = Scores(), {}, [], []
+    backend_errors = 0
     for n, raw in enumerate(lines, start=1):
         if not raw.strip():
             continue
+        obj = None
         try:
             obj = read_line(raw)
             task = line_task(obj)
         except LineError as e:
             errors.append({"line": n, "reason": str(e)})
+            gold = _gold(obj) if obj is not None else None
+            total.skip(gold)
+            if obj is not None:
+                per_task.setdefault(obj["task"], Scores()).skip(gold)
             continue
         triples, diag = backend.explain(obj["text"], task)
-        gold = [Triple(lab["feature"], lab["sentiment"], lab["value"]) for lab in obj["labels"]]
-        scores.add(gold, triples)
-        preds.append({"id": obj["id"], "triples": [t.as_dict() for t in triples],
-                      "diagnostics": diag})
-    return scores.table(), preds, errors
+        backend_errors += "error" in diag
+        gold = _gold(obj)
+        total.add(gold, triples)
+        per_task.setdefault(obj["task"], Scores()).add(gold, triples)
+        preds.append({"id": obj["id"], "task": obj["task"],
+                      "triples": [t.as_dict() for t in triples], "diagnostics": diag})
+    table = total.table()
+    kinds: dict[str, int] = {}
+    for e in errors:
+        kinds[reason_kind(e["reason"])] = kinds.get(reason_kind(e["reason"]), 0) + 1
+    table.update(per_task={t: per_task[t].table() for t in sorted(per_task)},
+                 skip_reasons=dict(sorted(kinds.items(), key=lambda kv: -kv[1])),
+                 backend_errors=backend_errors)
+    return table, preds, errors
