@@ -224,6 +224,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the task's features to ask about, under your own names (e.g. "
                          "'x-axis velocity,action magnitude'); triples come back under them "
                          "(default: all, by the project's names)")
+    ex.add_argument("--vocab", default=None, metavar="FILE",
+                    help="a TOML or JSON file of words for the tasks' features, or a new task's "
+                         "features (docs/language.md)")
 
     ev = sub.add_parser("llm-eval", help="score a language backend on labelled explanations")
     ev.add_argument("--data", required=True, help="JSONL file of labelled explanations")
@@ -234,6 +237,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--allow-skips", action="store_true",
                     help="exit 0 even when lines were skipped (they still count as found "
                          "nothing; by default any skipped line makes the exit status 1)")
+    ev.add_argument("--vocab", default=None, metavar="FILE",
+                    help="a TOML or JSON file of words for the tasks' features, or a new task's "
+                         "features (docs/language.md)")
 
     mg = sub.add_parser("merge", help="join sweep folders that ran parts of one grid")
     mg.add_argument("out", help="the new merged sweep folder (must not exist, or be empty)")
@@ -504,6 +510,15 @@ def _sweep(args) -> dict:
     return out
 
 
+def _use_vocab(path: str | None) -> None:
+    from predilect_jax.language.vocab import VocabError, load_vocab, use_vocab
+
+    try:
+        use_vocab(load_vocab(path) if path else None, source=path or "vocab")
+    except VocabError as e:
+        raise UsageError(str(e)) from None
+
+
 def _backend(args):
     from predilect_jax.language.backends import BACKENDS, make_backend
 
@@ -657,6 +672,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
+        if hasattr(args, "vocab"):  # also clears one an earlier in-process call loaded
+            _use_vocab(args.vocab)
         return {"train": cmd_train, "sweep": cmd_sweep, "compare": cmd_compare,
                 "plot": cmd_plot, "merge": cmd_merge, "explain": cmd_explain,
                 "llm-eval": cmd_llm_eval, "feedback": cmd_feedback}[args.command](args)

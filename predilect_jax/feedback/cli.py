@@ -113,6 +113,8 @@ def add_commands(sub, positive_int) -> None:
     t.add_argument("--backend", default="offline", help="offline | openai (default: offline)")
     t.add_argument("--cache", default=None, metavar="DIR",
                    help="language cache (default: beside the answer database)")
+    t.add_argument("--vocab", default=None, metavar="FILE",
+                   help="a TOML or JSON file of words for the task's features (docs/language.md)")
 
     e = fs.add_parser("export", help="write every answer as CSV")
     e.add_argument("--answers", required=True)
@@ -124,6 +126,8 @@ def add_commands(sub, positive_int) -> None:
     r.add_argument("--labels", default=None, metavar="CSV",
                    help="a labeller's triples: participant,query_id,feature,sentiment,value")
     r.add_argument("--backend", default="offline")
+    r.add_argument("--vocab", default=None, metavar="FILE",
+                   help="a TOML or JSON file of words for the task's features (docs/language.md)")
     r.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 

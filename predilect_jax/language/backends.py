@@ -19,6 +19,7 @@ when there were several), ``attempts`` and ``failures`` (one line per try).
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import http.client
 import json
@@ -347,8 +348,10 @@ class CachedBackend(Backend):
         return self.inner.settings()
 
     def key(self, text: str, task: TaskLanguage) -> str:
-        blob = json.dumps({"prompt": build_prompt(text, task), "settings": self.settings()},
-                          sort_keys=True)
+        entry = {"prompt": build_prompt(text, task), "settings": self.settings()}
+        if self.settings().get("backend") == "offline":  # the rules read every cue word
+            entry["vocabulary"] = dataclasses.asdict(task)
+        blob = json.dumps(entry, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()
 
     def explain(self, text, task):

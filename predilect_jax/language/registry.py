@@ -142,7 +142,11 @@ def _singular(w: str) -> str:
     return w
 
 
-def task_language(task: str) -> TaskLanguage:
+# tasks as a vocabulary file changed or declared them (``language.vocab.use_vocab``)
+OVERRIDES: dict[str, TaskLanguage] = {}
+
+
+def declared_language(task: str) -> TaskLanguage:
     """The ``LANGUAGE`` declared by env ``task``'s module."""
     import envs
 
@@ -153,3 +157,17 @@ def task_language(task: str) -> TaskLanguage:
     if lang is None:
         raise KeyError(f"env {task!r} declares no LANGUAGE (language features)")
     return lang
+
+
+def task_language(task: str) -> TaskLanguage:
+    """Task ``task``'s language: as its env declares it, with a loaded vocabulary file's words
+    (``language.vocab``); a task the vocabulary declares needs no env."""
+    if task in OVERRIDES:
+        return OVERRIDES[task]
+    try:
+        return declared_language(task)
+    except KeyError as e:
+        if OVERRIDES and str(e.args[0]).startswith("unknown task"):
+            raise KeyError(f"{e.args[0]}, or from the vocabulary file: "
+                           f"{', '.join(OVERRIDES)}") from None
+        raise
