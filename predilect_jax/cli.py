@@ -31,7 +31,10 @@ def _setup_jax_cache() -> None:
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
-def _positive_int(name):
+_MAX_STEPS = 2**31 - 1  # env steps are counted in int32 on the device
+
+
+def _positive_int(name, hi: int | None = None):
     def parse(text):
         try:
             v = int(text)
@@ -39,6 +42,8 @@ def _positive_int(name):
             raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a positive integer")
         if v <= 0:
             raise argparse.ArgumentTypeError(f"{name} = {v}: must be a positive integer")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"{name} = {v}: must be an integer in [1, {hi}]")
         return v
 
     return parse
@@ -82,9 +87,14 @@ def _csv(kind, name):
             raise argparse.ArgumentTypeError(f"{name} = {text!r}: give a comma-separated list")
         if kind is int:
             try:
-                return [int(x) for x in items]
+                values = [int(x) for x in items]
             except ValueError:
                 raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be integers, e.g. 100,200")
+            bad = [v for v in values if not 1 <= v <= 1_000_000]
+            if bad:
+                raise argparse.ArgumentTypeError(f"{name} = {text!r}: {bad[0]} is not in "
+                                                 "[1, 1000000]")
+            return values
         return items
 
     return parse
@@ -97,7 +107,7 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
     t.add_argument("--env", default=env, help=f"environment name (default: {env})")
     t.add_argument("--preset", default=preset,
                    help=f"paper | paper-literal | smoke (default: {preset})")
-    t.add_argument("--steps", type=_positive_int("--steps"), default=None,
+    t.add_argument("--steps", type=_positive_int("--steps", _MAX_STEPS), default=None,
                    help="env steps per run (default: the preset's)")
     t.add_argument("--error-rate", type=_float("--error-rate", 0.0, 1.0), default=0.1,
                    help="simulated teacher's error rate, in [0, 1] (default: 0.1)")
@@ -114,26 +124,29 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
     t.add_argument("--explainer", default=None,
                    help="simulated explainer: threshold (the paper's), comparative (what "
                         "separates the two segments), oracle (windows on the true reward)")
-    t.add_argument("--highlight-length", type=_positive_int("--highlight-length"), default=None,
+    t.add_argument("--highlight-length", type=_positive_int("--highlight-length", 1_000_000),
+                   default=None,
                    help="highlight window length L (steps)")
-    t.add_argument("--seeds", type=_positive_int("--seeds"),
+    t.add_argument("--seeds", type=_positive_int("--seeds", 10_000),
                    default=seeds or (5 if multi else 1),
                    help="number of seeds, run together as one vmapped program")
     t.add_argument("--seed", type=int, default=0, help="first seed")
-    t.add_argument("--num-envs", type=_positive_int("--num-envs"), default=None,
+    t.add_argument("--num-envs", type=_positive_int("--num-envs", 1 << 20), default=None,
                    help="parallel envs per run (default: the preset's)")
-    t.add_argument("--chunk", type=_positive_int("--chunk"), default=None,
+    t.add_argument("--chunk", type=_positive_int("--chunk", 1 << 20), default=None,
                    help="PPO updates per compiled chunk (progress is drawn between chunks)")
     t.add_argument("--explain-features", type=_csv(str, "--explain-features"), default=None,
                    help="env features the simulated explainer may mention, comma-separated, "
                         "'paper' for the paper's or 'all' (default: all)")
-    t.add_argument("--max-queries", type=_positive_int("--max-queries"), default=None,
+    t.add_argument("--max-queries", type=_positive_int("--max-queries", 1_000_000),
+                   default=None,
                    help="size of the query buffer, the largest allowed budget (default: the "
                         "preset's)")
-    t.add_argument("--session-interval", type=_positive_int("--session-interval"), default=None,
+    t.add_argument("--session-interval", type=_positive_int("--session-interval", _MAX_STEPS),
+                   default=None,
                    help="env steps between feedback sessions (default: the preset's, 20k: "
                         "the paper's; the budget is spread over 10 sessions)")
-    t.add_argument("--ensemble", type=_positive_int("--ensemble"), default=None,
+    t.add_argument("--ensemble", type=_positive_int("--ensemble", 64), default=None,
                    help="reward-model ensemble members (default: the preset's, 1); an "
                         "ensemble lets `feedback queries --select disagreement` pick pairs")
     t.add_argument("--actor-out-scale", type=_float("--actor-out-scale", 0.0, lo_open=True),
@@ -147,7 +160,7 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                    help="standardise the reward model's observations by the mean and std of "
                         "the labelled segments, renewed at every session (default: on; "
                         "--no-reward-obs-norm feeds them raw)")
-    t.add_argument("--ls-iterations", type=_positive_int("--ls-iterations"), default=None,
+    t.add_argument("--ls-iterations", type=_positive_int("--ls-iterations", 1000), default=None,
                    metavar="N",
                    help="MJX envs: cap the solver's line search at N iterations (default: the "
                         "model's own, 50); 4 steps a vmapped HalfCheetah grid 2.5x faster on a "
@@ -165,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("train", help="train one experiment (several seeds vmapped)")
     _add_run_options(t, multi=False)
     t.add_argument("--method", default="ppo-true", help="training method (default: ppo-true)")
-    t.add_argument("--queries", type=_positive_int("--queries"), default=None,
+    t.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=None,
                    help="query budget per run for learned-reward methods (default: 400, "
                         "or the preset's max_queries if smaller)")
 
@@ -185,9 +198,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "lambda, highlight_form, explainer, explainer_noise, error_rate, "
                         "features (paper: the paper's explained features, all: every env "
                         "feature, or names joined by +, e.g. human_distance+speed)")
-    w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every"), default=5,
+    w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every", 1_000_000),
+                   default=5,
                    help="chunks between checkpoints (default: 5; always at the end)")
-    w.add_argument("--max-batch", type=_positive_int("--max-batch"), default=None,
+    w.add_argument("--max-batch", type=_positive_int("--max-batch", 1_000_000), default=None,
                    help="at most this many runs per compiled batch (default: as memory allows)")
     w.add_argument("--resume", default=None, metavar="SWEEP_DIR",
                    help="continue the sweep in SWEEP_DIR from its last good checkpoint")
@@ -203,7 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "budget, side by side (by default on the target task: "
                                        "about two minutes on a 2-core CPU)")
     _add_run_options(c, multi=True, preset="paper", seeds=3, env="target")
-    c.add_argument("--queries", type=_positive_int("--queries"), default=100,
+    c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=100,
                    help="query budget of both methods (default: 100)")
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
@@ -252,7 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--metric", default="episode_return",
                     help="metrics.csv column to draw (default: episode_return, the true return; "
                          "e.g. social_gain, reward_accuracy)")
-    pl.add_argument("--smooth", type=_positive_int("--smooth"), default=None,
+    pl.add_argument("--smooth", type=_positive_int("--smooth", 1_000_000), default=None,
                     help="moving-average window in updates (default: 2%% of the run)")
     return p
 

@@ -194,3 +194,18 @@ def test_an_os_error_names_the_file(monkeypatch, capsys):
     monkeypatch.setattr(cli, "cmd_plot", denied)
     assert main(["plot", "anything"]) == 2
     assert _error_line(capsys) == "predilect: error: /some/file: Permission denied"
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["train", "--max-queries", "99999999999"], "--max-queries = 99999999999: must be an "
+                                                "integer in [1, 1000000]"),
+    (["train", "--seeds", "100000000"], "--seeds = 100000000: must be an integer in [1, 10000]"),
+    (["train", "--ensemble", "1000000"], "--ensemble = 1000000: must be an integer in [1, 64]"),
+    (["train", "--steps", str(2**31)], "must be an integer in [1, 2147483647]"),
+    (["sweep", "--queries", "100,0"], "--queries = '100,0': 0 is not in [1, 1000000]"),
+    (["sweep", "--queries", "100,10000000"], "10000000 is not in [1, 1000000]"),
+])
+def test_integer_options_have_bounds_checked_before_any_work(argv, expected, capsys):
+    assert main(argv + ["--out", "/nonexistent/never-created"]) == 2
+    assert expected in _error_line(capsys)
+    assert not Path("/nonexistent/never-created").exists()
