@@ -81,17 +81,20 @@ def _language():
                  "fast as possible."),
         features=(LanguageFeature(
             "speed", "x_velocity", +1,
-            synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace"),
+            synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace",
+                      "forward motion", "forward movement"),
             aliases=FORWARD_SPEED_ALIASES + ("running speed",),
-            high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "went far*", "got far*",
-                                              "gallop*", "bound*", "leap*"),
-            low=SPEED_LOW + FORWARD_LOW + ("moved back", "in reverse", "reverse*", "flip*",
-                                           "upside down", "on its back", "fell over", "flop*",
-                                           "wiggl*", "wobbl*", "twitch*")),
+            high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "gallop*", "bound*", "leap*"),
+            # "calm*" is the control effort's; the verb "twitch" (no progress) is the speed's,
+            # the adjective "twitchy" (jittery motion) the control effort's
+            low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW + (
+                "moved back", "in reverse", "reverse*", "flip*", "upside down", "on its back",
+                "fell over", "flop*", "wiggl*", "wobbl*", "twitch")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,
-                high=EFFORT_HIGH, low=EFFORT_LOW),
+                high=tuple(p for p in EFFORT_HIGH if p not in ("wobbl*", "twitch*"))
+                + ("twitchy", "twitchi*"), low=EFFORT_LOW),
         ),
     )
 

@@ -108,6 +108,7 @@ def _language():
                  "hit the target", "hit the goal", "hit the dot", "hit the point",
                  "right on", "accurate*", "precise*", "precision", "exactly", "found the",
                  "went to the target", "went to the goal", "went straight to", "nailed",
+                 "straight there", "straight for",
                  "stayed on", "stayed at", "held its position", "pointed at", "landed on",
                  "toward* the target", "toward* the goal", "toward* the dot",
                  "toward* the point", "to the target", "to the dot", "to the point")),

@@ -99,13 +99,16 @@ def _language():
         features=(
             LanguageFeature(
                 "speed", "x_velocity", +1,
-                synonyms=("forward velocity", "velocity", "forward speed", "pace"),
+                synonyms=("forward velocity", "velocity", "forward speed", "pace",
+                          "forward motion", "forward movement"),
                 aliases=FORWARD_SPEED_ALIASES + ("walking speed", "x velocity"),
                 high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strid*"),
-                low=SPEED_LOW + FORWARD_LOW + ("shuffl*",)),
+                # "calm*" is the control effort's (calm steps)
+                low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW
+                + ("shuffl*",)),
             LanguageFeature(
                 "torso height", "torso_height", +1,
-                synonyms=("height", "body height", "posture", "balance", "upright"),
+                synonyms=("height", "body height", "posture", "balance", "upright", "torso"),
                 aliases=("torso z", "z position of the torso", "torso elevation",
                          "standing height", "uprightness", "hip height", "torso altitude"),
                 high=("upright", "stood up", "stand* up", "stayed up", "kept its balance",
@@ -116,13 +119,14 @@ def _language():
                      "hit the ground", "knelt", "knee*", "trip*", "toppl*", "stumbl*",
                      "tumbl*", "hunch*", "bent over", "slump*", "crawl*", "lying", "lay down",
                      "face first", "went down", "faceplant*", "low to the ground",
-                     "lost its balance", "lost balance", "unstable", "wobbly", "tip* over",
+                     "lost its balance", "lost balance", "unstable", "tip* over",
                      "tipped", "keel* over", "fell over", "flat on")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,
-                # "steady motion" would take "steady" from the torso height's "stead*"
-                high=EFFORT_HIGH, low=tuple(p for p in EFFORT_LOW if p != "steady motion")),
+                # "stead*" stays the torso height's ("steady on its feet"); "wobbl*" is
+                # effort here (a wobbly gait that stays up)
+                high=EFFORT_HIGH, low=tuple(p for p in EFFORT_LOW if not p.startswith("stead"))),
         ),
     )
 

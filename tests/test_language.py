@@ -150,6 +150,121 @@ def test_offline_rules(task, text, expected):
     assert got == triples(*expected), diag
 
 
+def _got(task, text):
+    got, diag = OfflineBackend().explain(text, task_language(task))
+    return {(t.feature, t.sentiment, t.value) for t in got}, diag
+
+
+EFFORT = "control effort"
+
+
+@pytest.mark.parametrize("task,text,expected", [
+    # effort cues: force, noise, vibration, whipping, wild or crazy motion, wasted movement
+    ("reacher", "it pushed with a lot of force", {(EFFORT, "negative", "high")}),
+    ("halfcheetah", "used way too much force", {(EFFORT, "negative", "high")}),
+    ("reacher", "the motion looked noisy", {(EFFORT, "negative", "high")}),
+    ("halfcheetah", "its legs were vibrating", {(EFFORT, "negative", "high")}),
+    ("reacher", "the arm kept whipping about", {(EFFORT, "negative", "high")}),
+    ("reacher", "its motion went wild", {(EFFORT, "negative", "high")}),
+    ("reacher", "it is not going crazy", {(EFFORT, "positive", "low")}),
+    ("halfcheetah", "no wasted motion at all", {(EFFORT, "positive", "low")}),
+    # calm, steady, smoother (also misspelt) are low effort where no other feature claims them
+    ("reacher", "much steadier", {(EFFORT, "positive", "low")}),
+    ("reacher", "calmer than the other one", {(EFFORT, "positive", "low")}),
+    ("walker2d", "calm steps", {(EFFORT, "positive", "low")}),
+    ("halfcheetah", "a lot smother", {(EFFORT, "positive", "low")}),
+    # the walker's wobble is effort: its height comes from whether it stayed up
+    ("walker2d", "wobbly but it stayed up",
+     {(EFFORT, "negative", "high"), ("torso height", "positive", "high")}),
+    # the quantity by its technical name, with a comparative
+    ("reacher", "smaller action norm", {(EFFORT, "positive", "low")}),
+    ("halfcheetah", "higher action magnitude", {(EFFORT, "negative", "high")}),
+    ("reacher", "the actions were smaller", {(EFFORT, "positive", "low")}),
+    ("walker2d", "its torso stayed higher", {("torso height", "positive", "high")}),
+    # a cue after the feature's name is its complement, not a statement
+    ("reacher", "a larger distance to the target", {("distance to target", "negative", "high")}),
+    ("reacher", "it went straight there", {("distance to target", "positive", "low")}),
+    ("halfcheetah", "it did not get very far", {("speed", "negative", "low")}),
+    ("walker2d", "it fell after a few steps", {("torso height", "negative", "low")}),
+])
+def test_offline_cues(task, text, expected):
+    got, diag = _got(task, text)
+    assert got == expected, diag
+
+
+def test_twitchy_is_effort_but_twitching_in_place_is_no_progress():
+    assert _got("halfcheetah", "less twitchy than the other")[0] == {(EFFORT, "positive", "low")}
+    assert _got("reacher", "the other one kept twitching")[0] == {(EFFORT, "positive", "low")}
+    assert _got("halfcheetah", "it only twitched")[0] == {("speed", "negative", "low")}
+
+
+@pytest.mark.parametrize("task,text,expected", [
+    # a negated evaluation word counts the other way
+    ("walker2d", "it did not waste any energy", {(EFFORT, "positive", "low")}),
+    ("halfcheetah", "not as fast, but much less wasted motion",
+     {("speed", "negative", "low"), (EFFORT, "positive", "low")}),
+    # a negator does not reach past "how", "when", ...
+    ("halfcheetah", "I did not like how jerky it was", {(EFFORT, "negative", "high")}),
+    # "like" in a comparison is no praise
+    ("halfcheetah", "it looked like it was thrashing", {(EFFORT, "negative", "high")}),
+    ("social_nav", "it went slower than I would like", {("speed", "negative", "low")}),
+    # a judgement in a "which" clause is of the clause before
+    ("social_nav", "it was slow, which I did not like", {("speed", "negative", "low")}),
+])
+def test_offline_evaluation(task, text, expected):
+    got, diag = _got(task, text)
+    assert got == expected, diag
+
+
+def test_the_nearest_magnitude_word_qualifies_a_named_feature():
+    got, diag = _got("walker2d", "the other one used a lot of energy for little forward movement")
+    assert got == {(EFFORT, "positive", "low"), ("speed", "positive", "high")}, diag
+
+
+def test_still_after_a_verb_of_rest_is_no_connector():
+    assert _got("walker2d", "the other one just stood still")[0] == {("speed", "positive", "high")}
+    assert _got("halfcheetah", "it was standing still")[0] == {("speed", "negative", "low")}
+    assert _got("social_nav", "it stood still while people passed")[0] >= {
+        ("speed", "positive", "low")}
+
+
+def test_a_concession_contrasts_expectation_not_judgement():
+    want = {("speed", "positive", "high"), ("distance to human", "positive", "high")}
+    assert _got("social_nav", "it was fast but still kept clear of people")[0] == want
+    assert _got("social_nav", "it was quick but it still avoided everyone")[0] == want
+    # a plain contrast still turns the judgement round
+    assert _got("social_nav", "slower but safer")[0] == {
+        ("speed", "negative", "low"), ("distance to human", "positive", "high")}
+
+
+@pytest.mark.parametrize("text,expected", [
+    # an explicit judgement of the same feature decides: slow is good, so fast was bad
+    ("it sped through. good robots take their time", {("speed", "negative", "high")}),
+    ("it hurried. I like robots that go slowly", {("speed", "negative", "high")}),
+    # in one clause, speed shares the judgement of what it caused
+    ("it zoomed so fast that it clipped a person",
+     {("speed", "negative", "high"), ("distance to human", "negative", "low")}),
+])
+def test_speed_takes_its_sentiment_from_the_text(text, expected):
+    got, diag = _got("social_nav", text)
+    assert got == expected, diag
+
+
+@pytest.mark.parametrize("text,expected", [
+    ("it barely made it to the star", {("distance to goal", "positive", "low")}),
+    ("it got halfway to the star", {("distance to goal", "negative", "high")}),
+    ("it got further from the goal", {("distance to goal", "negative", "high")}),
+    ("the angle made it easy to follow", set()),
+    ("a smaller gap to the nearest person", {("distance to human", "negative", "low")}),
+    ("it left a narrower margin around people", {("distance to human", "negative", "low")}),
+    ("it left plenty of space for the pedestrians", {("distance to human", "positive", "high")}),
+    ("it stayed further from the crowd", {("distance to human", "positive", "high")}),
+])
+def test_offline_social_navigation_distances(text, expected):
+    got, diag = _got("social_nav", text)
+    assert got == expected, diag
+
+
 def test_labelled_sets_score_above_the_papers_llm():
     from predilect_jax.language.evaluate import evaluate
 

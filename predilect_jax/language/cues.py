@@ -13,7 +13,8 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "creep*",
              "low speed", "lower speed", "less speed", "slow pace", "slower pace",
              "low pace", "leisurely", "took its time", "taking its time", "took forever",
-             "taking forever", "took ages", "stall*", "stuck", "stopp*", "stop", "stops",
+             "taking forever", "took ages", "take* its time", "take* their time",
+             "took their time", "stall*", "stuck", "stopp*", "stop", "stops",
              "halt*", "paus*", "froze", "frozen", "hesitat*", "dawdl*", "lazy", "lazily",
              "slowed", "slow down", "slowed down", "snail", "low velocity", "not moving",
              "idle", "idling", "gentle", "gently", "cautious*", "careful pace", "calm*")
@@ -22,16 +23,19 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "cree
 FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "farther",
                 "more distance", "progress*", "sprint*", "go anywhere", "went anywhere",
                 "get anywhere", "got anywhere", "long way", "longer distance", "long distance",
-                "more ground")
+                "more ground", "went far*", "got far*", "get far*", "go far*", "gone far*")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere")
 
 # control effort (sum of squared actions) of the MuJoCo bodies (reacher, cheetah, walker).
-# Words other features claim stay theirs: "calm*" and "gentle" (SPEED_LOW), "stead*" (walker's
-# torso height), "wobbl*", "wiggl*", "twitch*" (cheetah's speed); an env drops from these the
-# phrases its other features already use (reacher's "flail*").
-EFFORT_SYNONYMS = ("effort", "energy", "control cost", "energy use", "exertion", "torque")
+# "calm*" is effort here and speed in SPEED_LOW: a body with both features drops it from its
+# speed cues (a calm gait is a low-effort one). An env drops from these the phrases its other
+# features already use: reacher's "flail*", walker's "stead*" (torso height), cheetah's
+# "wobbl*" and the verb "twitch" ("it just twitched": no progress; "twitchy" stays effort).
+EFFORT_SYNONYMS = ("effort", "energy", "control cost", "energy use", "exertion", "torque",
+                   "force", "action magnitude", "action norm", "actions", "actuation",
+                   "control signal")
 # names of the same quantity in feature lists (resolving names only; ``LanguageFeature.aliases``)
 EFFORT_ALIASES = ("action magnitude", "action norm", "l2 norm of the action",
                   "squared action", "action cost", "ctrl cost", "control penalty",
@@ -43,10 +47,16 @@ FORWARD_SPEED_ALIASES = ("x-axis velocity", "velocity along x", "horizontal velo
 EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effort",
                "wasted energy", "wast* effort", "wast* energy", "erratic*", "frantic*",
                "jitter*", "shak*", "convuls*", "violent*", "chaotic*", "a lot of effort",
-               "lots of effort", "too much effort", "so much effort", "overexert*")
-EFFORT_LOW = ("smooth*", "efficient*", "effortless*", "fluid*", "graceful*", "steady motion",
-              "relaxed", "little effort", "less effort", "minimal effort", "economical*",
-              "saved energy", "sav* energy", "conserv* energy", "controlled motion")
+               "lots of effort", "too much effort", "so much effort", "overexert*",
+               "forceful*", "nois*", "vibrat*", "whip*", "twitch*", "wild*", "go* crazy",
+               "went crazy", "uncontroll*", "out of control", "wobbl*", "wast* movement*",
+               "wast* motion*", "unnecessary movement*", "unnecessary motion*",
+               "extra movement*", "extra motion*")
+# ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
+EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
+              "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
+              "less effort", "minimal effort", "economical*", "saved energy", "sav* energy",
+              "conserv* energy", "controlled motion")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
@@ -55,7 +65,7 @@ NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely
             "refused", "failed", "fail", "fails", "failing", "zero", "nothing",
             "none", "nobody", "lack", "lacked", "lacking", "instead")
 # comparative words that invert ("less close" = farther) or keep ("more careful") a cue
-INVERTERS = ("less", "fewer", "lower")
+INVERTERS = ("less", "fewer", "lower", "smaller", "narrower", "reduced")
 # words that mark a clause about the option that was not chosen
 OTHER = ("other", "another", "rejected", "second", "alternative", "worse", "loser", "b")
 # clause connectors that contrast (sentiment flips across them) and ones that join
@@ -71,7 +81,9 @@ NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible
             "awkward", "awkwardly", "clumsy", "clumsily", "sloppy", "pointless", "useless",
             "wasted", "waste", "downside", "drawback", "only problem", "not great", "not good",
             "could be", "needs to", "need to", "lacks", "flaw", "forever", "ages", "painfully",
-            "frustrating", "frustratingly", "boring", "disappointing", "unacceptable")
+            "frustrating", "frustratingly", "boring", "disappointing", "unacceptable",
+            "than i would like", "than i would have liked", "than i like", "than i wanted",
+            "than i want", "than i would want", "than i hoped", "than i expected")
 POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excellent", "liked",
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
@@ -81,11 +93,13 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
             "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully")
 
 # words that, next to a feature's name, say its value ("higher velocity", "less speed")
-HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "bigger", "larger",
-          "lots of", "plenty of", "max", "maximum", "good", "great", "nice", "better",
-          "excellent", "decent", "impressive")
-LOWER = ("low", "lower", "lowest", "less", "reduced", "smaller", "little", "min", "minimum",
-         "bad", "poor", "worse", "terrible", "lacking")
+HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "bigger", "large",
+          "larger", "wide", "wider", "lots of", "a lot of", "a ton of", "tons of", "plenty of",
+          "too much", "so much", "way more", "excessive", "max", "maximum",
+          "good", "great", "nice", "better", "excellent", "decent", "impressive")
+LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
+         "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
+         "lacking")
 
 # common words the spelling correction must leave alone (it only maps unknown words)
 COMMON = tuple("""
@@ -99,5 +113,5 @@ choose chose chosen pick picked option alternative prefer preferred better best
 way ways path route line direction corridor room hallway hall area place spot
 people person human humans man woman lady guy kid child someone anyone everyone nobody
 just even still already also only almost nearly maybe probably definitely clearly
-much many more most less least enough too quite rather somewhat slightly
+much many more most less least enough too quite rather somewhat slightly few
 """.split())

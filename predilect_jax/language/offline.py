@@ -4,15 +4,22 @@ Steps, per explanation:
 
 1. normalise (lower case, contractions expanded, misspelt words mapped to the closest word of
    the task's vocabulary), split into clauses at punctuation and connectors, remembering whether
-   a clause is joined to the previous one by contrast ("but", "although", ...) or not;
+   a clause is joined to the previous one by contrast ("but", "although", ...), by concession
+   ("but still", which contrasts expectation, not judgement) or neither; "still" after a verb
+   of rest ("stood still") is no connector;
 2. per clause, decide whom it is about: the chosen option (default) or the other one ("the other
    one almost hit someone"); a clause without a subject inherits the previous clause's;
 3. find cue phrases; a cue's value (high / low) is inverted by a negator before it in the clause
-   ("did not hit", "avoided hitting") and by a comparative inverter ("less close");
-4. sentiment: explicit evaluation in the clause ("too fast", "nicely") wins; else the feature's
-   preferred direction (a closer goal is good); for a feature without a direction, a clause in
-   contrast with an evaluated clause takes the opposite sentiment, one joined to it the same,
-   and a lone statement about the chosen option is positive (it is a reason for the choice);
+   ("did not hit", "avoided hitting"; not across "how", "when", ...: "did not like how jerky it
+   was") and by a comparative inverter ("less close", "a smaller gap"); a cue right after the
+   feature's name is the name's complement ("a larger distance to the target"), and the name
+   with the nearest magnitude word makes the statement ("lower action magnitude");
+4. sentiment: explicit evaluation in the clause ("too fast", "nicely"; a negated one counts the
+   other way: "did not waste energy") wins; else the feature's preferred direction (a closer
+   goal is good); for a feature without a direction, an explicit judgement of the same feature
+   decides ("it rushed; I prefer robots that take their time"), else the nearest evaluated
+   statement, in the same clause or in another one, inverted across each contrast; a lone
+   statement about the chosen option is positive (it is a reason for the choice);
 5. a statement about the other option becomes one about the chosen option with value and
    sentiment inverted ("the other was faster" -> the chosen one was slow, which the user liked);
 6. one triple per feature: statements about the chosen option beat ones about the other; the
@@ -79,8 +86,13 @@ def _phrase_regex(phrase: str) -> str:
             parts.append(re.escape(w[:-1]) + r"\w*")
         else:
             parts.append(re.escape(w) + r"(?:s|es|ed|ing)?")
-    # filler words may sit between the words of a phrase ("hit the target", "hit a human")
-    return r"\b" + r"(?:\s+\w+){0,2}?\s+".join(parts) + r"\b"
+    # filler words may sit between the words of a phrase ("hit the target", "hit a human"),
+    # but not a word that undoes it ("got halfway to the star", "reached almost the goal")
+    return r"\b" + (r"(?:\s+(?!" + _NO_GAP + r")\w+){0,2}?\s+").join(parts) + r"\b"
+
+
+_NO_GAP = r"(?:" + "|".join(sorted(set(cues.NEGATORS) | {
+    "halfway", "partway", "almost", "nearly"}, key=len, reverse=True)) + r")\b"
 
 
 @lru_cache(maxsize=64)
@@ -131,29 +143,81 @@ def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = ()) -> st
     return " ".join(_correct(w, vocab_t, prefixes) if w.isalpha() else w for w in words)
 
 
+# after these words "still" means motionless ("stood still"), not "nevertheless"
+_STILL_ADJ = re.compile(r"\b(stood|stand\w*|sat|sit\w*|stay\w*|kept|keep\w*|held|hold\w*|"
+                        r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead)\s*$")
+
+
 def _clauses(text: str) -> list[tuple[str, str]]:
-    """(connector kind, clause text): kind "contrast", "join" or "start"."""
+    """(connector kind, clause text): kind "contrast", "concede", "join" or "start".
+
+    "concede" is a clause opened by "still" ("fast but still polite"): it holds in spite of
+    what came before, a contrast of expectation, not of judgement, so for sentiment it joins
+    (a "but" before "still" does not make it a contrast)."""
     out = []
     for sent_i, sentence in enumerate(_SPLIT.split(text)):
         pieces = re.split(r"\b(" + "|".join(cues.CONTRAST + ("and", "also", "plus", "then"))
                           + r")\b", sentence)
+        merged = [pieces[0]]
+        for j in range(1, len(pieces), 2):
+            if pieces[j] == "still" and _STILL_ADJ.search(merged[-1]):
+                merged[-1] += "still" + (pieces[j + 1] if j + 1 < len(pieces) else "")
+            else:
+                merged += pieces[j: j + 2]
+        pieces = merged
         if pieces[0].strip():
             out.append(("join" if sent_i and out else "start", pieces[0].strip()))
+        pending = None  # a connector whose clause was empty ("but" in "but still")
         for j in range(1, len(pieces), 2):
             conn, body = pieces[j], pieces[j + 1] if j + 1 < len(pieces) else ""
+            kind = ("concede" if conn == "still" else
+                    "contrast" if conn in cues.CONTRAST else "join")
+            if pending == "contrast" and kind == "join":
+                kind = "contrast"
+            if (kind == "concede" and pending is None and out and out[-1][0] == "contrast"
+                    and len(out[-1][1].split()) <= 3 and body.strip()):
+                # "but it still reached it": the subject stays with its clause
+                out[-1] = ("concede", out[-1][1] + " " + body.strip())
+                continue
             if body.strip():
-                out.append(("contrast" if conn in cues.CONTRAST else "join", body.strip()))
+                out.append((kind, body.strip()))
+                pending = None
+            else:
+                pending = kind
     return out
 
 
-def _has(words: str, group) -> int:
-    """Index of the first phrase of ``group`` in ``words``, or -1."""
-    best = -1
-    for p in group:
-        m = re.search(r"\b" + re.escape(p) + r"\b", words)
-        if m and (best < 0 or m.start() < best):
-            best = m.start()
-    return best
+# words before "like" that make it the verb ("I like", "did not like"), not a comparison
+# ("looked like", "like the other one", "like crazy")
+_LIKERS = {"i", "we", "you", "they", "really", "also", "do", "did", "would", "not",
+           "personally", "actually", "definitely", "totally", "especially", "still"}
+# negators that turn an evaluation round ("did not waste", "not bad", "barely any wasted")
+_EVAL_NEGATORS = {"not", "never", "no", "nor", "without", "hardly", "barely", "less", "fewer"}
+
+
+def _evaluation(clause: str) -> int:
+    """+1 / -1 for an explicit evaluation in ``clause`` ("too fast", "nicely"), 0 for none. A
+    negated evaluation word counts the other way ("did not waste", "not bad"); the first one
+    wins, except that an unnegated "too" always makes the clause negative."""
+    first = {1: -1, -1: -1}
+    too = False
+    for group, polarity in ((cues.NEGATIVE, -1), (cues.POSITIVE, 1)):
+        for p in group:
+            for m in re.finditer(r"\b" + re.escape(p) + r"\b", clause):
+                before = clause[: m.start()].split()
+                if p == "like" and (not before or before[-1] not in _LIKERS):
+                    continue
+                pol = polarity
+                if not p.startswith(("not ", "no ")) and _EVAL_NEGATORS & set(before[-2:]):
+                    pol = -pol
+                if p in ("too", "way too") and pol == polarity:
+                    too = True
+                if first[pol] < 0 or m.start() < first[pol]:
+                    first[pol] = m.start()
+    neg, pos = first[-1], first[1]
+    if neg >= 0 and (pos < 0 or neg <= pos or too):
+        return -1
+    return 1 if pos >= 0 else 0
 
 
 _VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit|reached|"
@@ -191,18 +255,18 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         if about is None:
             about = subject_other if kind != "contrast" else False
         subject_other = about
-        neg = _has(clause, cues.NEGATIVE)
-        pos = _has(clause, cues.POSITIVE)
-        explicit = -1 if neg >= 0 and (pos < 0 or neg <= pos or _has(clause, ("too",)) >= 0) \
-            else (1 if pos >= 0 else 0)
+        explicit = _evaluation(clause)
         taken = []  # character spans already used by a longer cue
         for length, name, value, rx in table:
             for m in rx.finditer(clause):
                 if any(m.start() < b and a < m.end() for a, b in taken):
                     continue
+                if m.group(0).split()[0] in ("to", "from", "toward", "towards") and \
+                        _after_name(clause[: m.start()], task.feature(name)):
+                    continue  # "a larger distance | to the target": the name's complement
                 taken.append((m.start(), m.end()))
                 before = clause[: m.start()].split()[-5:]
-                flips = sum(w in cues.NEGATORS for w in before)
+                flips = _negations(before + m.group(0).split()[:1])
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
@@ -210,6 +274,10 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 out.append(Statement(name, v, about, explicit, ci, m.start(), length))
         found = {st.feature for st in out if st.clause == ci}
         out += _name_mentions(clause, task, found, taken, about, explicit, ci)
+        if explicit and clause.startswith("which ") and not any(st.clause == ci for st in out):
+            # "it was slow, which I did not like": the judgement is of the previous clause
+            out = [dataclasses.replace(st, explicit=explicit)
+                   if st.clause == ci - 1 and not st.explicit else st for st in out]
         if not any(st.clause == ci for st in out) and len(clause.split()) <= 5 and re.search(
                 r"\b(not|never|no)\b", clause):
             # "the other hit people, this one did not": the previous clause, negated
@@ -219,6 +287,32 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                     st, value="low" if st.value == "high" else "high", about_other=about,
                     explicit=0, clause=ci))
     return out, clauses
+
+
+def _after_name(before: str, feature) -> bool:
+    """Whether ``before`` (the text before a cue) ends with a name of ``feature``."""
+    before = before.rstrip()
+    return any(re.search(r"\b" + re.escape(a) + r"s?$", before)
+               for a in (feature.name, *feature.synonyms))
+
+
+def _negations(words: list[str]) -> int:
+    """How many negators in ``words`` (the words before a cue and the cue's first word) bear on
+    the cue: none before a word that opens another clause ("did not like how jerky it was"),
+    and "barely" / "hardly" before "made" or "managed" ("barely made it halfway") says the
+    thing happened, only just: no negation."""
+    n = 0
+    for i, w in enumerate(words[:-1]):
+        if w in _SCOPE_END:
+            n = 0  # "did not like how jerky it was": the negation is the liking's
+        elif w in cues.NEGATORS and not (w in ("barely", "hardly")
+                                         and words[i + 1] in ("made", "managed")):
+            n += 1
+    return n
+
+
+# words that end the scope of a negator before them
+_SCOPE_END = {"how", "when", "which", "because", "while", "if", "whether", "what"}
 
 
 def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Statement]:
@@ -235,14 +329,24 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
             m = re.search(r"\b" + re.escape(alias) + r"s?\b", clause)
             if not m or any(m.start() < b and a < m.end() for a, b in taken):
                 continue
-            near = clause[max(0, m.start() - 25): m.end() + 25]
-            words = set(re.findall(r"[a-z]+", near))
-            phrases = [p for p in cues.HIGHER + cues.LOWER if " " in p and p in near]
-            hit_hi = [w for w in cues.HIGHER if w in words or w in phrases]
-            hit_lo = [w for w in cues.LOWER if w in words or w in phrases]
-            if bool(hit_hi) == bool(hit_lo):
+            # qualifiers within 25 characters; the nearest one decides ("a lot of energy for
+            # very little forward motion": a lot of energy, little motion), a tie says nothing
+            lo_at, hi_at = max(0, m.start() - 25), m.end() + 25
+            hits = []  # (distance, is a higher word, word)
+            for group, higher in ((cues.HIGHER, True), (cues.LOWER, False)):
+                for w in group:
+                    for q in re.finditer(r"\b" + re.escape(w) + r"\b", clause):
+                        if q.end() <= m.start() and q.start() >= lo_at:
+                            hits.append((m.start() - q.end(), higher, w))
+                        elif q.start() >= m.end() and q.end() <= hi_at:
+                            hits.append((q.start() - m.end(), higher, w))
+            if not hits:
                 break
-            word = (hit_hi or hit_lo)[0]
+            hits.sort()
+            if len(hits) > 1 and hits[1][0] == hits[0][0] and hits[1][1] != hits[0][1]:
+                break
+            word = hits[0][2]
+            hit_hi = hits[0][1]
             if word in good or word in bad:
                 ok = word in good
                 value = ("high" if f.direction >= 0 else "low") if ok else (
@@ -280,16 +384,27 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
             sent.append(_sentiment(s.value, d))
         else:
             sent.append(0)
-    # features without a direction: take the sentiment of the nearest evaluated clause
+    # features without a direction: an explicit judgement of the same feature decides ("it
+    # rushed; I prefer robots that take their time": slow is good, so fast is bad); else the
+    # sentiment of the nearest evaluated statement, in the same clause ("so fast it almost hit
+    # a kid") or across clauses, inverted across each contrast
     for i, s in enumerate(st):
         if sent[i]:
+            continue
+        same = [j for j, o in enumerate(st) if j != i and o.feature == s.feature
+                and o.explicit and o.about_other == s.about_other]
+        if same:
+            j = min(same, key=lambda j: abs(st[j].clause - s.clause))
+            sent[i] = st[j].explicit * (1 if st[j].value == s.value else -1)
             continue
         anchor = None
         for j, o in enumerate(st):
             if j != i and sent[j] and o.about_other == s.about_other:
-                if anchor is None or abs(o.clause - s.clause) < abs(st[anchor].clause - s.clause):
+                d = (abs(o.clause - s.clause), abs(o.position - s.position))
+                if anchor is None or d < (abs(st[anchor].clause - s.clause),
+                                          abs(st[anchor].position - s.position)):
                     anchor = j
-        if anchor is not None and st[anchor].clause != s.clause:
+        if anchor is not None:
             lo, hi = sorted((st[anchor].clause, s.clause))
             contrasts = sum(clauses[c][0] == "contrast" for c in range(lo + 1, hi + 1))
             sent[i] = sent[anchor] * (-1 if contrasts % 2 else 1)
