@@ -195,9 +195,9 @@ def main():
         res = study.train(qdir, db, out / "runs", method=method, preset=a.preset, steps=a.steps,
                           seeds=a.seeds, name=f"study-{method}")
         folder = res["folder"]
-        from predilect_jax import sweep as sweep_lib
+        from predilect_jax import summary
 
-        _, specs, data = sweep_lib.load(folder)
+        _, specs, data = summary.load(folder)
         acc = np.stack([data[s.name]["reward_accuracy"] for s in specs])  # [S, U]
         u = acc.shape[1]
         with np.errstate(invalid="ignore"):  # NaN before the reward model is trained

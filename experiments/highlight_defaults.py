@@ -23,7 +23,7 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
-from predilect_jax import results, sweep  # noqa: E402
+from predilect_jax import results, summary  # noqa: E402
 from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train  # noqa: E402
 
 
@@ -69,7 +69,7 @@ def main():
                                              stack_params(params))
         m = jax.tree.map(np.asarray, m)
         finals = results.last_returns(m["episode_return"]).reshape(len(combos), a.seeds)
-        aucs = np.asarray([sweep.auc(m["env_steps"][i], m["episode_return"][i])
+        aucs = np.asarray([summary.auc(m["env_steps"][i], m["episode_return"][i])
                            for i in range(len(params))]).reshape(len(combos), a.seeds)
         acc = np.nanmean(m["reward_accuracy"][:, -5:], axis=1).reshape(len(combos), a.seeds)
         for (method, al, la), f, au, ac in zip(combos, finals, aucs, acc):

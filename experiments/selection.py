@@ -22,7 +22,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from predilect_jax import cli, highlights, results, teacher  # noqa: E402
-from predilect_jax.sweep import RunSpec, Sweep  # noqa: E402
+from predilect_jax.grid import RunSpec  # noqa: E402
+from predilect_jax.sweep import Sweep  # noqa: E402
 
 LITERAL = (("highlight_form", "paper"), ("explainer", "threshold"), ("features", "paper"))
 

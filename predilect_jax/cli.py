@@ -452,7 +452,7 @@ def _sweep(args) -> dict:
     if args.resume:
         folder = Path(args.resume)
         from predilect_jax.ppo import ConfigError
-        from predilect_jax.sweep import read_meta
+        from predilect_jax.summary import read_meta
 
         try:
             meta = read_meta(folder)
@@ -471,8 +471,9 @@ def _sweep(args) -> dict:
     _check_common(args)
     from predilect_jax import results
     from predilect_jax.ppo import ConfigError
-    from predilect_jax.sweep import (Sweep, build_grid, check_methods, check_settings, parse_grid,
-                                     pinned_budgets)
+    from predilect_jax.grid import (build_grid, check_methods, check_settings, parse_grid,
+                                    pinned_budgets)
+    from predilect_jax.sweep import Sweep
     from predilect_jax.train import TrainConfig
 
     try:
@@ -618,7 +619,7 @@ def cmd_plot(args) -> int:
     folder = Path(args.sweep_dir)
     from predilect_jax import plots
     from predilect_jax.ppo import ConfigError
-    from predilect_jax.sweep import read_meta
+    from predilect_jax.summary import read_meta
 
     try:
         read_meta(folder)
@@ -641,7 +642,7 @@ def cmd_plot(args) -> int:
 
 def cmd_merge(args) -> int:
     from predilect_jax.ppo import ConfigError
-    from predilect_jax.sweep import merge
+    from predilect_jax.summary import merge
 
     try:
         rows = merge(Path(args.out), [Path(p) for p in args.parts])

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from predilect_jax import sweep as sweep_lib
+from predilect_jax import grid, summary
 
 _COLORS = {"ppo-true": "#444444", "baseline": "#1f77b4", "predilect": "#d62728",
            "llm-only": "#2ca02c"}
@@ -39,7 +39,7 @@ def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mean and 95% CI half-width (Student t) over seeds, per update: curves ``[S, U]``."""
     with warnings.catch_warnings():  # columns before any run's first episode are all NaN
         warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmean(curves, axis=0), sweep_lib.ci95_columns(curves)
+        return np.nanmean(curves, axis=0), summary.ci95_columns(curves)
 
 
 def _styles(labels, method_of) -> dict[str, tuple[Any, str]]:
@@ -77,7 +77,7 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    meta, specs, data = sweep_lib.load(folder)
+    meta, specs, data = summary.load(folder)
     out.mkdir(parents=True, exist_ok=True)
     labels = list(dict.fromkeys(s.label for s in specs))  # a method, or a method and settings
     method_of = {s.label: s.method for s in specs}
@@ -125,10 +125,10 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
     if metric != "episode_return":
         return paths
 
-    rows = sweep_lib.summarize(folder)
+    rows = summary.summarize(folder)
     fig, ax = plt.subplots(figsize=(5, 4))
     for m in labels:
-        pts = [r for r in rows if sweep_lib.row_label(r) == m and r["final_return_mean"] is not None]
+        pts = [r for r in rows if grid.row_label(r) == m and r["final_return_mean"] is not None]
         if not pts:
             continue
         color, style = styles[m]

@@ -9,7 +9,7 @@ import pytest
 
 from predilect_jax import cli
 from predilect_jax.cli import main
-from predilect_jax.sweep import read_run
+from predilect_jax.summary import read_run
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ import pytest
 
 from predilect_jax import cli
 from predilect_jax.checkpoint import CheckpointError, Checkpoints
-from predilect_jax.sweep import build_grid
+from predilect_jax.grid import build_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 # 2 methods x 2 budgets x 2 seeds + ppo-true x 2 seeds = 10 runs; 6 chunks of 2 updates
@@ -68,11 +68,12 @@ def test_sweep_writes_runs_summary_and_plots(reference, tmp_path):
 
 
 def test_summary_numbers_match_the_csvs(reference):
-    from predilect_jax import results, sweep
+    from predilect_jax import results
+    from predilect_jax.summary import read_run
 
     summary = {(r["method"], r["queries"]): r
                for r in json.loads((reference / "summary.json").read_text())}
-    finals = [results.last_returns(sweep.read_run(reference / "runs" / f"predilect-q40-s{s}"
+    finals = [results.last_returns(read_run(reference / "runs" / f"predilect-q40-s{s}"
                                                   / "metrics.csv")["episode_return"][None])[0]
               for s in (0, 1)]
     np.testing.assert_allclose(summary[("predilect", 40)]["final_return_mean"], np.mean(finals))
@@ -362,7 +363,7 @@ def test_parts_of_a_grid_merge_into_the_whole(reference, tmp_path, capsys):
 # --- --grid: sweeps over dynamic settings --------------------------------------------------
 
 def test_grid_axes_cross_only_the_methods_they_apply_to():
-    from predilect_jax.sweep import parse_grid
+    from predilect_jax.grid import parse_grid
 
     grid = parse_grid(["alpha=0.1,1", "highlight_form=paper,bounded", "error_rate=0.1,0.2"])
     specs = build_grid(["baseline", "predilect", "ppo-true"], [20], 1, 40, grid=grid)
@@ -377,7 +378,7 @@ def test_grid_axes_cross_only_the_methods_they_apply_to():
 
 
 def test_a_grid_of_two_axes_is_one_compilation():
-    from predilect_jax.sweep import grid_params, parse_grid
+    from predilect_jax.grid import grid_params, parse_grid
     from predilect_jax.train import TrainConfig, make_train, vmap_chunk
 
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2,
@@ -447,9 +448,9 @@ def test_grid_settings_are_recorded_summarised_plotted_and_merged(tmp_path, caps
 def test_features_axis_takes_feature_names():
     """``features=all,human_distance`` (the paper's H2: every feature vs safety only) gives two
     predilect groups whose explainer masks differ, and names joined by + select several."""
-    from predilect_jax import sweep as sweep_lib
+    from predilect_jax import grid as sweep_lib
     from predilect_jax.presets import explain_features
-    from predilect_jax.sweep import parse_grid
+    from predilect_jax.grid import parse_grid
     from predilect_jax.train import DynamicParams, TrainConfig
 
     grid = parse_grid(["features=all,human_distance,goal_distance+speed"])

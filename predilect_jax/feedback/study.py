@@ -129,7 +129,8 @@ def train(query_dir: str | Path, answers: str | Path, out: str | Path, method: s
           name: str | None = None, progress=None) -> dict[str, Any]:
     """Trains from a study's answers; returns the sweep's result (folder, summary, timing)."""
     from predilect_jax.language.backends import make_backend
-    from predilect_jax.sweep import RunSpec, Sweep
+    from predilect_jax.grid import RunSpec
+    from predilect_jax.sweep import Sweep
 
     if method not in FEEDBACK_METHODS:
         raise ConfigError(f"method {method!r}: allowed: {', '.join(FEEDBACK_METHODS)}")
