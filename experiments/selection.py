@@ -82,7 +82,7 @@ def main(argv=None) -> int:
                 "environment": results.environment_info()}
         results.write_json(folder / "sweep.json", meta)
     cli._setup_jax_cache()
-    from predilect_jax.run import SweepDisplay
+    from predilect_jax.display import SweepDisplay
 
     display = SweepDisplay(quiet=True, folder=folder)
     sweep = Sweep(cfg, grid, folder, meta, checkpoint_every=a.checkpoint_every,

@@ -178,6 +178,13 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("train", help="train one experiment (several seeds vmapped)")
     _add_run_options(t, multi=False)
     t.add_argument("--method", default="ppo-true", help="training method (default: ppo-true)")
+    t.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every", 1_000_000),
+                   default=5, help="chunks between checkpoints (default: 5); continue a stopped "
+                                   "run with `predilect sweep --resume RUN_FOLDER`")
+    t.add_argument("--time-limit", type=_float("--time-limit", 0.0, lo_open=True), default=None,
+                   metavar="SECONDS",
+                   help="stop cleanly (checkpoint written) before this much wall time; exit "
+                        "status 3")
     t.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=None,
                    help="query budget per run for learned-reward methods (default: 400, "
                         "or the preset's max_queries if smaller)")
@@ -351,19 +358,24 @@ def build_config(args, method: str, default_queries: int | None):
 
 
 def cmd_train(args) -> int:
+    """One method, ``--seeds`` seeds: a sweep of one (method, budget), so its folder is a sweep
+    folder that ``plot`` draws and ``sweep --resume`` continues."""
     from predilect_jax.train import METHODS
 
     _check_common(args)
     if args.method not in METHODS:
         raise UsageError(f"--method {args.method!r} is unknown; allowed: {', '.join(METHODS)}")
-    cfg = build_config(args, args.method, args.queries)
-
-    _setup_jax_cache()
-    from predilect_jax.run import run_training
-
-    run_training(cfg, seeds=list(range(args.seed, args.seed + args.seeds)), out=args.out,
-                 name=f"{args.env}-{args.method}", quiet=args.quiet, preset=args.preset)
-    return 0
+    if args.queries is None:
+        args.queries = min(400, build_config(args, "baseline", None).pref.max_queries)
+    args.methods, args.queries = [args.method], [args.queries]
+    args.grid, args.resume, args.distributed, args.max_batch = None, None, False, None
+    args.name = f"{args.env}-{args.method}"
+    out = _sweep(args)
+    (row,) = out["summary"]
+    mean = row["final_return_mean"]
+    print(f"mean final true return {'-' if mean is None else f'{mean:.2f}'} over "
+          f"{row['seeds']} seed(s); results in {out['folder']}")
+    return 0 if out["complete"] else 3
 
 
 _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
@@ -507,7 +519,7 @@ def _sweep(args) -> dict:
 
         jax.distributed.initialize()
     _setup_jax_cache()
-    from predilect_jax.run import SweepDisplay
+    from predilect_jax.display import SweepDisplay
 
     if not args.resume:
         folder = results.new_run_dir(args.out, args.name or f"{args.env}-sweep")
@@ -522,7 +534,7 @@ def _sweep(args) -> dict:
     with display:
         out = sweep.run()
     display.final(out["summary"], out["timing"])
-    return out
+    return {**out, "folder": folder}
 
 
 def _use_vocab(path: str | None) -> None:

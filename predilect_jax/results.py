@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
-import math
 import os
 import platform
 import subprocess
@@ -103,39 +102,6 @@ def write_json(path: Path, obj: Any) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=True) + "\n")
     os.replace(tmp, path)
-
-
-class MetricsWriter:
-    """Appends one CSV row per (run, update); columns fixed by the first chunk written."""
-
-    def __init__(self, path: Path):
-        self.path = path
-        self._file = None
-        self._writer = None
-        self._columns: list[str] | None = None
-
-    def write_chunk(self, metrics: dict[str, np.ndarray], run_labels: list[dict[str, Any]]):
-        """``metrics``: name -> ``[R, K]`` array (R runs, K updates of this chunk)."""
-        names = sorted(metrics)
-        if self._writer is None:
-            label_cols = list(run_labels[0]) if run_labels else []
-            self._columns = ["run", *label_cols, *names]
-            self._file = open(self.path, "w", newline="")
-            self._writer = csv.DictWriter(self._file, fieldnames=self._columns)
-            self._writer.writeheader()
-        num_runs, k = np.asarray(metrics[names[0]]).shape[:2]
-        for r in range(num_runs):
-            for i in range(k):
-                row = {"run": r, **run_labels[r]}
-                for n in names:
-                    v = float(np.asarray(metrics[n])[r, i])
-                    row[n] = "" if math.isnan(v) else f"{v:.6g}"
-                self._writer.writerow(row)
-        self._file.flush()
-
-    def close(self):
-        if self._file is not None:
-            self._file.close()
 
 
 def read_metrics(path: Path) -> list[dict[str, str]]:

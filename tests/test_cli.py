@@ -11,20 +11,25 @@ import pytest
 from predilect_jax.cli import main
 
 
-def test_train_smoke_run_writes_run_folder(tmp_path, capsys):
+def test_train_smoke_run_writes_a_sweep_folder_that_plot_reads(tmp_path, capsys):
     rc = main(["train", "--env", "target", "--steps", "2048", "--seeds", "2", "--out",
                str(tmp_path), "--quiet"])
     assert rc == 0
     (run,) = list(tmp_path.iterdir())
-    cfg = json.loads((run / "config.json").read_text())
-    assert cfg["train"]["env"] == "target" and cfg["seeds"] == [0, 1]
-    rows = list(csv.DictReader(open(run / "metrics.csv")))
-    updates = cfg["env_steps_per_run"] // (16 * 16)
-    assert len(rows) == 2 * updates
-    assert {"env_steps", "episode_return", "policy_loss", "value_loss"} <= set(rows[0])
-    summary = json.loads((run / "summary.json").read_text())
-    assert summary["env_steps"] == cfg["env_steps_per_run"] and len(summary["final_return_per_seed"]) == 2
-    assert "mean final true return" in capsys.readouterr().out
+    meta = json.loads((run / "sweep.json").read_text())
+    assert meta["train"]["env"] == "target" and meta["env"] == "target"
+    assert [(g["method"], g["seed"]) for g in meta["grid"]] == [("ppo-true", 0), ("ppo-true", 1)]
+    updates = meta["steps_per_run"] // (16 * 16)
+    for seed in (0, 1):
+        rows = list(csv.DictReader(open(run / "runs" / f"ppo-true-q0-s{seed}" / "metrics.csv")))
+        assert len(rows) == updates
+        assert {"env_steps", "episode_return", "policy_loss", "value_loss"} <= set(rows[0])
+    (row,) = json.loads((run / "summary.json").read_text())
+    assert row["method"] == "ppo-true" and len(row["final_return_per_seed"]) == 2
+    assert f"mean final true return {row['final_return_mean']:.2f} over 2 seed(s)" in (
+        capsys.readouterr().out)
+    assert main(["plot", str(run)]) == 0
+    assert (run / "plots" / "curves.png").is_file()
 
 
 def test_train_baseline_spends_the_budget(tmp_path):
@@ -32,10 +37,11 @@ def test_train_baseline_spends_the_budget(tmp_path):
                "--steps", "4096", "--out", str(tmp_path), "--quiet"])
     assert rc == 0
     (run,) = list(tmp_path.iterdir())
-    rows = list(csv.DictReader(open(run / "metrics.csv")))
-    assert int(rows[-1]["queries_used"]) == 30
+    rows = list(csv.DictReader(open(run / "runs" / "baseline-q30-s0" / "metrics.csv")))
+    assert int(float(rows[-1]["queries_used"])) == 30
     assert {"reward_accuracy", "reward_correlation", "learned_return"} <= set(rows[0])
-    assert json.loads((run / "summary.json").read_text())["queries"] == 30
+    (row,) = json.loads((run / "summary.json").read_text())
+    assert row["queries"] == 30
 
 
 @pytest.mark.parametrize("argv,expected", [
@@ -52,7 +58,7 @@ def test_train_baseline_spends_the_budget(tmp_path):
      "--ls-iterations 4: social_nav is not an MJX env; allowed with: halfcheetah, reacher, walker2d"),
     (["train", "--ls-iterations", "0"], "--ls-iterations = 0: must be a positive integer"),
     (["train", "--steps", "100000000000000000000"],
-     "total_steps = 100000000000000000000: must be in [1, 2147483647]"),
+     "--steps = 100000000000000000000: must be an integer in [1, 2147483647]"),
     (["train", "--alpha-plus", "inf"], "--alpha-plus = inf: must be a finite number in [0, inf]"),
     (["train", "--alpha-minus", "-0.5"], "--alpha-minus = -0.5: must be a finite number in [0, inf]"),
     (["train", "--error-rate", "nan"], "--error-rate = nan: must be a finite number in [0, 1]"),

@@ -84,13 +84,13 @@ def test_summary_numbers_match_the_csvs(reference):
 
 KILL_AT_CHUNK_3 = """
 import os, signal
-from predilect_jax import run
-_orig = run.SweepDisplay.__call__
+from predilect_jax import display
+_orig = display.SweepDisplay.__call__
 def _killer(self, event, **info):
     _orig(self, event, **info)
     if event == "chunk" and info["chunk"] == 3:
         os.kill(os.getpid(), signal.SIGKILL)
-run.SweepDisplay.__call__ = _killer
+display.SweepDisplay.__call__ = _killer
 """
 
 
