@@ -24,20 +24,11 @@ import jax.numpy as jnp
 import mujoco
 from etils import epath
 
+from predilect_jax.config import ConfigError, check_positive  # noqa: F401  (re-exported)
+
 with contextlib.redirect_stdout(io.StringIO()):  # mjx prints a notice when warp is absent
     from brax.envs.base import Env, State
     from mujoco import mjx
-
-
-class ConfigError(ValueError):
-    """A configuration value is out of range; the message names the field and what is allowed."""
-
-
-def check_positive(cls_name: str, **fields: Any) -> None:
-    """Raises ``ConfigError`` for the first field that is not > 0."""
-    for name, value in fields.items():
-        if not value > 0:
-            raise ConfigError(f"{cls_name}.{name} = {value!r}: must be > 0")
 
 
 def brax_asset(name: str) -> str:

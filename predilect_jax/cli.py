@@ -299,7 +299,7 @@ def build_config(args, method: str, default_queries: int | None):
 
     import envs
     from predilect_jax import presets
-    from predilect_jax.ppo import ConfigError
+    from predilect_jax.config import ConfigError
     from predilect_jax.train import TrainConfig
 
     _check_out(args.out)
@@ -463,7 +463,7 @@ def _sweep(args) -> dict:
 
     if args.resume:
         folder = Path(args.resume)
-        from predilect_jax.ppo import ConfigError
+        from predilect_jax.config import ConfigError
         from predilect_jax.summary import read_meta
 
         try:
@@ -482,7 +482,7 @@ def _sweep(args) -> dict:
                 setattr(args, k, getattr(recorded, k))
     _check_common(args)
     from predilect_jax import results
-    from predilect_jax.ppo import ConfigError
+    from predilect_jax.config import ConfigError
     from predilect_jax.grid import (build_grid, check_methods, check_settings, parse_grid,
                                     pinned_budgets)
     from predilect_jax.sweep import Sweep
@@ -630,7 +630,7 @@ def _eval_headline(scores: dict, backend: str) -> str:
 def cmd_plot(args) -> int:
     folder = Path(args.sweep_dir)
     from predilect_jax import plots
-    from predilect_jax.ppo import ConfigError
+    from predilect_jax.config import ConfigError
     from predilect_jax.summary import read_meta
 
     try:
@@ -653,7 +653,7 @@ def cmd_plot(args) -> int:
 
 
 def cmd_merge(args) -> int:
-    from predilect_jax.ppo import ConfigError
+    from predilect_jax.config import ConfigError
     from predilect_jax.summary import merge
 
     try:
@@ -676,7 +676,7 @@ def _one_line(e: BaseException) -> tuple[str, int]:
     """(message, exit status) of an error that reached the top: 2 for bad input (a value, a
     file, a folder), 1 for anything else, which names its type and points to --debug."""
     from predilect_jax.checkpoint import CheckpointError
-    from predilect_jax.ppo import ConfigError
+    from predilect_jax.config import ConfigError
 
     if isinstance(e, (ConfigError, CheckpointError)):
         text, status = str(e), 2

@@ -1,14 +1,113 @@
-"""Static configuration shared by the training program and the presets."""
+"""The config floor: the error type of every bad setting and the static configuration of PPO
+and of preference learning. It imports nothing of the training code (nor jax), so any module
+may import it: envs, the training program, the presets, the CLI.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Sequence
+from typing import Any, Sequence
 
-from predilect_jax.ppo import ConfigError
+
+class ConfigError(ValueError):
+    """A configuration value is out of range; the message names the field and what is allowed."""
+
+
+def check_positive(cls_name: str, **fields: Any) -> None:
+    """Raises ``ConfigError`` for the first field that is not > 0."""
+    for name, value in fields.items():
+        if not value > 0:
+            raise ConfigError(f"{cls_name}.{name} = {value!r}: must be > 0")
+
 
 REWARD_INPUTS = ("obs-action", "obs")  # what the reward MLP sees
+ACTIVATION_NAMES = ("relu", "tanh", "elu", "swish")  # ppo.ACTIVATIONS has their functions
+
+
+@dataclasses.dataclass(frozen=True)
+class PPOConfig:
+    """Static PPO settings, plus the defaults of the dynamic ones (``PPOParams``).
+
+    Attributes:
+      num_envs: parallel environments per run.
+      unroll_length: steps per env per update; one update sees num_envs * unroll_length steps.
+      minibatch_size: transitions per gradient step; must divide num_envs * unroll_length.
+      update_epochs: passes over the batch per update.
+      actor_hidden, critic_hidden: hidden layer sizes.
+      activation: hidden activation, one of ACTIVATION_NAMES.
+      actor_output: "tanh" squashes the action mean into [-1, 1]; "linear" leaves it.
+      log_std_init: initial log standard deviation of the state-independent Gaussian.
+      normalize_obs: running mean/std observation normalisation (clipped at 10).
+      normalize_reward: scale rewards by the running std of the discounted return (SB3's
+        VecNormalize); the value function then learns scaled returns.
+      max_grad_norm: global gradient-norm clip.
+      learning_rate, gamma, gae_lambda, clip_eps, ent_coef, vf_coef: defaults of PPOParams.
+      sgd_unroll: minibatch steps unrolled per loop iteration of the SGD scan (1: none). Fewer
+        loop iterations cut per-step launch latency on a GPU at the price of compile time;
+        results are the same.
+      actor_out_scale: scale of the actor's output-layer initial weights (1: flax's LeCun
+        normal, whose initial action means are of order 1; 0.01 is close to SB3's default
+        orthogonal init with gain 0.01, initial means near 0).
+    """
+
+    num_envs: int = 16
+    unroll_length: int = 32
+    minibatch_size: int = 64
+    update_epochs: int = 10
+    actor_hidden: Sequence[int] = (64, 64)
+    critic_hidden: Sequence[int] = (64, 64)
+    activation: str = "relu"
+    actor_output: str = "tanh"
+    log_std_init: float = 0.0
+    normalize_obs: bool = True
+    normalize_reward: bool = True
+    max_grad_norm: float = 0.5
+    learning_rate: float = 3e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_eps: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    sgd_unroll: int = 1
+    actor_out_scale: float = 1.0
+
+    @property
+    def batch_size(self) -> int:
+        return self.num_envs * self.unroll_length
+
+    @property
+    def num_minibatches(self) -> int:
+        return self.batch_size // self.minibatch_size
+
+    def validate(self) -> None:
+        for name in ("num_envs", "unroll_length", "minibatch_size", "update_epochs",
+                     "learning_rate", "max_grad_norm", "sgd_unroll", "actor_out_scale"):
+            value = getattr(self, name)
+            if not value > 0:
+                raise ConfigError(f"ppo.{name} = {value!r}: must be > 0")
+        if self.batch_size % self.minibatch_size:
+            raise ConfigError(
+                f"ppo.minibatch_size = {self.minibatch_size}: must divide num_envs * "
+                f"unroll_length = {self.batch_size}"
+            )
+        if self.activation not in ACTIVATION_NAMES:
+            raise ConfigError(
+                f"ppo.activation = {self.activation!r}; allowed: {', '.join(ACTIVATION_NAMES)}"
+            )
+        if self.actor_output not in ("tanh", "linear"):
+            raise ConfigError(f"ppo.actor_output = {self.actor_output!r}; allowed: tanh, linear")
+        for name in ("gamma", "gae_lambda"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ConfigError(f"ppo.{name} = {value!r}: must be in [0, 1]")
+        for name in ("clip_eps", "ent_coef", "vf_coef"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"ppo.{name} = {getattr(self, name)!r}: must be >= 0")
+        if any(h <= 0 for h in (*self.actor_hidden, *self.critic_hidden)):
+            raise ConfigError("ppo.actor_hidden / critic_hidden: layer sizes must be > 0")
+
+
 
 
 @dataclasses.dataclass(frozen=True)

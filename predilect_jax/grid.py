@@ -14,7 +14,7 @@ from typing import Any, Callable
 import jax
 import jax.numpy as jnp
 
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 from predilect_jax.train import METHODS, DynamicParams, TrainConfig, stack_params
 
 

@@ -96,7 +96,7 @@ FORMS = ("paper", "bounded", "bounded-scaled")
 def form_code(name: str) -> int:
     """The dynamic code of highlight form ``name``."""
     if name not in FORMS:
-        from predilect_jax.ppo import ConfigError
+        from predilect_jax.config import ConfigError
 
         raise ConfigError(f"unknown highlight form {name!r}; allowed: {', '.join(FORMS)}")
     return FORMS.index(name)

@@ -20,7 +20,7 @@ import dataclasses
 from typing import Any
 
 from predilect_jax.config import PrefConfig
-from predilect_jax.ppo import ConfigError, PPOConfig
+from predilect_jax.config import ConfigError, PPOConfig
 
 PRESETS = ("paper", "paper-literal", "smoke")
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from predilect_jax import results
 from predilect_jax.grid import RunSpec
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 from predilect_jax.train import TrainConfig
 
 

@@ -38,7 +38,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from predilect_jax import results
 from predilect_jax.checkpoint import Checkpoints
 from predilect_jax.grid import RunSpec, grid_params
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 from predilect_jax.summary import read_meta, summarize
 from predilect_jax.train import TrainConfig, TrainProgram, make_train, vmap_chunk
 

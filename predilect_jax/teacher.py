@@ -109,7 +109,7 @@ EXPLAINER_MODES = ("threshold", "comparative", "oracle")
 def mode_code(name: str) -> int:
     """The dynamic code of explainer mode ``name``."""
     if name not in EXPLAINER_MODES:
-        from predilect_jax.ppo import ConfigError
+        from predilect_jax.config import ConfigError
 
         raise ConfigError(f"unknown explainer mode {name!r}; allowed: "
                           f"{', '.join(EXPLAINER_MODES)}")

@@ -31,10 +31,10 @@ from flax import struct
 import envs
 from envs.wrappers import wrap
 from predilect_jax import highlights, presets, segments, teacher
-from predilect_jax.config import PrefConfig
 from predilect_jax.highlights import Explanation
 from predilect_jax.losses import masked_mean, predilect_loss, preference_cross_entropy
-from predilect_jax.ppo import PPO, ConfigError, PPOConfig, PPOParams, PPOState
+from predilect_jax.config import ConfigError, PPOConfig, PrefConfig
+from predilect_jax.ppo import PPO, PPOParams, PPOState
 from predilect_jax.normalize import RunningStats
 from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards
 

@@ -23,7 +23,7 @@ from predilect_jax import cli
 from predilect_jax.feedback import store as store_lib
 from predilect_jax.feedback.server import MAX_BODY, allowed_hosts, check_host_name, make_app
 from predilect_jax.feedback.store import AnswerError, AnswerStore, enroll, read_rows
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 
 JSON = {"Content-Type": "application/json"}
 FORM = {"Content-Type": "application/x-www-form-urlencoded"}

@@ -187,7 +187,7 @@ def test_planted_pairs_get_their_window_over_the_preferred_peak(target_program, 
 
 
 def test_highlight_form_and_explainer_are_checked_before_compiling():
-    from predilect_jax.ppo import ConfigError
+    from predilect_jax.config import ConfigError
 
     with pytest.raises(ConfigError, match="unknown highlight form 'soft'; allowed: paper"):
         TrainConfig.from_preset("target", "smoke", highlight_form="soft").validate()

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from predilect_jax.normalize import RunningStats
-from predilect_jax.ppo import ConfigError, PPOConfig, compute_gae
+from predilect_jax.config import ConfigError, PPOConfig
+from predilect_jax.ppo import compute_gae
 from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train
 
 

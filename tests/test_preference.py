@@ -9,7 +9,7 @@ import pytest
 
 from predilect_jax import segments, teacher
 from predilect_jax.losses import preference_cross_entropy
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 from predilect_jax.train import (DynamicParams, TrainConfig, make_train,
                                  stack_params, vmap_chunk, vmap_train)
 

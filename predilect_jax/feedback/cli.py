@@ -138,7 +138,7 @@ def run(args, usage_error) -> int:
         # MuJoCo reads MUJOCO_GL once, when first imported (ppo imports it through envs)
         os.environ.setdefault("MUJOCO_GL", "egl")
     from predilect_jax.feedback.store import AnswerError
-    from predilect_jax.ppo import ConfigError
+    from predilect_jax.config import ConfigError
 
     cmd = args.feedback_command
     if cmd is None:

@@ -20,7 +20,7 @@ import numpy as np
 
 import envs
 from envs.wrappers import wrap
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 from predilect_jax.segments import Segments
 
 POLICIES = ("mixed", "random", "run")

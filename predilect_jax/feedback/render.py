@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 
 
 def frames(env_name: str, env: Any, states: Any, scale: int = 24) -> np.ndarray:

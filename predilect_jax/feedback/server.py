@@ -35,7 +35,7 @@ from starlette.staticfiles import StaticFiles
 from predilect_jax.feedback import queries as queries_lib
 from predilect_jax.feedback.store import (ATTENTION_ID, CHOICES, MAX_TEXT, AnswerError,
                                           AnswerStore)
-from predilect_jax.ppo import ConfigError
+from predilect_jax.config import ConfigError
 
 MAX_BODY = 64 * 1024  # bytes of a request body
 MAX_FIELDS = 16  # fields of a form
