@@ -9,6 +9,8 @@ import sys
 import time
 from pathlib import Path
 
+from predilect_jax.config import LEARNED_METHODS, METHOD_TABLE, TRUE_REWARD
+
 
 class UsageError(Exception):
     """Bad command-line input; printed as a single ``error:`` line, exit status 2."""
@@ -177,7 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     t = sub.add_parser("train", help="train one experiment (several seeds vmapped)")
     _add_run_options(t, multi=False)
-    t.add_argument("--method", default="ppo-true", help="training method (default: ppo-true)")
+    t.add_argument("--method", default=TRUE_REWARD, help="training method: " + "; ".join(
+        f"{m.name}: {m.about}" for m in METHOD_TABLE.values()) + f" (default: {TRUE_REWARD})")
     t.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every", 1_000_000),
                    default=5, help="chunks between checkpoints (default: 5); continue a stopped "
                                    "run with `predilect sweep --resume RUN_FOLDER`")
@@ -192,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("sweep", help="methods x budgets x seeds as one compiled program")
     _add_run_options(w, multi=True)
     w.add_argument("--methods", type=_csv(str, "--methods"),
-                   default=["baseline", "predilect", "llm-only", "ppo-true"],
+                   default=[*LEARNED_METHODS, TRUE_REWARD],
                    help="comma-separated; METHOD runs every budget of --queries, "
                         "METHOD:QUERIES only that one, e.g. predilect:200,baseline:400 "
                         "(default: baseline,predilect,llm-only,ppo-true)")
@@ -360,7 +363,7 @@ def build_config(args, method: str, default_queries: int | None):
 def cmd_train(args) -> int:
     """One method, ``--seeds`` seeds: a sweep of one (method, budget), so its folder is a sweep
     folder that ``plot`` draws and ``sweep --resume`` continues."""
-    from predilect_jax.train import METHODS
+    from predilect_jax.config import METHODS
 
     _check_common(args)
     if args.method not in METHODS:
@@ -430,7 +433,7 @@ def cmd_compare(args) -> int:
     two final returns side by side."""
     _check_common(args)
     args.queries = [args.queries]
-    args.methods = ["baseline", "predilect"] + (["ppo-true"] if args.ppo_true else [])
+    args.methods = ["baseline", "predilect"] + ([TRUE_REWARD] if args.ppo_true else [])
     args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
     args.checkpoint_every, args.max_batch = 5, None
     args.name = f"{args.env}-compare"

@@ -15,7 +15,8 @@ import jax
 import jax.numpy as jnp
 
 from predilect_jax.config import ConfigError
-from predilect_jax.train import METHODS, DynamicParams, TrainConfig, stack_params
+from predilect_jax.config import HIGHLIGHT_METHODS, LEARNED_METHODS, METHOD_TABLE, METHODS
+from predilect_jax.train import DynamicParams, TrainConfig, stack_params
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,8 +50,6 @@ class RunSpec:
         return (self.method, self.queries, self.settings)
 
 
-_HIGHLIGHT_METHODS = ("predilect", "llm-only")
-_LEARNED = ("baseline", "predilect", "llm-only")
 
 
 def _number(lo, hi, lo_open=False):
@@ -98,22 +97,22 @@ def _grid_axes() -> dict[str, GridAxis]:
     from predilect_jax import highlights, teacher
 
     return {
-        "alpha": GridAxis(_number(0.0, float("inf")), _HIGHLIGHT_METHODS,
+        "alpha": GridAxis(_number(0.0, float("inf")), HIGHLIGHT_METHODS,
                           lambda v: {"alpha_plus": v, "alpha_minus": v}),
-        "alpha_plus": GridAxis(_number(0.0, float("inf")), _HIGHLIGHT_METHODS,
+        "alpha_plus": GridAxis(_number(0.0, float("inf")), HIGHLIGHT_METHODS,
                                lambda v: {"alpha_plus": v}),
-        "alpha_minus": GridAxis(_number(0.0, float("inf")), _HIGHLIGHT_METHODS,
+        "alpha_minus": GridAxis(_number(0.0, float("inf")), HIGHLIGHT_METHODS,
                                 lambda v: {"alpha_minus": v}),
-        "lambda": GridAxis(_number(0.0, 1.0, lo_open=True), _HIGHLIGHT_METHODS,
+        "lambda": GridAxis(_number(0.0, 1.0, lo_open=True), HIGHLIGHT_METHODS,
                            lambda v: {"highlight_lambda": v}),
-        "highlight_form": GridAxis(_choice(highlights.FORMS), _HIGHLIGHT_METHODS,
+        "highlight_form": GridAxis(_choice(highlights.FORMS), HIGHLIGHT_METHODS,
                                    lambda v: {"highlight_form": v}),
-        "explainer": GridAxis(_choice(teacher.EXPLAINER_MODES), _HIGHLIGHT_METHODS,
+        "explainer": GridAxis(_choice(teacher.EXPLAINER_MODES), HIGHLIGHT_METHODS,
                               lambda v: {"explainer_mode": v}),
-        "explainer_noise": GridAxis(_choice(tuple(teacher.EXPLAINER_NOISE)), _HIGHLIGHT_METHODS,
+        "explainer_noise": GridAxis(_choice(tuple(teacher.EXPLAINER_NOISE)), HIGHLIGHT_METHODS,
                                     lambda v: {"explainer_noise": v}),
-        "error_rate": GridAxis(_number(0.0, 1.0), _LEARNED, lambda v: {"error_rate": v}),
-        "features": GridAxis(_features, _HIGHLIGHT_METHODS,
+        "error_rate": GridAxis(_number(0.0, 1.0), LEARNED_METHODS, lambda v: {"error_rate": v}),
+        "features": GridAxis(_features, HIGHLIGHT_METHODS,
                              lambda v: {"explain_features": v}),
     }
 
@@ -183,8 +182,8 @@ def check_methods(methods: list[str]) -> None:
         m, q = split_method(entry)
         if m not in METHODS:
             raise ConfigError(f"unknown method {m!r}; allowed: {', '.join(METHODS)}")
-        if m == "ppo-true" and q is not None:
-            raise ConfigError(f"method entry {entry!r}: ppo-true asks no queries; write ppo-true")
+        if not METHOD_TABLE[m].learns_reward and q is not None:
+            raise ConfigError(f"method entry {entry!r}: {m} asks no queries; write {m}")
     if len(set(methods)) != len(methods):
         raise ConfigError(f"methods = {','.join(methods)}: a method is listed twice")
 
@@ -212,17 +211,18 @@ def build_grid(methods: list[str], queries: list[int], seeds: int, max_queries: 
     if not seeds > 0:
         raise ConfigError(f"seeds = {seeds!r}: must be > 0")
     entries = [split_method(e) for e in methods]
-    if any(m != "ppo-true" and q is None for m, q in entries) and not queries:
+    learns = lambda m: METHOD_TABLE[m].learns_reward  # noqa: E731
+    if any(learns(m) and q is None for m, q in entries) and not queries:
         raise ConfigError("queries: empty; give at least one budget")
     used = {q for m, q in entries if q is not None}
-    if any(m != "ppo-true" and q is None for m, q in entries):
+    if any(learns(m) and q is None for m, q in entries):
         used |= set(queries)
     for q in sorted(used):
         if not 0 < q <= max_queries:
             raise ConfigError(f"queries = {q}: must be in [1, max_queries = {max_queries}]")
     specs, seen = [], set()
     for m, q in entries:
-        budgets = [0] if m == "ppo-true" else [q] if q is not None else sorted(set(queries))
+        budgets = [0] if not learns(m) else [q] if q is not None else sorted(set(queries))
         mine = [k for k in grid if m in axes[k].methods]
         combos = list(itertools.product(*(grid[k] for k in mine)))
         for b in budgets:

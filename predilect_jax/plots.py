@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 
 from predilect_jax import grid, summary
+from predilect_jax.config import TRUE_REWARD
 
-_COLORS = {"ppo-true": "#444444", "baseline": "#1f77b4", "predilect": "#d62728",
+_COLORS = {TRUE_REWARD: "#444444", "baseline": "#1f77b4", "predilect": "#d62728",
            "llm-only": "#2ca02c"}
 
 
@@ -52,8 +53,8 @@ def _styles(labels, method_of) -> dict[str, tuple[Any, str]]:
     out = {}
     for i, lab in enumerate(labels):
         m = method_of[lab]
-        color = _COLORS.get(m) if plain or m == "ppo-true" else cmap(i % 10)
-        out[lab] = (color, "--" if m == "ppo-true" else "-")
+        color = _COLORS.get(m) if plain or m == TRUE_REWARD else cmap(i % 10)
+        out[lab] = (color, "--" if m == TRUE_REWARD else "-")
     return out
 
 
@@ -82,7 +83,7 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
     labels = list(dict.fromkeys(s.label for s in specs))  # a method, or a method and settings
     method_of = {s.label: s.method for s in specs}
     styles = _styles(labels, method_of)
-    budgets = sorted({s.queries for s in specs if s.method != "ppo-true"}) or [0]
+    budgets = sorted({s.queries for s in specs if s.method != TRUE_REWARD}) or [0]
     longest = max((len(d["episode_return"]) for d in data.values()), default=1)
     if data and metric not in next(iter(data.values())):
         raise KeyError(f"metric {metric!r} is not a column of the runs' metrics.csv; allowed: "
@@ -93,7 +94,7 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
                              sharey=True)
     for ax, q in zip(axes[0], budgets):
         for m in labels:
-            g = _group_curves(specs, data, m, 0 if method_of[m] == "ppo-true" else q, k, metric)
+            g = _group_curves(specs, data, m, 0 if method_of[m] == TRUE_REWARD else q, k, metric)
             if g is None:
                 continue
             steps, curves = g
@@ -132,7 +133,7 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
         if not pts:
             continue
         color, style = styles[m]
-        if method_of[m] == "ppo-true":
+        if method_of[m] == TRUE_REWARD:
             r = pts[0]
             ax.axhline(r["final_return_mean"], color=color, linestyle="--",
                        label=f"{m} (n={r['seeds']})")

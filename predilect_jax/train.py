@@ -33,15 +33,12 @@ from envs.wrappers import wrap
 from predilect_jax import highlights, presets, segments, teacher
 from predilect_jax.highlights import Explanation
 from predilect_jax.losses import masked_mean, predilect_loss, preference_cross_entropy
-from predilect_jax.config import ConfigError, PPOConfig, PrefConfig
+from predilect_jax.config import (METHODS, TRUE_REWARD, ConfigError, PPOConfig, PrefConfig,
+                                  method as method_row)
 from predilect_jax.ppo import PPO, PPOParams, PPOState
 from predilect_jax.normalize import RunningStats
 from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards
 
-METHODS = ("ppo-true", "baseline", "predilect", "llm-only")
-"""ppo-true: PPO on the true reward. baseline: learned reward from preferences (Bradley-Terry).
-predilect: preferences plus highlights from explanations (eq. 7). llm-only: highlights alone,
-no preference term (paper Table 3)."""
 
 
 MAX_STEPS = 2**31 - 1  # env steps per run; the update and session counters inside are int32
@@ -82,7 +79,7 @@ class TrainConfig:
     """
 
     env: str = "reacher"
-    method: str = "ppo-true"
+    method: str = TRUE_REWARD
     ppo: PPOConfig = PPOConfig()
     pref: PrefConfig = PrefConfig()
     total_steps: int = 60_000
@@ -268,8 +265,7 @@ class DynamicParams:
         ``explain_features``: the features the explainer may mention, as names, or "paper"
         (``presets.PAPER_FEATURES``) or "all"; a mask, so it never recompiles."""
         method = method or cfg.method
-        if method not in METHODS:
-            raise ConfigError(f"unknown method {method!r}; allowed: {', '.join(METHODS)}")
+        row = method_row(method)
         queries = cfg.queries if queries is None else queries
         error_rate = cfg.error_rate if error_rate is None else error_rate
         check_budget(queries, cfg.pref.max_queries)
@@ -283,7 +279,6 @@ class DynamicParams:
             cfg = dataclasses.replace(
                 cfg, explain_features=presets.explain_features(cfg.env, explain_features))
         mask = cfg.explainer_mask()
-        uses_highlights = method in ("predilect", "llm-only")
         f = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
         out = cls(
             ppo=PPOParams.from_config(cfg.ppo),
@@ -291,12 +286,12 @@ class DynamicParams:
             explainer=teacher.ExplainerParams.create(
                 high, low, feature_mask=mask, mode=explainer_mode or cfg.explainer_mode,
                 **teacher.EXPLAINER_NOISE[noise]),
-            budget=jnp.asarray(queries if method != "ppo-true" else 0, jnp.int32),
+            budget=jnp.asarray(queries if row.learns_reward else 0, jnp.int32),
             reward_lr=f(3e-4),
-            use_learned_reward=f(0.0 if method == "ppo-true" else 1.0),
-            ce_weight=f(0.0 if method == "llm-only" else 1.0),
-            alpha_plus=f(cfg.alpha_plus if uses_highlights else 0.0),
-            alpha_minus=f(cfg.alpha_minus if uses_highlights else 0.0),
+            use_learned_reward=f(1.0 if row.learns_reward else 0.0),
+            ce_weight=f(row.ce_weight),
+            alpha_plus=f(cfg.alpha_plus if row.highlights else 0.0),
+            alpha_minus=f(cfg.alpha_minus if row.highlights else 0.0),
             highlight_lambda=f(cfg.highlight_lambda),
             highlight_form=jnp.asarray(highlights.form_code(highlight_form or cfg.highlight_form),
                                        jnp.int32),
