@@ -16,6 +16,8 @@
 # DEFAULTS=1 confirms the shipped defaults (TrainConfig's highlight form and explainer mode, every
 # feature) first and runs the selection grids after it with the time left, as a check of the
 # choice rather than its source.
+# ENVS=halfcheetah (or reacher) runs that env's grids alone, which is faster than two processes
+# time-sharing the card; a later call with the other env (or both) goes on from there.
 # PRESET=smoke STEPS=2048 checks the chain on a CPU in minutes.
 set -u
 budget=${1:-570}
@@ -65,7 +67,7 @@ run_part() {
 # run_stage KIND: every env of KIND not done yet, side by side, within the time left.
 run_stage() {
   local kind=$1 pids=() env
-  for env in halfcheetah reacher; do
+  for env in ${ENVS:-halfcheetah reacher}; do
     [ -e "$(home "$kind")/$env.done" ] && continue
     run_part "$kind" "$env" "$(left)"
     pids+=("$pid")
