@@ -21,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from predilect_jax import cli, highlights, results, teacher  # noqa: E402
+from predilect_jax import cli, commands, highlights, results, teacher  # noqa: E402
 from predilect_jax.grid import RunSpec  # noqa: E402
 from predilect_jax.sweep import Sweep  # noqa: E402
 
@@ -68,11 +68,11 @@ def main(argv=None) -> int:
     if a.ls_iterations:
         sweep_argv += ["--ls-iterations", str(a.ls_iterations)]
     args = cli.build_parser().parse_args(sweep_argv)
-    cfg = cli.build_config(args, "baseline", 400)
+    cfg = commands.build_config(args, "baseline", 400)
     if not a.resume:
         grid = specs(a.seeds, a.seed)
         folder = results.new_run_dir(a.out, f"{a.env}-selection")
-        meta = {"args": {k: getattr(args, k, None) for k in cli._SWEEP_ARGS},
+        meta = {"args": {k: getattr(args, k, None) for k in commands._SWEEP_ARGS},
                 "selection_options": {"env": a.env, "ls_iterations": a.ls_iterations,
                                       "seeds": a.seeds, "seed": a.seed, "preset": a.preset,
                                       "steps": a.steps},
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
                 "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk,
                 "environment": results.environment_info()}
         results.write_json(folder / "sweep.json", meta)
-    cli._setup_jax_cache()
+    commands._setup_jax_cache()
     from predilect_jax.display import SweepDisplay
 
     display = SweepDisplay(quiet=True, folder=folder)

@@ -1,4 +1,6 @@
-"""The ``predilect`` command line."""
+"""The ``predilect`` command line: the parser, its option types and the entry point. The
+commands are in ``commands`` (training, sweeps, plots) and ``language.commands`` (explain,
+llm-eval); ``feedback.cli`` has the labelling study's."""
 
 from __future__ import annotations
 
@@ -6,7 +8,6 @@ import argparse
 import math
 import os
 import sys
-import time
 from pathlib import Path
 
 from predilect_jax.config import LEARNED_METHODS, METHOD_TABLE, TRUE_REWARD
@@ -19,18 +20,6 @@ class UsageError(Exception):
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, no usage dump
         raise UsageError(message)
-
-
-def _setup_jax_cache() -> None:
-    """Persistent compilation cache (repeat runs skip most compilation)."""
-    cache = os.environ.get("JAX_COMPILATION_CACHE_DIR")
-    if not cache:
-        cache = str(Path.cwd() / ".cache" / "jax")
-    import jax
-
-    jax.config.update("jax_compilation_cache_dir", cache)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 _MAX_STEPS = 2**31 - 1  # env steps are counted in int32 on the device
@@ -281,398 +270,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _check_common(args) -> None:
-    import envs
-    from predilect_jax import presets, teacher
+def command(name: str):
+    """The function that runs command ``name`` (imported on demand: ``--help`` stays fast)."""
+    from predilect_jax import commands
+    from predilect_jax.language import commands as language
 
-    if args.env not in envs.names():
-        raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
-    if args.preset not in presets.PRESETS:
-        raise UsageError(
-            f"--preset {args.preset!r} is unknown; allowed: {', '.join(presets.PRESETS)}"
-        )
-    if args.explainer_noise not in teacher.EXPLAINER_NOISE:
-        raise UsageError(f"--explainer-noise {args.explainer_noise!r} is unknown; allowed: "
-                         f"{', '.join(teacher.EXPLAINER_NOISE)}")
-
-
-def build_config(args, method: str, default_queries: int | None):
-    """The TrainConfig the options describe (validated; ConfigError becomes UsageError)."""
-    import dataclasses
-
-    import envs
-    from predilect_jax import presets
-    from predilect_jax.config import ConfigError
-    from predilect_jax.train import TrainConfig
-
-    _check_out(args.out)
-    try:
-        cfg = TrainConfig.from_preset(args.env, args.preset, method=method,
-                                      error_rate=args.error_rate,
-                                      explainer_noise=args.explainer_noise)
-        pref = cfg.pref
-        if args.max_queries:
-            pref = dataclasses.replace(pref, max_queries=args.max_queries)
-        if default_queries and default_queries > pref.max_queries:
-            raise ConfigError(f"queries = {default_queries}: must be in [1, max_queries = "
-                              f"{pref.max_queries}] (raise it with --max-queries)")
-        if args.highlight_length:
-            pref = dataclasses.replace(pref, highlight_length=args.highlight_length)
-        if args.ensemble:
-            pref = dataclasses.replace(pref, ensemble=args.ensemble)
-        if args.session_interval:
-            pref = dataclasses.replace(pref, session_interval=args.session_interval)
-        if args.reward_input:
-            pref = dataclasses.replace(pref, reward_input=args.reward_input)
-        if args.reward_obs_norm is not None:
-            pref = dataclasses.replace(pref, reward_obs_norm=args.reward_obs_norm)
-        cfg = dataclasses.replace(cfg, pref=pref,
-                                  queries=default_queries or min(400, pref.max_queries))
-        for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
-                           ("highlight_lambda", "highlight_lambda"),
-                           ("highlight_form", "highlight_form"), ("explainer", "explainer_mode")):
-            if getattr(args, opt) is not None:
-                cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
-        if args.explain_features:
-            cfg = dataclasses.replace(cfg, explain_features=presets.explain_features(
-                args.env, args.explain_features))
-            cfg.explainer_mask()
-        if args.steps:
-            cfg = dataclasses.replace(cfg, total_steps=args.steps)
-        if args.num_envs:
-            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, num_envs=args.num_envs))
-        if args.actor_out_scale is not None:
-            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(
-                cfg.ppo, actor_out_scale=args.actor_out_scale))
-        if args.ls_iterations is not None:
-            envs.require_mjx(args.env, f"--ls-iterations {args.ls_iterations}")
-            cfg = cfg.with_env(ls_iterations=args.ls_iterations)
-        if args.chunk:
-            cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
-        else:  # about 20 progress points per run
-            per_update = cfg.ppo.batch_size
-            cfg = dataclasses.replace(
-                cfg, updates_per_chunk=max(1, cfg.total_steps // (20 * per_update))
-            )
-        cfg.validate()
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    return cfg
-
-
-def cmd_train(args) -> int:
-    """One method, ``--seeds`` seeds: a sweep of one (method, budget), so its folder is a sweep
-    folder that ``plot`` draws and ``sweep --resume`` continues."""
-    from predilect_jax.config import METHODS
-
-    _check_common(args)
-    if args.method not in METHODS:
-        raise UsageError(f"--method {args.method!r} is unknown; allowed: {', '.join(METHODS)}")
-    if args.queries is None:
-        args.queries = min(400, build_config(args, "baseline", None).pref.max_queries)
-    args.methods, args.queries = [args.method], [args.queries]
-    args.grid, args.resume, args.distributed, args.max_batch = None, None, False, None
-    args.name = f"{args.env}-{args.method}"
-    out = _sweep(args)
-    (row,) = out["summary"]
-    mean = row["final_return_mean"]
-    print(f"mean final true return {'-' if mean is None else f'{mean:.2f}'} over "
-          f"{row['seeds']} seed(s); results in {out['folder']}")
-    return 0 if out["complete"] else 3
-
-
-_SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
-               "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
-               "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
-               "max_queries", "explain_features", "ensemble", "session_interval",
-               "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations", "grid",
-               "highlight_form", "explainer")
-
-
-def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
-    """A sweep's options as sweep.json recorded them, read back through the sweep parser so a
-    damaged or hand-edited value gets the same one-line error as on the command line."""
-    sweep = build_parser()._subparsers._group_actions[0].choices["sweep"]
-    flags = {a.dest: a for a in sweep._actions if a.option_strings}
-    argv = []
-    for k in _SWEEP_ARGS:
-        v = record.get(k)
-        if v is None or k not in flags:
-            continue
-        flag = flags[k].option_strings[0]
-        if isinstance(flags[k], argparse.BooleanOptionalAction):
-            if not isinstance(v, bool):
-                raise UsageError(f"--resume {folder!r}: sweep.json records {k} = {v!r}; "
-                                 "expected true or false")
-            argv.append(flag if v else f"--no-{flag[2:]}")
-        elif k == "grid":
-            if not isinstance(v, list) or not all(isinstance(g, str) for g in v):
-                raise UsageError(f"--resume {folder!r}: sweep.json records grid = {v!r}; "
-                                 "expected a list of NAME=v1,v2 strings")
-            for g in v:
-                argv += [flag, g]
-        elif isinstance(v, list):
-            argv += [flag, ",".join(map(str, v))]
-        elif isinstance(v, (dict, bool)):
-            raise UsageError(f"--resume {folder!r}: sweep.json records {k} = {v!r}, not a "
-                             f"value {flag} takes")
-        else:
-            argv += [flag, str(v)]
-    try:
-        return sweep.parse_args(argv)
-    except UsageError as e:
-        raise UsageError(f"--resume {folder!r}: sweep.json records a bad option: {e}") from None
-
-
-def cmd_sweep(args) -> int:
-    return 0 if _sweep(args)["complete"] else 3
-
-
-def cmd_compare(args) -> int:
-    """A sweep of baseline and predilect at one budget (plus ppo-true on request), then the
-    two final returns side by side."""
-    _check_common(args)
-    args.queries = [args.queries]
-    args.methods = ["baseline", "predilect"] + ([TRUE_REWARD] if args.ppo_true else [])
-    args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
-    args.checkpoint_every, args.max_batch = 5, None
-    args.name = f"{args.env}-compare"
-    out = _sweep(args)
-    rows = {r["method"]: r for r in out["summary"]}
-    print(compare_line(rows["predilect"], rows["baseline"]))
-    return 0 if out["complete"] else 3
-
-
-def compare_line(pred: dict, base: dict) -> str:
-    """One line: PREDILECT's and the baseline's final true return (summary rows) and their
-    difference; the intervals are the rows' 95% CIs over seeds (none with one seed)."""
-    d = pred["final_return_mean"] - base["final_return_mean"]
-    ci_p, ci_b = pred["final_return_ci95"], base["final_return_ci95"]
-    if ci_p is None or ci_b is None:
-        verdict = "one seed, no intervals"
-    elif abs(d) > ci_p + ci_b:
-        verdict = f"PREDILECT {'higher' if d > 0 else 'lower'}, the 95% intervals apart"
-    else:
-        verdict = "the 95% intervals overlap"
-    pm = lambda ci: "" if ci is None else f" ± {ci:.2f}"  # noqa: E731
-    return (f"PREDILECT {pred['final_return_mean']:.2f}{pm(ci_p)} vs baseline "
-            f"{base['final_return_mean']:.2f}{pm(ci_b)} ({pred['queries']} queries, "
-            f"{pred['seeds']} seeds): difference {d:+.2f}, {verdict}")
-
-
-def _sweep(args) -> dict:
-    import dataclasses
-    import json
-
-    if args.resume:
-        folder = Path(args.resume)
-        from predilect_jax.config import ConfigError
-        from predilect_jax.summary import read_meta
-
-        try:
-            meta = read_meta(folder)
-        except ConfigError as e:
-            raise UsageError(f"--resume {args.resume!r}: {e}") from None
-        if "merged_from" in meta:
-            raise UsageError(f"--resume {args.resume!r}: a merged folder has no checkpoints; "
-                             "resume its parts (listed in its sweep.json) and merge again")
-        if "args" not in meta:
-            raise UsageError(f"--resume {args.resume!r}: its sweep.json records no sweep "
-                             "options ('args'); it was not started by predilect sweep")
-        recorded = _recorded_args(args.resume, meta["args"])
-        for k in _SWEEP_ARGS:  # options added later keep their defaults for older folders
-            if k in meta["args"]:
-                setattr(args, k, getattr(recorded, k))
-    _check_common(args)
-    from predilect_jax import results
-    from predilect_jax.config import ConfigError
-    from predilect_jax.grid import (build_grid, check_methods, check_settings, parse_grid,
-                                    pinned_budgets)
-    from predilect_jax.sweep import Sweep
-    from predilect_jax.train import TrainConfig
-
-    try:
-        check_methods(args.methods)
-        grid = parse_grid(args.grid)
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    if args.queries is None:
-        cap = build_config(args, "baseline", None).pref.max_queries
-        args.queries = [100, 200, 400] if cap >= 400 else sorted({max(1, cap // 4),
-                                                                   max(1, cap // 2), cap})
-    cfg = build_config(args, "baseline", max(args.queries + pinned_budgets(args.methods)))
-    try:
-        specs = build_grid(args.methods, args.queries, args.seeds, cfg.pref.max_queries,
-                           args.seed, grid)
-        check_settings(cfg, specs)
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    train_json = results.json_form(cfg)
-    if args.resume:
-        try:  # options added since the sweep started are compared at their defaults
-            recorded = results.json_form(TrainConfig.from_json(meta["train"]))
-        except ConfigError as e:
-            raise UsageError(f"--resume {args.resume!r}: {e}") from None
-        if train_json != recorded:
-            raise UsageError(f"--resume {args.resume!r}: the config this code builds from the "
-                             "sweep's options differs from the one recorded in sweep.json "
-                             "(the code changed); resume with the version that started it")
-    if args.distributed:
-        import jax
-
-        jax.distributed.initialize()
-    _setup_jax_cache()
-    from predilect_jax.display import SweepDisplay
-
-    if not args.resume:
-        folder = results.new_run_dir(args.out, args.name or f"{args.env}-sweep")
-        meta = {"args": {k: getattr(args, k) for k in _SWEEP_ARGS}, "train": train_json,
-                "env": args.env, "grid": [dataclasses.asdict(s) for s in specs],
-                "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk,
-                "environment": results.environment_info()}
-        results.write_json(folder / "sweep.json", meta)
-    display = SweepDisplay(quiet=args.quiet, folder=folder)
-    sweep = Sweep(cfg, specs, folder, meta, checkpoint_every=args.checkpoint_every,
-                  max_batch=args.max_batch, progress=display, time_limit=args.time_limit)
-    with display:
-        out = sweep.run()
-    display.final(out["summary"], out["timing"])
-    return {**out, "folder": folder}
-
-
-def _use_vocab(path: str | None) -> None:
-    from predilect_jax.language.vocab import VocabError, load_vocab, use_vocab
-
-    try:
-        use_vocab(load_vocab(path) if path else None, source=path or "vocab")
-    except VocabError as e:
-        raise UsageError(str(e)) from None
-
-
-def _backend(args):
-    from predilect_jax.language.backends import BACKENDS, make_backend
-
-    if args.backend not in BACKENDS:
-        raise UsageError(f"--backend {args.backend!r} is unknown; allowed: {', '.join(BACKENDS)}")
-    if args.cache:
-        _check_out(args.cache, "--cache")
-    return make_backend(args.backend, cache_dir=args.cache)
-
-
-def cmd_explain(args) -> int:
-    import json
-
-    import envs
-    from predilect_jax.language.registry import task_language
-
-    if args.env not in envs.names():
-        raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
-    try:
-        task = task_language(args.env).with_features(args.features, None)
-    except KeyError as e:
-        raise UsageError(f"--features: {e.args[0]}" if args.features else str(e.args[0])) from None
-    triples, diag = _backend(args).explain(args.text, task)
-    print(json.dumps({"task": args.env, "text": args.text,
-                      "triples": [t.as_dict() for t in triples], "diagnostics": diag}, indent=2))
-    return 0
-
-
-def cmd_llm_eval(args) -> int:
-    import json
-
-    from predilect_jax.language.evaluate import evaluate
-
-    path = Path(args.data)
-    if not path.is_file():
-        raise UsageError(f"--data {args.data!r}: no such file")
-    if args.out:
-        _check_out_file(args.out)
-    backend = _backend(args)
-    with open(path, encoding="utf-8", errors="replace") as f:
-        scores, preds, errors = evaluate(f, backend)
-    for e in errors:
-        print(f"{path}:{e['line']}: skipped: {e['reason']}", file=sys.stderr)
-    if args.out:
-        with open(args.out, "w") as f:
-            for p in preds:
-                f.write(json.dumps(p) + "\n")
-    if args.json:
-        print(json.dumps({**scores, "skipped_lines": errors}, indent=2))
-    else:
-        print(_eval_headline(scores, args.backend))
-        pct = lambda v: "-" if v is None else f"{100 * v:.2f}%"  # noqa: E731
-        print("| task | items | feature accuracy | feature false positives | sentiment accuracy "
-              "| magnitude accuracy | exact-triple recall | exact items |")
-        print("|---|---|---|---|---|---|---|---|")
-        rows = [("all", scores)] + (list(scores["per_task"].items())
-                                    if len(scores["per_task"]) > 1 else [])
-        for name, s in rows:
-            print(f"| {name} | {s['items']} | {pct(s['feature_accuracy'])} | "
-                  f"{pct(s['feature_false_positive_rate'])} | "
-                  f"{pct(s['sentiment_accuracy'])} | {pct(s['magnitude_accuracy'])} | "
-                  f"{pct(s['exact_triple_recall'])} | {pct(s['exact_item_accuracy'])} |")
-    if not scores["items"]:
-        return 1
-    return 1 if scores["skipped"] and not args.allow_skips else 0
-
-
-def _eval_headline(scores: dict, backend: str) -> str:
-    """``M items: N scored, K skipped (reasons)``: what the scores below count."""
-    line = (f"{scores['items']} items, backend {backend}: {scores['lines']} scored, "
-            f"{scores['skipped']} skipped")
-    if scores["skipped"]:
-        kinds = list(scores["skip_reasons"].items())
-        shown = "; ".join(f"{n} x {k}" for k, n in kinds[:3])
-        more = f"; {len(kinds) - 3} more kinds" if len(kinds) > 3 else ""
-        line += f" ({shown}{more}), counted as found nothing"
-    if scores["backend_errors"]:
-        line += f"; {scores['backend_errors']} backend errors, counted as found nothing"
-    return line
-
-
-def cmd_plot(args) -> int:
-    folder = Path(args.sweep_dir)
-    from predilect_jax import plots
-    from predilect_jax.config import ConfigError
-    from predilect_jax.summary import read_meta
-
-    try:
-        read_meta(folder)
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-
-    if args.out:
-        _check_out(args.out)
-    try:
-        written = plots.plot_sweep(folder, Path(args.out) if args.out else folder / "plots",
-                                   smooth=args.smooth, metric=args.metric)
-    except KeyError as e:
-        raise UsageError(str(e.args[0])) from None
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    for p in written:
-        print(p)
-    return 0
-
-
-def cmd_merge(args) -> int:
-    from predilect_jax.config import ConfigError
-    from predilect_jax.summary import merge
-
-    try:
-        rows = merge(Path(args.out), [Path(p) for p in args.parts])
-    except ConfigError as e:
-        raise UsageError(str(e)) from None
-    n = sum(r["seeds"] for r in rows)
-    print(f"{n} runs from {len(args.parts)} folders merged into {args.out}; "
-          f"summary in {Path(args.out) / 'summary.md'}")
-    return 0
-
-
-def cmd_feedback(args) -> int:
-    from predilect_jax.feedback.cli import run
-
-    return run(args, UsageError)
+    return {"train": commands.cmd_train, "sweep": commands.cmd_sweep,
+            "compare": commands.cmd_compare, "plot": commands.cmd_plot,
+            "merge": commands.cmd_merge, "explain": language.cmd_explain,
+            "llm-eval": language.cmd_llm_eval, "feedback": commands.cmd_feedback}[name]
 
 
 def _one_line(e: BaseException) -> tuple[str, int]:
@@ -703,10 +309,10 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_help()
             return 2
         if hasattr(args, "vocab"):  # also clears one an earlier in-process call loaded
-            _use_vocab(args.vocab)
-        return {"train": cmd_train, "sweep": cmd_sweep, "compare": cmd_compare,
-                "plot": cmd_plot, "merge": cmd_merge, "explain": cmd_explain,
-                "llm-eval": cmd_llm_eval, "feedback": cmd_feedback}[args.command](args)
+            from predilect_jax.language.commands import use_vocab_file
+
+            use_vocab_file(args.vocab)
+        return command(args.command)(args)
     except UsageError as e:
         print(f"predilect: error: {e}", file=sys.stderr)
         return 2
@@ -724,5 +330,9 @@ def main(argv: list[str] | None = None) -> int:
         return status
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+
+
+if __name__ == "__main__":  # run as the module itself, so its errors are the ones caught
+    from predilect_jax.cli import main as _main
+
+    sys.exit(_main())

@@ -11,6 +11,7 @@ import pytest
 from predilect_jax.cli import main
 
 
+@pytest.mark.slow
 def test_train_smoke_run_writes_a_sweep_folder_that_plot_reads(tmp_path, capsys):
     rc = main(["train", "--env", "target", "--steps", "2048", "--seeds", "2", "--out",
                str(tmp_path), "--quiet"])
@@ -32,6 +33,7 @@ def test_train_smoke_run_writes_a_sweep_folder_that_plot_reads(tmp_path, capsys)
     assert (run / "plots" / "curves.png").is_file()
 
 
+@pytest.mark.slow
 def test_train_baseline_spends_the_budget(tmp_path):
     rc = main(["train", "--env", "target", "--method", "baseline", "--queries", "30",
                "--steps", "4096", "--out", str(tmp_path), "--quiet"])
@@ -81,7 +83,8 @@ def test_bad_values_give_one_line_errors(argv, expected):
 
 
 def test_reward_options_reach_the_config():
-    from predilect_jax.cli import build_config, build_parser
+    from predilect_jax.cli import build_parser
+    from predilect_jax.commands import build_config
 
     args = build_parser().parse_args(["sweep", "--env", "reacher", "--session-interval",
                                       "100000", "--ensemble", "3"])
@@ -129,7 +132,8 @@ def test_provenance_names_the_code_that_ran(tmp_path):
 
 
 def test_explain_features_all_paper_and_names():
-    from predilect_jax.cli import UsageError, build_config, build_parser
+    from predilect_jax.cli import UsageError, build_parser
+    from predilect_jax.commands import build_config
 
     def feats(*opt):
         args = build_parser().parse_args(["sweep", "--env", "reacher", *opt])
@@ -142,6 +146,7 @@ def test_explain_features_all_paper_and_names():
         feats("--explain-features", "speed")
 
 
+@pytest.mark.slow
 def test_compare_runs_both_methods_and_prints_them_side_by_side(tmp_path, capsys):
     rc = main(["compare", "--env", "target", "--steps", "2048", "--seeds", "2", "--queries", "20",
                "--out", str(tmp_path), "--quiet"])
@@ -158,7 +163,7 @@ def test_compare_runs_both_methods_and_prints_them_side_by_side(tmp_path, capsys
 
 
 def test_compare_line_says_which_way_and_whether_the_intervals_part():
-    from predilect_jax.cli import compare_line
+    from predilect_jax.commands import compare_line
 
     row = lambda m, ci: {"final_return_mean": m, "final_return_ci95": ci, "queries": 200,  # noqa: E731
                          "seeds": 5}

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from predilect_jax import cli
+from predilect_jax import commands
 from predilect_jax.cli import main
 from predilect_jax.summary import read_run
 
@@ -176,7 +176,7 @@ def test_an_unexpected_error_is_one_line_and_debug_shows_the_traceback(monkeypat
     def boom(args):
         raise ZeroDivisionError("division by zero\nsecond line")
 
-    monkeypatch.setattr(cli, "cmd_plot", boom)
+    monkeypatch.setattr(commands, "cmd_plot", boom)
     assert main(["plot", "anything"]) == 1
     line = _error_line(capsys)
     assert "ZeroDivisionError: division by zero second line" in line and "--debug" in line
@@ -191,7 +191,7 @@ def test_an_os_error_names_the_file(monkeypatch, capsys):
     def denied(args):
         raise PermissionError(13, "Permission denied", "/some/file")
 
-    monkeypatch.setattr(cli, "cmd_plot", denied)
+    monkeypatch.setattr(commands, "cmd_plot", denied)
     assert main(["plot", "anything"]) == 2
     assert _error_line(capsys) == "predilect: error: /some/file: Permission denied"
 

@@ -129,6 +129,7 @@ def _planted_state(prog, dyn, peaks, returns):
 
 @pytest.mark.parametrize("mode", ["threshold", "comparative", "oracle"])
 @pytest.mark.parametrize("error_rate", [0.0, 1.0])
+@pytest.mark.slow
 def test_planted_pairs_get_their_window_over_the_preferred_peak(target_program, mode,
                                                                 error_rate):
     """Through ``feedback_session``: the preferred segment is the truly better one (error
@@ -227,7 +228,9 @@ def test_explain_features_paper_on_the_command_line():
 
     args = cli.build_parser().parse_args(["sweep", "--env", "reacher", "--preset", "smoke",
                                           "--explain-features", "paper"])
-    cfg = cli.build_config(args, "baseline", 40)
+    from predilect_jax.commands import build_config
+
+    cfg = build_config(args, "baseline", 40)
     assert cfg.explain_features == ("fingertip_distance",)
 
 

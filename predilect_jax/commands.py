@@ -1,0 +1,328 @@
+"""The training commands of ``predilect``: train, sweep, compare, plot, merge, feedback."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from predilect_jax.cli import UsageError, _check_out, build_parser
+from predilect_jax.config import TRUE_REWARD
+
+
+def _setup_jax_cache() -> None:
+    """Persistent compilation cache (repeat runs skip most compilation)."""
+    cache = os.environ.get("JAX_COMPILATION_CACHE_DIR")
+    if not cache:
+        cache = str(Path.cwd() / ".cache" / "jax")
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", cache)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
+def _check_common(args) -> None:
+    import envs
+    from predilect_jax import presets, teacher
+
+    if args.env not in envs.names():
+        raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
+    if args.preset not in presets.PRESETS:
+        raise UsageError(
+            f"--preset {args.preset!r} is unknown; allowed: {', '.join(presets.PRESETS)}"
+        )
+    if args.explainer_noise not in teacher.EXPLAINER_NOISE:
+        raise UsageError(f"--explainer-noise {args.explainer_noise!r} is unknown; allowed: "
+                         f"{', '.join(teacher.EXPLAINER_NOISE)}")
+
+
+def build_config(args, method: str, default_queries: int | None):
+    """The TrainConfig the options describe (validated; ConfigError becomes UsageError)."""
+    import dataclasses
+
+    import envs
+    from predilect_jax import presets
+    from predilect_jax.config import ConfigError
+    from predilect_jax.train import TrainConfig
+
+    _check_out(args.out)
+    try:
+        cfg = TrainConfig.from_preset(args.env, args.preset, method=method,
+                                      error_rate=args.error_rate,
+                                      explainer_noise=args.explainer_noise)
+        pref = cfg.pref
+        if args.max_queries:
+            pref = dataclasses.replace(pref, max_queries=args.max_queries)
+        if default_queries and default_queries > pref.max_queries:
+            raise ConfigError(f"queries = {default_queries}: must be in [1, max_queries = "
+                              f"{pref.max_queries}] (raise it with --max-queries)")
+        if args.highlight_length:
+            pref = dataclasses.replace(pref, highlight_length=args.highlight_length)
+        if args.ensemble:
+            pref = dataclasses.replace(pref, ensemble=args.ensemble)
+        if args.session_interval:
+            pref = dataclasses.replace(pref, session_interval=args.session_interval)
+        if args.reward_input:
+            pref = dataclasses.replace(pref, reward_input=args.reward_input)
+        if args.reward_obs_norm is not None:
+            pref = dataclasses.replace(pref, reward_obs_norm=args.reward_obs_norm)
+        cfg = dataclasses.replace(cfg, pref=pref,
+                                  queries=default_queries or min(400, pref.max_queries))
+        for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
+                           ("highlight_lambda", "highlight_lambda"),
+                           ("highlight_form", "highlight_form"), ("explainer", "explainer_mode")):
+            if getattr(args, opt) is not None:
+                cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
+        if args.explain_features:
+            cfg = dataclasses.replace(cfg, explain_features=presets.explain_features(
+                args.env, args.explain_features))
+            cfg.explainer_mask()
+        if args.steps:
+            cfg = dataclasses.replace(cfg, total_steps=args.steps)
+        if args.num_envs:
+            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, num_envs=args.num_envs))
+        if args.actor_out_scale is not None:
+            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(
+                cfg.ppo, actor_out_scale=args.actor_out_scale))
+        if args.ls_iterations is not None:
+            envs.require_mjx(args.env, f"--ls-iterations {args.ls_iterations}")
+            cfg = cfg.with_env(ls_iterations=args.ls_iterations)
+        if args.chunk:
+            cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
+        else:  # about 20 progress points per run
+            per_update = cfg.ppo.batch_size
+            cfg = dataclasses.replace(
+                cfg, updates_per_chunk=max(1, cfg.total_steps // (20 * per_update))
+            )
+        cfg.validate()
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    return cfg
+
+
+def cmd_train(args) -> int:
+    """One method, ``--seeds`` seeds: a sweep of one (method, budget), so its folder is a sweep
+    folder that ``plot`` draws and ``sweep --resume`` continues."""
+    from predilect_jax.config import METHODS
+
+    _check_common(args)
+    if args.method not in METHODS:
+        raise UsageError(f"--method {args.method!r} is unknown; allowed: {', '.join(METHODS)}")
+    if args.queries is None:
+        args.queries = min(400, build_config(args, "baseline", None).pref.max_queries)
+    args.methods, args.queries = [args.method], [args.queries]
+    args.grid, args.resume, args.distributed, args.max_batch = None, None, False, None
+    args.name = f"{args.env}-{args.method}"
+    out = _sweep(args)
+    (row,) = out["summary"]
+    mean = row["final_return_mean"]
+    print(f"mean final true return {'-' if mean is None else f'{mean:.2f}'} over "
+          f"{row['seeds']} seed(s); results in {out['folder']}")
+    return 0 if out["complete"] else 3
+
+
+_SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
+               "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
+               "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
+               "max_queries", "explain_features", "ensemble", "session_interval",
+               "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations", "grid",
+               "highlight_form", "explainer")
+
+
+def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
+    """A sweep's options as sweep.json recorded them, read back through the sweep parser so a
+    damaged or hand-edited value gets the same one-line error as on the command line."""
+    sweep = build_parser()._subparsers._group_actions[0].choices["sweep"]
+    flags = {a.dest: a for a in sweep._actions if a.option_strings}
+    argv = []
+    for k in _SWEEP_ARGS:
+        v = record.get(k)
+        if v is None or k not in flags:
+            continue
+        flag = flags[k].option_strings[0]
+        if isinstance(flags[k], argparse.BooleanOptionalAction):
+            if not isinstance(v, bool):
+                raise UsageError(f"--resume {folder!r}: sweep.json records {k} = {v!r}; "
+                                 "expected true or false")
+            argv.append(flag if v else f"--no-{flag[2:]}")
+        elif k == "grid":
+            if not isinstance(v, list) or not all(isinstance(g, str) for g in v):
+                raise UsageError(f"--resume {folder!r}: sweep.json records grid = {v!r}; "
+                                 "expected a list of NAME=v1,v2 strings")
+            for g in v:
+                argv += [flag, g]
+        elif isinstance(v, list):
+            argv += [flag, ",".join(map(str, v))]
+        elif isinstance(v, (dict, bool)):
+            raise UsageError(f"--resume {folder!r}: sweep.json records {k} = {v!r}, not a "
+                             f"value {flag} takes")
+        else:
+            argv += [flag, str(v)]
+    try:
+        return sweep.parse_args(argv)
+    except UsageError as e:
+        raise UsageError(f"--resume {folder!r}: sweep.json records a bad option: {e}") from None
+
+
+def cmd_sweep(args) -> int:
+    return 0 if _sweep(args)["complete"] else 3
+
+
+def cmd_compare(args) -> int:
+    """A sweep of baseline and predilect at one budget (plus ppo-true on request), then the
+    two final returns side by side."""
+    _check_common(args)
+    args.queries = [args.queries]
+    args.methods = ["baseline", "predilect"] + ([TRUE_REWARD] if args.ppo_true else [])
+    args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
+    args.checkpoint_every, args.max_batch = 5, None
+    args.name = f"{args.env}-compare"
+    out = _sweep(args)
+    rows = {r["method"]: r for r in out["summary"]}
+    print(compare_line(rows["predilect"], rows["baseline"]))
+    return 0 if out["complete"] else 3
+
+
+def compare_line(pred: dict, base: dict) -> str:
+    """One line: PREDILECT's and the baseline's final true return (summary rows) and their
+    difference; the intervals are the rows' 95% CIs over seeds (none with one seed)."""
+    d = pred["final_return_mean"] - base["final_return_mean"]
+    ci_p, ci_b = pred["final_return_ci95"], base["final_return_ci95"]
+    if ci_p is None or ci_b is None:
+        verdict = "one seed, no intervals"
+    elif abs(d) > ci_p + ci_b:
+        verdict = f"PREDILECT {'higher' if d > 0 else 'lower'}, the 95% intervals apart"
+    else:
+        verdict = "the 95% intervals overlap"
+    pm = lambda ci: "" if ci is None else f" ± {ci:.2f}"  # noqa: E731
+    return (f"PREDILECT {pred['final_return_mean']:.2f}{pm(ci_p)} vs baseline "
+            f"{base['final_return_mean']:.2f}{pm(ci_b)} ({pred['queries']} queries, "
+            f"{pred['seeds']} seeds): difference {d:+.2f}, {verdict}")
+
+
+def _sweep(args) -> dict:
+    import dataclasses
+    import json
+
+    if args.resume:
+        folder = Path(args.resume)
+        from predilect_jax.config import ConfigError
+        from predilect_jax.summary import read_meta
+
+        try:
+            meta = read_meta(folder)
+        except ConfigError as e:
+            raise UsageError(f"--resume {args.resume!r}: {e}") from None
+        if "merged_from" in meta:
+            raise UsageError(f"--resume {args.resume!r}: a merged folder has no checkpoints; "
+                             "resume its parts (listed in its sweep.json) and merge again")
+        if "args" not in meta:
+            raise UsageError(f"--resume {args.resume!r}: its sweep.json records no sweep "
+                             "options ('args'); it was not started by predilect sweep")
+        recorded = _recorded_args(args.resume, meta["args"])
+        for k in _SWEEP_ARGS:  # options added later keep their defaults for older folders
+            if k in meta["args"]:
+                setattr(args, k, getattr(recorded, k))
+    _check_common(args)
+    from predilect_jax import results
+    from predilect_jax.config import ConfigError
+    from predilect_jax.grid import (build_grid, check_methods, check_settings, parse_grid,
+                                    pinned_budgets)
+    from predilect_jax.sweep import Sweep
+    from predilect_jax.train import TrainConfig
+
+    try:
+        check_methods(args.methods)
+        grid = parse_grid(args.grid)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    if args.queries is None:
+        cap = build_config(args, "baseline", None).pref.max_queries
+        args.queries = [100, 200, 400] if cap >= 400 else sorted({max(1, cap // 4),
+                                                                   max(1, cap // 2), cap})
+    cfg = build_config(args, "baseline", max(args.queries + pinned_budgets(args.methods)))
+    try:
+        specs = build_grid(args.methods, args.queries, args.seeds, cfg.pref.max_queries,
+                           args.seed, grid)
+        check_settings(cfg, specs)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    train_json = results.json_form(cfg)
+    if args.resume:
+        try:  # options added since the sweep started are compared at their defaults
+            recorded = results.json_form(TrainConfig.from_json(meta["train"]))
+        except ConfigError as e:
+            raise UsageError(f"--resume {args.resume!r}: {e}") from None
+        if train_json != recorded:
+            raise UsageError(f"--resume {args.resume!r}: the config this code builds from the "
+                             "sweep's options differs from the one recorded in sweep.json "
+                             "(the code changed); resume with the version that started it")
+    if args.distributed:
+        import jax
+
+        jax.distributed.initialize()
+    _setup_jax_cache()
+    from predilect_jax.display import SweepDisplay
+
+    if not args.resume:
+        folder = results.new_run_dir(args.out, args.name or f"{args.env}-sweep")
+        meta = {"args": {k: getattr(args, k) for k in _SWEEP_ARGS}, "train": train_json,
+                "env": args.env, "grid": [dataclasses.asdict(s) for s in specs],
+                "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk,
+                "environment": results.environment_info()}
+        results.write_json(folder / "sweep.json", meta)
+    display = SweepDisplay(quiet=args.quiet, folder=folder)
+    sweep = Sweep(cfg, specs, folder, meta, checkpoint_every=args.checkpoint_every,
+                  max_batch=args.max_batch, progress=display, time_limit=args.time_limit)
+    with display:
+        out = sweep.run()
+    display.final(out["summary"], out["timing"])
+    return {**out, "folder": folder}
+
+
+def cmd_plot(args) -> int:
+    folder = Path(args.sweep_dir)
+    from predilect_jax import plots
+    from predilect_jax.config import ConfigError
+    from predilect_jax.summary import read_meta
+
+    try:
+        read_meta(folder)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+
+    if args.out:
+        _check_out(args.out)
+    try:
+        written = plots.plot_sweep(folder, Path(args.out) if args.out else folder / "plots",
+                                   smooth=args.smooth, metric=args.metric)
+    except KeyError as e:
+        raise UsageError(str(e.args[0])) from None
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    for p in written:
+        print(p)
+    return 0
+
+
+def cmd_merge(args) -> int:
+    from predilect_jax.config import ConfigError
+    from predilect_jax.summary import merge
+
+    try:
+        rows = merge(Path(args.out), [Path(p) for p in args.parts])
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    n = sum(r["seeds"] for r in rows)
+    print(f"{n} runs from {len(args.parts)} folders merged into {args.out}; "
+          f"summary in {Path(args.out) / 'summary.md'}")
+    return 0
+
+
+def cmd_feedback(args) -> int:
+    from predilect_jax.feedback.cli import run
+
+    return run(args, UsageError)
+
+
