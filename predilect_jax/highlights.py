@@ -14,6 +14,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from predilect_jax.config import FORMS, form_code  # noqa: F401  (re-exported)
+
 
 @struct.dataclass
 class Explanation:
@@ -75,31 +77,20 @@ def window_sums(rewards: jax.Array, h: Highlights) -> jax.Array:
     return (gathered * h.weight).sum(-1)
 
 
-FORMS = ("paper", "bounded", "bounded-scaled")
-"""Highlight loss forms (a dynamic per-run code, ``FORMS.index(name)``):
-
-* ``paper``: eq. 7 as printed (with the stated sign): L+ = -mean over positive windows of
-  sum_l lambda^l r, L- = +mean over negative windows. It targets an absolute reward level: the
-  Bradley-Terry term is blind to a constant added to every reward, so L+ alone sets the level
-  and drives a tanh reward towards +1 everywhere the policy goes (docs/design.md).
-* ``bounded``: the window against the rest of its own segment. z = sum_l lambda^l (r_{j-l} -
-  mean_t r_t) over the preferred segment; L+ = mean softplus(-z), L- = mean softplus(z). Adding
-  a constant to every reward leaves it unchanged; each term is bounded below by 0.
-* ``bounded-scaled``: ``bounded`` with z multiplied by T / sum_l lambda^l, so that a per-step
-  reward gap between the window and its segment gives the same logit as the same gap between
-  two segments gives the Bradley-Terry term (whose logit sums T steps). Unscaled, a window of
-  L = 5 needs a per-step gap T / 4.1 = 12 times larger than the preference term for the same
-  loss, which pushes a tanh reward to its bounds.
-"""
-
-
-def form_code(name: str) -> int:
-    """The dynamic code of highlight form ``name``."""
-    if name not in FORMS:
-        from predilect_jax.config import ConfigError
-
-        raise ConfigError(f"unknown highlight form {name!r}; allowed: {', '.join(FORMS)}")
-    return FORMS.index(name)
+# Highlight loss forms (``config.FORMS``; a run's form is the dynamic code FORMS.index(name)):
+#
+# * ``paper``: eq. 7 as printed (with the stated sign): L+ = -mean over positive windows of
+#   sum_l lambda^l r, L- = +mean over negative windows. It targets an absolute reward level: the
+#   Bradley-Terry term is blind to a constant added to every reward, so L+ alone sets the level
+#   and drives a tanh reward towards +1 everywhere the policy goes (docs/design.md).
+# * ``bounded``: the window against the rest of its own segment. z = sum_l lambda^l (r_{j-l} -
+#   mean_t r_t) over the preferred segment; L+ = mean softplus(-z), L- = mean softplus(z). Adding
+#   a constant to every reward leaves it unchanged; each term is bounded below by 0.
+# * ``bounded-scaled``: ``bounded`` with z multiplied by T / sum_l lambda^l, so that a per-step
+#   reward gap between the window and its segment gives the same logit as the same gap between
+#   two segments gives the Bradley-Terry term (whose logit sums T steps). Unscaled, a window of
+#   L = 5 needs a per-step gap T / 4.1 = 12 times larger than the preference term for the same
+#   loss, which pushes a tanh reward to its bounds.
 
 
 def window_weight_sums(h: Highlights) -> jax.Array:

@@ -111,8 +111,7 @@ _LITERAL = {env: dataclasses.replace(p, train={**LITERAL_HIGHLIGHTS,
 _TABLES = {"paper": _PAPER, "paper-literal": _LITERAL, "smoke": _SMOKE}
 
 # Highlight defaults (the paper gives none): weight of L+ and L-, and window discount.
-ALPHA = 1.0
-LAMBDA = 0.9
+from predilect_jax.config import ALPHA, LAMBDA  # noqa: E402,F401  (the defaults live in the floor)
 
 # Explainer thresholds per env: ((low per feature), (high per feature)), in feature units.
 # A segment's minimum below "low" / maximum above "high" makes the simulated teacher mention

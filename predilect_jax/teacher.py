@@ -9,6 +9,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from predilect_jax.config import (EXPLAINER_MODES, EXPLAINER_NOISE,  # noqa: F401  (re-exported)
+                                  mode_code)
 from predilect_jax.highlights import Explanation
 
 
@@ -100,28 +102,6 @@ class ExplainerParams:
         return cls(high, f(threshold_low), f(omission), f(hallucination),
                    f(sentiment_flip), f(value_flip), mask,
                    jnp.asarray(mode_code(mode) if isinstance(mode, str) else mode, jnp.int32))
-
-
-EXPLAINER_MODES = ("threshold", "comparative", "oracle")
-"""How the simulated teacher explains a preference (``explain``)."""
-
-
-def mode_code(name: str) -> int:
-    """The dynamic code of explainer mode ``name``."""
-    if name not in EXPLAINER_MODES:
-        from predilect_jax.config import ConfigError
-
-        raise ConfigError(f"unknown explainer mode {name!r}; allowed: "
-                          f"{', '.join(EXPLAINER_MODES)}")
-    return EXPLAINER_MODES.index(name)
-
-
-# Noise rates of the paper's LLM against a human labeller (Table 4): features missed
-# 1 - 85.71%, feature false positives 11.54%, sentiment disagreement 13.04%, magnitude 8%.
-EXPLAINER_NOISE = {
-    "none": dict(omission=0.0, hallucination=0.0, sentiment_flip=0.0, value_flip=0.0),
-    "llm": dict(omission=0.1429, hallucination=0.1154, sentiment_flip=0.1304, value_flip=0.08),
-}
 
 
 def rule_explanation(features: jax.Array, directions, p: ExplainerParams):

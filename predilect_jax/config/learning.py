@@ -1,66 +1,13 @@
-"""The config floor: the error type of every bad setting and the static configuration of PPO
-and of preference learning. It imports nothing of the training code (nor jax), so any module
-may import it: envs, the training program, the presets, the CLI.
-"""
+"""Static settings of PPO and of preference learning (shapes, loop counts, network sizes, and
+the defaults of the dynamic values)."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Sequence
+from typing import Sequence
 
-
-class ConfigError(ValueError):
-    """A configuration value is out of range; the message names the field and what is allowed."""
-
-
-def check_positive(cls_name: str, **fields: Any) -> None:
-    """Raises ``ConfigError`` for the first field that is not > 0."""
-    for name, value in fields.items():
-        if not value > 0:
-            raise ConfigError(f"{cls_name}.{name} = {value!r}: must be > 0")
-
-
-@dataclasses.dataclass(frozen=True)
-class Method:
-    """A training method as weights of one program (so methods share a compilation).
-
-    Attributes:
-      name: as on the command line and in run names.
-      learns_reward: PPO trains on the learned reward (False: on the env's true reward).
-      ce_weight: weight of the Bradley-Terry cross-entropy of the preferences.
-      highlights: L+ and L- (eq. 7) on, with the run's alpha_plus / alpha_minus.
-      about: one line for help texts.
-    """
-
-    name: str
-    learns_reward: bool
-    ce_weight: float
-    highlights: bool
-    about: str
-
-
-TRUE_REWARD = "ppo-true"
-METHOD_TABLE = {m.name: m for m in (
-    Method(TRUE_REWARD, False, 0.0, False, "PPO on the true reward (the ceiling)"),
-    Method("baseline", True, 1.0, False, "learned reward from preferences (Bradley-Terry)"),
-    Method("predilect", True, 1.0, True, "preferences plus highlights from explanations (eq. 7)"),
-    Method("llm-only", True, 0.0, True, "highlights alone, no preference term (paper Table 3)"),
-)}
-METHODS = tuple(METHOD_TABLE)
-LEARNED_METHODS = tuple(m for m, row in METHOD_TABLE.items() if row.learns_reward)
-HIGHLIGHT_METHODS = tuple(m for m, row in METHOD_TABLE.items() if row.highlights)
-
-
-def method(name: str) -> Method:
-    """The row of ``name``; ``ConfigError`` naming the allowed methods otherwise."""
-    if name not in METHOD_TABLE:
-        raise ConfigError(f"unknown method {name!r}; allowed: {', '.join(METHODS)}")
-    return METHOD_TABLE[name]
-
-
-REWARD_INPUTS = ("obs-action", "obs")  # what the reward MLP sees
-ACTIVATION_NAMES = ("relu", "tanh", "elu", "swish")  # ppo.ACTIVATIONS has their functions
+from predilect_jax.config.base import ACTIVATION_NAMES, REWARD_INPUTS, ConfigError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -217,5 +164,3 @@ class PrefConfig:
                               f"{', '.join(REWARD_INPUTS)}")
         if any(h <= 0 for h in self.reward_hidden):
             raise ConfigError("pref.reward_hidden: layer sizes must be > 0")
-
-
