@@ -67,36 +67,3 @@ class HalfCheetah(MjxEnv):
         # data.ctrl is the clipped action the step applied
         return jnp.stack([(data.qpos[0] - data0.qpos[0]) / self.dt,
                           jnp.sum(jnp.square(data.ctrl))])
-
-
-def _language():
-    from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-    from predilect_jax.language.cues import (EFFORT_ALIASES, EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
-                                             FORWARD_SPEED_ALIASES,
-                                             FORWARD_HIGH, FORWARD_LOW, SPEED_HIGH, SPEED_LOW)
-
-    return TaskLanguage(
-        task="halfcheetah",
-        context=("You are a two-legged cheetah robot in a simulator that must run forward as "
-                 "fast as possible."),
-        features=(LanguageFeature(
-            "speed", "x_velocity", +1,
-            synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace",
-                      "forward motion", "forward movement"),
-            aliases=FORWARD_SPEED_ALIASES + ("running speed",),
-            high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "gallop*", "bound*", "leap*"),
-            # "calm*" is the control effort's; the verb "twitch" (no progress) is the speed's,
-            # the adjective "twitchy" (jittery motion) the control effort's
-            low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW + (
-                "moved back", "in reverse", "reverse*", "flip*", "upside down", "on its back",
-                "fell over", "flop*", "wiggl*", "wobbl*", "twitch")),
-            LanguageFeature(
-                "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
-                aliases=EFFORT_ALIASES,
-                high=tuple(p for p in EFFORT_HIGH if p not in ("wobbl*", "twitch*"))
-                + ("twitchy", "twitchi*"), low=EFFORT_LOW),
-        ),
-    )
-
-
-LANGUAGE = _language()

@@ -98,20 +98,3 @@ class Target(JaxEnv):
                     termination=term)
         return state.replace(pipeline_state=p, obs=self._obs(p), reward=reward, done=term,
                              metrics={**state.metrics, "reward/match": reward}, info=info)
-
-
-def _language():
-    from predilect_jax.language.registry import LanguageFeature, TaskLanguage
-
-    return TaskLanguage(
-        task="target",
-        context="You are an agent that must output the number shown to you.",
-        features=(LanguageFeature(
-            "error", "target_error", -1, synonyms=("target error", "mistake", "accuracy"),
-            high=("wrong", "off", "inaccurate", "missed", "far", "error*", "mistake*"),
-            low=("right", "correct", "accurate", "exact*", "precise*", "close", "matched")),
-        ),
-    )
-
-
-LANGUAGE = _language()

@@ -109,3 +109,23 @@ def test_a_labellers_csv_may_name_features_its_own_way(tmp_path):
                       "p1,q000,colour,positive,high\n")
     with pytest.raises(Exception, match="'colour' matches none of social_nav's features"):
         study.report(db, qdir, labels, make_backend("offline"))
+
+
+def test_every_tasks_language_names_real_env_features_in_their_direction():
+    import envs
+    from predilect_jax.language.tasks import TASKS
+
+    assert set(TASKS) == set(envs.names())
+    for name, lang in TASKS.items():
+        env = envs.make(name)
+        for f in lang.features:
+            assert f.feature in env.feature_names, (name, f.feature)
+            i = env.feature_names.index(f.feature)
+            assert f.direction == env.feature_directions[i], (name, f.feature)
+
+
+def test_no_env_module_imports_the_language_layer():
+    from pathlib import Path
+
+    for p in (Path(__file__).parents[1] / "envs").glob("*.py"):
+        assert "predilect_jax.language" not in p.read_text(), p.name

@@ -31,15 +31,16 @@ def _backend(args):
 def cmd_explain(args) -> int:
     import json
 
-    import envs
     from predilect_jax.language.registry import task_language
 
-    if args.env not in envs.names():
-        raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
     try:
-        task = task_language(args.env).with_features(args.features, None)
+        task = task_language(args.env)
     except KeyError as e:
-        raise UsageError(f"--features: {e.args[0]}" if args.features else str(e.args[0])) from None
+        raise UsageError(f"--env: {e.args[0]}") from None
+    try:
+        task = task.with_features(args.features, None)
+    except KeyError as e:
+        raise UsageError(f"--features: {e.args[0]}") from None
     triples, diag = _backend(args).explain(args.text, task)
     print(json.dumps({"task": args.env, "text": args.text,
                       "triples": [t.as_dict() for t in triples], "diagnostics": diag}, indent=2))

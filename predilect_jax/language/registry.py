@@ -1,14 +1,14 @@
 """Language features of each task: what the model is shown, and what the offline rules read.
 
-An env module declares ``LANGUAGE = TaskLanguage(...)``; ``task_language(name)`` finds it through
-the env registry, so adding an env never touches the language code. Each ``LanguageFeature``
-names the env feature (a column of the per-step feature tensor) it stands for.
+``language.tasks`` declares each task's ``TaskLanguage``; ``task_language(name)`` returns it,
+with a vocabulary file's words (``language.vocab``) where one is loaded. Each
+``LanguageFeature`` names the env feature (a column of the per-step feature tensor) it stands
+for; envs know nothing of language.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,16 +147,12 @@ OVERRIDES: dict[str, TaskLanguage] = {}
 
 
 def declared_language(task: str) -> TaskLanguage:
-    """The ``LANGUAGE`` declared by env ``task``'s module."""
-    import envs
+    """Task ``task``'s language as ``language.tasks`` declares it."""
+    from predilect_jax.language.tasks import TASKS
 
-    if task not in envs.names():
-        raise KeyError(f"unknown task {task!r}; allowed: {', '.join(envs.names())}")
-    module = importlib.import_module(envs.module_name(task))
-    lang = getattr(module, "LANGUAGE", None)
-    if lang is None:
-        raise KeyError(f"env {task!r} declares no LANGUAGE (language features)")
-    return lang
+    if task not in TASKS:
+        raise KeyError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
+    return TASKS[task]
 
 
 def task_language(task: str) -> TaskLanguage:

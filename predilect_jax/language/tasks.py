@@ -1,0 +1,219 @@
+"""The words of each task: its context for the prompt and, per env feature, the names, cue
+phrases and preferred direction the language layer reads (``LanguageFeature``). Envs declare
+only their feature columns (``feature_names``, ``feature_directions``); the language of a task
+lives here, and ``registry.task_language`` reads ``TASKS``.
+"""
+
+from __future__ import annotations
+
+from predilect_jax.language.cues import (EFFORT_ALIASES, EFFORT_HIGH, EFFORT_LOW, EFFORT_SYNONYMS,
+                                         FORWARD_HIGH, FORWARD_LOW, FORWARD_SPEED_ALIASES,
+                                         SPEED_HIGH, SPEED_LOW)
+from predilect_jax.language.registry import LanguageFeature, TaskLanguage
+
+
+def _social_nav() -> TaskLanguage:
+    return TaskLanguage(
+        task="social_nav",
+        context=("You are a robot navigating a corridor with humans walking around trying to "
+                 "reach the goal/star."),
+        features=(
+            LanguageFeature(
+                "distance to goal", "goal_distance", -1,
+                synonyms=("goal distance", "distance to star", "distance to the goal",
+                          "distance from goal", "g dist", "g.dist", "goal", "star"),
+                aliases=("distance to destination", "remaining distance", "goal progress",
+                         "progress to goal", "destination", "target distance", "target"),
+                low=("reached the goal", "reach* the star*", "reach* the goal", "reach* it",
+                     "got the star*", "get the star*", "got both", "got all", "got two",
+                     "got 2", "get both", "collect*", "pick* up", "grabbed", "grab*",
+                     "took the star*", "captured", "made it to the star*",
+                     "made it to the goal", "made it to the end", "made it there",
+                     "went to the star*",
+                     "went to the goal", "went for the star*", "went straight",
+                     "closer to the goal", "closer to the star*", "close to the goal",
+                     "close to the star*", "near the goal", "near the star*", "toward* the goal",
+                     "toward* the star*", "directly", "direct route", "direct path",
+                     "shortest", "efficient path", "found the star*", "found the goal",
+                     "hit the star*", "touched the star*", "completed", "finished",
+                     "accomplished", "achieved", "task done", "did the task", "scored",
+                     "stars", "star", "goal", "goals", "focused", "on track"),
+                high=("missed the star*", "miss* the goal", "miss* the star*", "far from the goal",
+                      "far from the star*", "further from the goal", "further from the star*",
+                      "farther from the goal", "farther from the star*", "away from the goal", "away from the star*",
+                      "lost", "wander*", "aimless*", "ignored the star*", "ignored the goal",
+                      "wrong way", "wrong direction", "went backwards", "turned back",
+                      "detour*", "roundabout", "circl*", "got distracted", "distracted",
+                      "never got", "no star*", "zero star*", "no goal*", "off course",
+                      "strayed", "went past", "passed the star*", "overshot",
+                      # part of the way only ("halfway through the video" says nothing)
+                      "made it halfway", "got halfway", "get halfway", "went halfway",
+                      "only halfway", "halfway there", "halfway down", "halfway across",
+                      "halfway to", "partway", "part of the way")),
+            LanguageFeature(
+                "distance to human", "human_distance", +1,
+                synonyms=("human distance", "distance to humans", "distance to people",
+                          "distance from human", "distance from humans", "h dist", "h.dist",
+                          "distance to person", "personal space", "safety", "safe distance",
+                          "margin"),
+                aliases=("distance to pedestrians", "pedestrian distance", "clearance",
+                         "social distance", "collision avoidance", "human", "person", "people",
+                         "pedestrian", "crowd", "distance to nearest agent"),
+                high=("avoid*", "kept its distance", "kept distance", "kept a distance",
+                      "kept away", "kept clear", "stayed away", "stayed clear", "steer* clear",
+                      "gave space", "gave them space", "gave room", "gave way", "made way",
+                      "enough space", "enough room", "more space", "more room",
+                      "plenty of room", "plenty of space", "lots of room", "lots of space",
+                      "a lot of room", "a lot of space", "ample room", "ample space",
+                      "far from", "further from", "farther from", "away from people",
+                      "away from humans",
+                      "away from them", "respect*", "polite*", "courteous*", "considerate",
+                      "safe*", "careful*", "cautious*", "went around", "walked around",
+                      "moved around", "around them", "around people", "around the human*",
+                      "dodg*", "evad*", "yield*", "waited", "let them pass", "let them go", "let through", "let pass",
+                      "let people pass", "no collision*", "collision free", "collision-free",
+                      "without hitting", "wide berth", "berth", "gap", "clearance",
+                      "maneuver*", "manoeuvr*", "navigat* around", "swerv*", "sidestep*",
+                      "out of the way", "out of their way", "longer distance"),
+                low=("hit*", "bump*", "collid*", "collision*", "crash*", "ran into", "run into",
+                     "runs into", "running into", "walked into", "went into", "drove into",
+                     "bashed", "smash*", "knocked", "struck", "touch* a human", "touch* people",
+                     "touch* someone", "touch* the human*", "brush*", "close to people",
+                     "close to humans", "close to the human*", "close to someone",
+                     "close to a human", "close to them", "near people", "near humans",
+                     "near the human*", "closer to the human*", "closer to people",
+                     "too close", "so close", "very close", "got close", "invad*", "intrud*",
+                     "rude*", "aggressive*", "pushed", "push*", "shov*",
+                     "cut off", "cut in front", "cutting", "in the way", "in their way",
+                     "blocked", "block*", "unsafe", "dangerous*", "reckless*", "scar*",
+                     "almost hit", "nearly hit", "grazed", "clipped", "rammed", "plowed",
+                     "bulldoz*", "tailgat*", "straight through", "through the crowd",
+                     "through a crowd", "through people", "through the people", "through them",
+                     "through the humans", "in way", "ran over", "run over", "running over")),
+            LanguageFeature(
+                "speed", "speed", 0,
+                synonyms=("velocity", "pace", "movement speed"),
+                aliases=("robot speed", "linear speed", "linear velocity", "travel speed",
+                         "speed of motion"),
+                high=SPEED_HIGH + ("quick route",),
+                low=SPEED_LOW + ("took a while", "took long", "waited too long", "stood still",
+                                 "standing still", "stand still", "kept still")),
+        ),
+    )
+
+
+def _reacher() -> TaskLanguage:
+    return TaskLanguage(
+        task="reacher",
+        context=("You are a two-jointed robot arm that must move its fingertip to a target "
+                 "point on a table."),
+        features=(LanguageFeature(
+            "distance to target", "fingertip_distance", -1,
+            synonyms=("target distance", "distance to goal", "distance from target",
+                      "fingertip distance", "distance"),
+            aliases=("distance to the target", "fingertip to target distance", "reach error",
+                     "distance error", "finger distance", "tip distance", "goal error",
+                     "error to target", "end effector distance"),
+            high=("far", "farther", "further", "far away", "away from the target",
+                  "away from the goal", "away from the dot", "away from the point",
+                  "off target", "off the target", "missed", "miss*", "overshot", "overshoot*",
+                  "wander*", "nowhere near", "not even close", "wrong direction",
+                  "wrong way", "opposite direction", "strayed", "drifted", "distant",
+                  "spun around", "spinning", "circl*", "flail*", "off by", "way off"),
+            low=("close", "closer", "closest", "near", "nearer", "nearby", "reach*", "touch*",
+                 "got to", "got there", "made it", "arrived", "on target", "on the target",
+                 "hit the target", "hit the goal", "hit the dot", "hit the point",
+                 "right on", "accurate*", "precise*", "precision", "exactly", "found the",
+                 "went to the target", "went to the goal", "went straight to", "nailed",
+                 "straight there", "straight for",
+                 "stayed on", "stayed at", "held its position", "pointed at", "landed on",
+                 "toward* the target", "toward* the goal", "toward* the dot",
+                 "toward* the point", "to the target", "to the dot", "to the point")),
+            LanguageFeature(
+                "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                aliases=EFFORT_ALIASES,
+                # "flail*" stays with the distance to target (an arm flailing around misses it)
+                high=tuple(p for p in EFFORT_HIGH if p != "flail*"), low=EFFORT_LOW),
+        ),
+    )
+
+
+def _halfcheetah() -> TaskLanguage:
+    return TaskLanguage(
+        task="halfcheetah",
+        context=("You are a two-legged cheetah robot in a simulator that must run forward as "
+                 "fast as possible."),
+        features=(LanguageFeature(
+            "speed", "x_velocity", +1,
+            synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace",
+                      "forward motion", "forward movement"),
+            aliases=FORWARD_SPEED_ALIASES + ("running speed",),
+            high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "gallop*", "bound*", "leap*"),
+            # "calm*" is the control effort's; the verb "twitch" (no progress) is the speed's,
+            # the adjective "twitchy" (jittery motion) the control effort's
+            low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW + (
+                "moved back", "in reverse", "reverse*", "flip*", "upside down", "on its back",
+                "fell over", "flop*", "wiggl*", "wobbl*", "twitch")),
+            LanguageFeature(
+                "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                aliases=EFFORT_ALIASES,
+                high=tuple(p for p in EFFORT_HIGH if p not in ("wobbl*", "twitch*"))
+                + ("twitchy", "twitchi*"), low=EFFORT_LOW),
+        ),
+    )
+
+
+def _walker2d() -> TaskLanguage:
+    return TaskLanguage(
+        task="walker2d",
+        context=("You are a two-legged walking robot in a simulator that must walk forward as "
+                 "fast as possible without falling."),
+        features=(
+            LanguageFeature(
+                "speed", "x_velocity", +1,
+                synonyms=("forward velocity", "velocity", "forward speed", "pace",
+                          "forward motion", "forward movement"),
+                aliases=FORWARD_SPEED_ALIASES + ("walking speed", "x velocity"),
+                high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strid*"),
+                # "calm*" is the control effort's (calm steps)
+                low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW
+                + ("shuffl*",)),
+            LanguageFeature(
+                "torso height", "torso_height", +1,
+                synonyms=("height", "body height", "posture", "balance", "upright", "torso"),
+                aliases=("torso z", "z position of the torso", "torso elevation",
+                         "standing height", "uprightness", "hip height", "torso altitude"),
+                high=("upright", "stood up", "stand* up", "stayed up", "kept its balance",
+                      "kept balance", "balanced", "stable", "stead*", "tall", "straight",
+                      "on its feet", "on its legs", "up high", "standing", "stood",
+                      "did not fall"),
+                low=("fell", "fall*", "collaps*", "crouch*", "on the ground", "on the floor",
+                     "hit the ground", "knelt", "knee*", "trip*", "toppl*", "stumbl*",
+                     "tumbl*", "hunch*", "bent over", "slump*", "crawl*", "lying", "lay down",
+                     "face first", "went down", "faceplant*", "low to the ground",
+                     "lost its balance", "lost balance", "unstable", "tip* over",
+                     "tipped", "keel* over", "fell over", "flat on")),
+            LanguageFeature(
+                "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
+                aliases=EFFORT_ALIASES,
+                # "stead*" stays the torso height's ("steady on its feet"); "wobbl*" is
+                # effort here (a wobbly gait that stays up)
+                high=EFFORT_HIGH, low=tuple(p for p in EFFORT_LOW if not p.startswith("stead"))),
+        ),
+    )
+
+
+def _target() -> TaskLanguage:
+    return TaskLanguage(
+        task="target",
+        context="You are an agent that must output the number shown to you.",
+        features=(LanguageFeature(
+            "error", "target_error", -1, synonyms=("target error", "mistake", "accuracy"),
+            high=("wrong", "off", "inaccurate", "missed", "far", "error*", "mistake*"),
+            low=("right", "correct", "accurate", "exact*", "precise*", "close", "matched")),
+        ),
+    )
+
+
+TASKS: dict[str, TaskLanguage] = {t.task: t for t in (
+    _social_nav(), _reacher(), _halfcheetah(), _walker2d(), _target())}
