@@ -10,11 +10,12 @@ import pytest
 
 import envs
 from envs.base import ConfigError
-from envs.social_nav import (GOAL, HUMAN, WALL, SocialNav, SocialNavConfig, ray_hits,
-                             render_frames, save_video, social_force)
+from envs.social_nav import GOAL, HUMAN, WALL, SocialNav, SocialNavConfig, ray_hits, social_force
+from predilect_jax.feedback.render import save_video, social_nav_frames
 from envs.wrappers import wrap
 
 
+@pytest.mark.slow
 def test_jit_reset_step_shapes_and_no_nan_over_long_random_rollouts():
     env = envs.make("social_nav")
     w = wrap(env)
@@ -71,6 +72,7 @@ def test_social_force_pushes_apart_and_is_symmetric():
     assert float(jnp.linalg.norm(far)) < 1e-3 * float(jnp.linalg.norm(f12))
 
 
+@pytest.mark.slow
 def test_humans_repel_each_other_in_the_simulation():
     env = SocialNav(SocialNavConfig(num_humans=2, human_speed=0.0))
     s = env.reset(jax.random.PRNGKey(0))
@@ -140,7 +142,7 @@ def test_render_frames_and_video_file(tmp_path):
     for _ in range(4):
         s = env.step(s, jnp.array([1.0, 0.0, 0.0]))
         states.append(s.pipeline_state)
-    frames = render_frames(states, env.config, scale=20)
+    frames = social_nav_frames(states, env.config, scale=20)
     assert frames.shape == (4, 4 * 20 + 16, 12 * 20 + 16, 3) and frames.dtype == np.uint8
     assert len(np.unique(frames.reshape(-1, 3), axis=0)) > 4  # drawn, not blank
     from PIL import Image
@@ -163,6 +165,7 @@ def test_invalid_config_is_refused_naming_the_field(change, field):
         envs.make("social_nav", **change)
 
 
+@pytest.mark.slow
 def test_ppo_program_builds_and_runs_on_social_nav():
     from predilect_jax.train import DynamicParams, TrainConfig, make_train
 

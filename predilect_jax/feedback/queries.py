@@ -119,7 +119,7 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
     ensemble: of ``POOL_FACTOR`` x ``num_pairs`` candidates, the pairs on which the members'
     Bradley-Terry preference probabilities differ most, by their standard deviation).
     """
-    from envs.social_nav import save_video
+    from predilect_jax.feedback.render import save_video
     from predilect_jax.feedback import render
 
     if video_format not in VIDEO_FORMATS:

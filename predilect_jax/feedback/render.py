@@ -1,5 +1,5 @@
-"""Segment videos: social navigation with its top-down renderer, MJX envs with MuJoCo's
-offscreen renderer.
+"""Segment videos: social navigation drawn top-down (``social_nav_frames``), MJX envs with
+MuJoCo's offscreen renderer (``mujoco_frames``), written by ``save_video``.
 
 MuJoCo picks its OpenGL platform when it is imported, from ``MUJOCO_GL``: ``egl`` (GPU or
 Mesa's EGL, no display needed) or ``osmesa`` (software). ``predilect feedback queries`` sets
@@ -20,9 +20,7 @@ from predilect_jax.config import ConfigError
 def frames(env_name: str, env: Any, states: Any, scale: int = 24) -> np.ndarray:
     """uint8 ``[T, H, W, 3]`` of one segment's pipeline states (leading time axis)."""
     if env_name == "social_nav":
-        from envs.social_nav import render_frames
-
-        return render_frames(states, env.config, scale=scale)
+        return social_nav_frames(states, env.config, scale=scale)
     return mujoco_frames(env, np.asarray(states.qpos), height=10 * scale, width=16 * scale)
 
 
@@ -59,3 +57,78 @@ def mujoco_frames(env: Any, qpos: np.ndarray, height: int = 240, width: int = 38
     finally:
         renderer.close()
     return out
+
+
+def social_nav_frames(states, config=None, scale: int = 40,
+                  rays: bool = True):
+    """Top-down frames of a sequence of ``SocialNavPipeline`` states (leading time axis, or a
+    list): corridor, humans (blue), robot (orange, its social gain as the ring width), star
+    (yellow) and optionally the lidar rays. Returns uint8 ``[T, H, W, 3]``."""
+    import jax
+    from PIL import Image, ImageDraw
+
+    from envs.social_nav import SocialNav, SocialNavConfig
+
+    if isinstance(states, (list, tuple)):
+        states = jax.tree.map(lambda *x: np.stack(x), *states)
+    s = jax.tree.map(np.asarray, states)
+    c = config if config is not None else SocialNavConfig()
+    env = SocialNav(c)
+    w, h = int(round(c.length * scale)), int(round(c.width * scale))
+    pad = 8
+    frames = []
+    n = s.robot.shape[0]
+    lidar = jax.jit(jax.vmap(env.lidar))(states) if rays else None
+    to_px = lambda p: (pad + p[0] * scale, pad + (c.width - p[1]) * scale)  # noqa: E731
+    for t in range(n):
+        img = Image.new("RGB", (w + 2 * pad, h + 2 * pad), (245, 245, 240))
+        d = ImageDraw.Draw(img)
+        d.rectangle([pad, pad, pad + w, pad + h], outline=(60, 60, 60), width=3)
+        robot = s.robot[t]
+        if rays:
+            dist = np.asarray(lidar[0][t])
+            for k in range(c.num_rays):
+                end = robot + dist[k] * np.asarray(env._rays[k])
+                d.line([to_px(robot), to_px(end)], fill=(200, 200, 200), width=1)
+        gx, gy = to_px(s.goal[t])
+        r = c.goal_radius * scale
+        star = [(gx + (r if i % 2 == 0 else r / 2.2) * np.sin(i * np.pi / 5),
+                 gy - (r if i % 2 == 0 else r / 2.2) * np.cos(i * np.pi / 5)) for i in range(10)]
+        d.polygon(star, fill=(245, 200, 20), outline=(150, 110, 0))
+        for p in s.humans[t]:
+            x, y = to_px(p)
+            rr = c.human_radius * scale
+            d.ellipse([x - rr, y - rr, x + rr, y + rr], fill=(50, 100, 210))
+        x, y = to_px(robot)
+        rr = c.robot_radius * scale
+        ring = 1 + int(3 * float(s.gain[t]) / c.gain_max)
+        d.ellipse([x - rr, y - rr, x + rr, y + rr], fill=(240, 130, 30), outline=(120, 50, 0),
+                  width=ring)
+        frames.append(np.asarray(img))
+    return np.stack(frames)
+
+
+def save_video(frames, path, fps: int = 10) -> None:
+    """Writes frames ``[T, H, W, 3]`` to ``path``: .gif or .webp with Pillow; .mp4 / .webm need
+    ``imageio`` with its ffmpeg plugin (``pip install imageio[ffmpeg]``)."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext in (".gif", ".webp"):
+        imgs = [Image.fromarray(np.asarray(f, np.uint8)) for f in frames]
+        imgs[0].save(path, save_all=True, append_images=imgs[1:], duration=int(1000 / fps),
+                     loop=0)
+        return
+    if ext in (".mp4", ".webm"):
+        try:
+            import imageio.v3 as iio
+        except ImportError:
+            raise RuntimeError(f"writing {ext} needs imageio with ffmpeg (pip install "
+                               "'imageio[ffmpeg]'); .gif and .webp work without it") from None
+        iio.imwrite(path, np.asarray(frames, np.uint8), fps=fps)
+        return
+    raise ConfigError(f"video file {str(path)!r}: unknown extension {ext!r}; allowed: .gif, "
+                     ".webp, .mp4, .webm")
