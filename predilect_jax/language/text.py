@@ -1,0 +1,154 @@
+"""Text preparation for the offline rules: a task's cue table and vocabulary (``compiled``),
+spelling correction against it, and the split of an explanation into clauses with the connector
+that joins each to the one before (steps 1 of ``language.offline``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from functools import lru_cache
+
+from predilect_jax.language import cues
+from predilect_jax.language.registry import TaskLanguage
+
+
+_CONTRACTIONS = [
+    (r"\bwon't\b", "will not"), (r"\bcan't\b", "can not"), (r"\bcannot\b", "can not"),
+    (r"n't\b", " not"), (r"\bwont\b", "will not"), (r"\bdont\b", "do not"),
+    (r"\bdidnt\b", "did not"), (r"\bdoesnt\b", "does not"), (r"\bwasnt\b", "was not"),
+    (r"\bisnt\b", "is not"), (r"\bwerent\b", "were not"), (r"\bcouldnt\b", "could not"),
+    (r"\bhasnt\b", "has not"), (r"\bhadnt\b", "had not"), (r"\bnever\b", "never"),
+    (r"'s\b", ""), (r"'re\b", " are"), (r"'ve\b", " have"), (r"'d\b", " would"),
+    (r"'ll\b", " will"), (r"\bw/o\b", "without"), (r"\bw/\b", "with"), (r"&", " and "),
+    (r"\bppl\b", "people"), (r"\bu\b", "you"), (r"\bthx\b", "thanks"), (r"\btho\b", "though"),
+    (r"\bcuz\b", "because"), (r"\bcoz\b", "because"), (r"\bbc\b", "because"),
+    (r"\bb/c\b", "because"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
+]
+_SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
+_HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
+           "someone", "somebody", "anyone", "anybody", "man", "woman", "men", "women", "guy",
+           "guys", "individual", "individuals", "walker", "walkers", "crowd", "folks", "them",
+           "anything", "everything", "obstacle", "obstacles", "wall", "walls")
+_FILLER = {"the", "a", "an", "was", "were", "is", "it", "its", "to", "of", "in", "on", "at",
+           "and", "but", "that", "this", "one", "robot", "video", "very", "really", "so",
+           "much", "more", "got", "get", "did", "do", "does", "had", "has", "have", "be",
+           "been", "with", "for", "by", "from", "as", "than", "then", "there", "which", "who",
+           "i", "me", "my", "you", "we", "they", "he", "she", "just", "quite", "pretty", "bit",
+           "lot", "all", "also", "too", "like", "liked", "because", "since", "way", "kept",
+           "keep", "keeps", "stayed", "stay", "stays", "remained", "went", "go", "goes",
+           "moved", "move", "moves", "managed", "seemed", "seems", "looked", "looks", "felt",
+           "almost", "nearly", "both", "each", "every", "some", "any"}
+
+
+def _phrase_regex(phrase: str) -> str:
+    words = phrase.split()
+    parts = []
+    for w in words:
+        if w.endswith("*"):
+            parts.append(re.escape(w[:-1]) + r"\w*")
+        else:
+            parts.append(re.escape(w) + r"(?:s|es|ed|ing)?")
+    # filler words may sit between the words of a phrase ("hit the target", "hit a human"),
+    # but not a word that undoes it ("got halfway to the star", "reached almost the goal")
+    return r"\b" + (r"(?:\s+(?!" + _NO_GAP + r")\w+){0,2}?\s+").join(parts) + r"\b"
+
+
+_NO_GAP = r"(?:" + "|".join(sorted(set(cues.NEGATORS) | {
+    "halfway", "partway", "almost", "nearly"}, key=len, reverse=True)) + r")\b"
+
+
+@lru_cache(maxsize=64)
+def _compiled(task: TaskLanguage):
+    """Cue regexes per feature (longest first) and the task's vocabulary for spelling."""
+    table = []
+    vocab = (set(_FILLER) | set(cues.NEGATORS) | set(cues.INVERTERS) | set(_HUMANS)
+             | set(cues.COMMON))
+    for group in (cues.OTHER, cues.CONTRAST, cues.JOIN, cues.NEGATIVE, cues.POSITIVE):
+        for p in group:
+            vocab.update(p.split())
+    for f in task.features:
+        for value, phrases in (("high", f.high), ("low", f.low)):
+            for p in phrases:
+                table.append((len(p.replace("*", "")), f.name, value,
+                              re.compile(_phrase_regex(p))))
+                vocab.update(w.rstrip("*") for w in p.split() if len(w.rstrip("*")) > 2)
+        # a mention of the feature by name says nothing about its value; names still count as
+        # vocabulary for spelling correction
+        for alias in (f.name, *f.synonyms):
+            vocab.update(alias.split())
+    table.sort(key=lambda t: -t[0])
+    prefixes = sorted({w[:-1] for f in task.features for p in (*f.high, *f.low)
+                       for w in p.split() if w.endswith("*") and len(w) > 4})
+    return table, sorted(vocab), tuple(prefixes)
+
+
+@lru_cache(maxsize=8192)
+def _correct(word: str, vocab: tuple[str, ...], prefixes: tuple[str, ...]) -> str:
+    if len(word) < 3 or word in vocab or not word.isalpha():
+        return word
+    if any(word.startswith(p) for p in prefixes):
+        return word  # an inflection of a prefix cue ("falling" for "fall*")
+    for suffix in ("s", "es", "ed", "d", "ing", "ly"):
+        if word.endswith(suffix) and word[: -len(suffix)] in vocab:
+            return word
+    match = difflib.get_close_matches(word, vocab, n=1, cutoff=0.84 if len(word) > 3 else 0.85)
+    return match[0] if match else word
+
+
+def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = ()) -> str:
+    t = " " + text.lower().replace("’", "'").replace("`", "'") + " "
+    for pat, rep in _CONTRACTIONS:
+        t = re.sub(pat, rep, t)
+    t = re.sub(r"(\w)\1{2,}", r"\1\1", t)  # "soooo" -> "soo"
+    words = re.findall(r"[a-z]+|[^a-z\s]+", t)
+    vocab_t = tuple(vocab)
+    return " ".join(_correct(w, vocab_t, prefixes) if w.isalpha() else w for w in words)
+
+
+# after these words "still" means motionless ("stood still"), not "nevertheless"
+_STILL_ADJ = re.compile(r"\b(stood|stand\w*|sat|sit\w*|stay\w*|kept|keep\w*|held|hold\w*|"
+                        r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead)\s*$")
+
+
+def _clauses(text: str) -> list[tuple[str, str]]:
+    """(connector kind, clause text): kind "contrast", "concede", "join" or "start".
+
+    "concede" is a clause opened by "still" ("fast but still polite"): it holds in spite of
+    what came before, a contrast of expectation, not of judgement, so for sentiment it joins
+    (a "but" before "still" does not make it a contrast)."""
+    out = []
+    for sent_i, sentence in enumerate(_SPLIT.split(text)):
+        pieces = re.split(r"\b(" + "|".join(cues.CONTRAST + ("and", "also", "plus", "then"))
+                          + r")\b", sentence)
+        merged = [pieces[0]]
+        for j in range(1, len(pieces), 2):
+            if pieces[j] == "still" and _STILL_ADJ.search(merged[-1]):
+                merged[-1] += "still" + (pieces[j + 1] if j + 1 < len(pieces) else "")
+            else:
+                merged += pieces[j: j + 2]
+        pieces = merged
+        if pieces[0].strip():
+            out.append(("join" if sent_i and out else "start", pieces[0].strip()))
+        pending = None  # a connector whose clause was empty ("but" in "but still")
+        for j in range(1, len(pieces), 2):
+            conn, body = pieces[j], pieces[j + 1] if j + 1 < len(pieces) else ""
+            kind = ("concede" if conn == "still" else
+                    "contrast" if conn in cues.CONTRAST else "join")
+            if pending == "contrast" and kind == "join":
+                kind = "contrast"
+            if (kind == "concede" and pending is None and out and out[-1][0] == "contrast"
+                    and len(out[-1][1].split()) <= 3 and body.strip()):
+                # "but it still reached it": the subject stays with its clause
+                out[-1] = ("concede", out[-1][1] + " " + body.strip())
+                continue
+            if body.strip():
+                out.append((kind, body.strip()))
+                pending = None
+            else:
+                pending = kind
+    return out
+
+
+# words before "like" that make it the verb ("I like", "did not like"), not a comparison
+# ("looked like", "like the other one", "like crazy")
