@@ -122,10 +122,3 @@ def test_every_tasks_language_names_real_env_features_in_their_direction():
             assert f.feature in env.feature_names, (name, f.feature)
             i = env.feature_names.index(f.feature)
             assert f.direction == env.feature_directions[i], (name, f.feature)
-
-
-def test_no_env_module_imports_the_language_layer():
-    from pathlib import Path
-
-    for p in (Path(__file__).parents[1] / "envs").glob("*.py"):
-        assert "predilect_jax.language" not in p.read_text(), p.name

@@ -6,6 +6,7 @@ config floor, never the reverse at load time."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any
 
@@ -14,6 +15,15 @@ import numpy as np
 from predilect_jax.config.base import (ALPHA, EXPLAINER_NOISE, LAMBDA, METHODS, TRUE_REWARD,
                                        ConfigError, form_code, mode_code)
 from predilect_jax.config.learning import PPOConfig, PrefConfig
+
+
+@functools.lru_cache(maxsize=64)
+def env_feature_names(env: str, overrides: tuple[tuple[str, Any], ...] = ()) -> tuple[str, ...]:
+    """The feature columns of env ``env`` (with config ``overrides``), read from one instance
+    per (env, overrides) for the whole process: a sweep of many runs builds its env once."""
+    import envs  # the env registry (envs import this floor, never the reverse at load)
+
+    return tuple(envs.make(env, **dict(overrides)).feature_names)
 
 
 MAX_STEPS = 2**31 - 1  # env steps per run; the update and session counters inside are int32
@@ -73,9 +83,7 @@ class TrainConfig:
 
     def explainer_mask(self) -> tuple[float, ...]:
         """1.0 for each env feature the explainer may mention (``explain_features``; all if None)."""
-        import envs
-
-        names = envs.make(self.env, **dict(self.env_overrides)).feature_names
+        names = env_feature_names(self.env, self.env_overrides)
         if self.explain_features is None:
             return tuple(1.0 for _ in names)
         bad = [n for n in self.explain_features if n not in names]
@@ -185,7 +193,7 @@ class TrainConfig:
         if not 0 < self.highlight_lambda <= 1:
             raise ConfigError(f"highlight_lambda = {self.highlight_lambda!r}: must be in (0, 1]")
         low, high = self.resolved_thresholds()
-        nf = len(envs.make(self.env, **dict(self.env_overrides)).feature_names)
+        nf = len(env_feature_names(self.env, self.env_overrides))
         if len(low) != nf or len(high) != nf:
             raise ConfigError(f"thresholds = {self.thresholds!r}: need {nf} low and {nf} high "
                               f"values for env {self.env!r}")
