@@ -91,6 +91,49 @@ def _csv(kind, name):
     return parse
 
 
+def _int(name):
+    """An argparse type: an integer (the config's own check says which range is allowed)."""
+    def parse(text):
+        try:
+            return int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer")
+    return parse
+
+
+def _sizes(name):
+    """An argparse type: layer sizes, e.g. ``256,256``."""
+    def parse(text):
+        try:
+            sizes = tuple(int(x) for x in text.split(",") if x.strip())
+        except ValueError:
+            sizes = ()
+        if not sizes or min(sizes) <= 0 or max(sizes) > 1 << 16:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: layer sizes, positive "
+                                             "integers up to 65536, e.g. 256,256")
+        return sizes
+    return parse
+
+
+def _add_config_flags(t) -> None:
+    """Every field of PPOConfig and PrefConfig as ``--ppo.FIELD`` / ``--pref.FIELD``, its help
+    from the field's docstring; each overrides the preset (a short flag such as --num-envs,
+    given too, wins)."""
+    from predilect_jax.config.fields import config_fields
+
+    g = t.add_argument_group("every PPO and preference-learning setting (default: the preset's)")
+    for f in config_fields():
+        kw = dict(dest=f.dest, default=None, help=f"{f.doc} (code default: {f.default!r})"
+                  .replace("%", "%%"))
+        if f.kind is bool:
+            g.add_argument(f.flag, action=argparse.BooleanOptionalAction, **kw)
+        else:
+            kind = {int: _int, float: _float, tuple: _sizes}.get(f.kind)
+            g.add_argument(f.flag, type=kind(f.flag) if kind else str,
+                           metavar=f.kind.__name__.upper() if f.kind is not tuple else "SIZES",
+                           **kw)
+
+
 def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | None = None,
                      env: str = "reacher") -> None:
     """Options shared by ``train``, ``sweep`` and ``compare``."""
@@ -158,6 +201,7 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                         "GPU with the same physics to 1e-4 (docs/benchmarks.md)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
     t.add_argument("--quiet", action="store_true", help="no progress display")
+    _add_config_flags(t)
 
 
 def build_parser() -> argparse.ArgumentParser:

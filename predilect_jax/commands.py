@@ -51,6 +51,14 @@ def build_config(args, method: str, default_queries: int | None):
         cfg = TrainConfig.from_preset(args.env, args.preset, method=method,
                                       error_rate=args.error_rate,
                                       explainer_noise=args.explainer_noise)
+        from predilect_jax.config.fields import config_fields
+
+        given = {"ppo": {}, "pref": {}}
+        for f in config_fields():
+            if getattr(args, f.dest, None) is not None:
+                given[f.section][f.name] = getattr(args, f.dest)
+        cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, **given["ppo"]),
+                                  pref=dataclasses.replace(cfg.pref, **given["pref"]))
         pref = cfg.pref
         if args.max_queries:
             pref = dataclasses.replace(pref, max_queries=args.max_queries)
@@ -91,7 +99,7 @@ def build_config(args, method: str, default_queries: int | None):
         if args.chunk:
             cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
         else:  # about 20 progress points per run
-            per_update = cfg.ppo.batch_size
+            per_update = max(1, cfg.ppo.batch_size)  # 0 is refused by validate() below
             cfg = dataclasses.replace(
                 cfg, updates_per_chunk=max(1, cfg.total_steps // (20 * per_update))
             )
@@ -122,12 +130,22 @@ def cmd_train(args) -> int:
     return 0 if out["complete"] else 3
 
 
+def _fields(cls_name: str) -> list[str]:
+    import dataclasses
+
+    from predilect_jax import config
+
+    return [f.name for f in dataclasses.fields(getattr(config, cls_name))]
+
+
 _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
                "max_queries", "explain_features", "ensemble", "session_interval",
                "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations", "grid",
-               "highlight_form", "explainer")
+               "highlight_form", "explainer",
+               *(f"{sec}.{name}" for sec, cls in (("ppo", "PPOConfig"), ("pref", "PrefConfig"))
+                 for name in _fields(cls)))
 
 
 def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
