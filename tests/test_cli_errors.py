@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from predilect_jax import commands
+from predilect_jax import cli, commands
 from predilect_jax.cli import main
 from predilect_jax.summary import read_run
 
@@ -50,6 +50,7 @@ def _edit_args(folder: Path, **changes) -> None:
     ("[1, 2]", "holds a list"),
     ("[" * 100000, "unreadable (RecursionError"),
 ])
+@pytest.mark.slow
 def test_damaged_sweep_json_is_one_line_for_resume_and_plot(sweep_copy, capsys, content,
                                                               expected):
     (sweep_copy / "sweep.json").write_text(content)
@@ -59,6 +60,25 @@ def test_damaged_sweep_json_is_one_line_for_resume_and_plot(sweep_copy, capsys, 
         assert expected in line and "sweep.json" in line
 
 
+@pytest.mark.parametrize("content, expected", [
+    ("{}", "no 'train' field"),
+    ('{"env": "target", ', "unreadable"),
+    ("[1, 2]", "holds a list"),
+    ("[" * 100000, "unreadable (RecursionError"),
+])
+def test_damaged_sweep_json_in_a_bare_folder_is_one_line(tmp_path, capsys, content, expected):
+    """The damaged sweep.json above without a sweep run first (the fast tier's variant):
+    sweep.json is read before anything else, and the folder is left as it was."""
+    (tmp_path / "sweep.json").write_text(content)
+    for argv in (["sweep", "--resume", str(tmp_path)], ["plot", str(tmp_path)]):
+        assert main(argv) == 2
+        line = _error_line(capsys)
+        assert expected in line and "sweep.json" in line
+    assert [q.name for q in tmp_path.iterdir()] == ["sweep.json"]
+    assert (tmp_path / "sweep.json").read_text() == content
+
+
+@pytest.mark.slow
 def test_resume_needs_the_recorded_options(sweep_copy, capsys):
     meta = json.loads((sweep_copy / "sweep.json").read_text())
     del meta["args"]
@@ -67,6 +87,7 @@ def test_resume_needs_the_recorded_options(sweep_copy, capsys):
     assert "records no sweep options ('args')" in _error_line(capsys)
 
 
+@pytest.mark.slow
 def test_sweep_json_with_a_bad_grid_entry_names_it(sweep_copy, capsys):
     meta = json.loads((sweep_copy / "sweep.json").read_text())
     meta["grid"][0] = {"method": "baseline", "seed": "zero"}
@@ -84,6 +105,7 @@ def test_sweep_json_with_a_bad_grid_entry_names_it(sweep_copy, capsys):
     ({"grid": "alpha=1"}, "grid = 'alpha=1'"),
     ({"error_rate": {"a": 1}}, "error_rate = {'a': 1}"),
 ])
+@pytest.mark.slow
 def test_recorded_options_are_read_back_through_the_parser(sweep_copy, capsys, changes,
                                                              expected):
     _edit_args(sweep_copy, **changes)
@@ -91,6 +113,7 @@ def test_recorded_options_are_read_back_through_the_parser(sweep_copy, capsys, c
     assert expected in _error_line(capsys)
 
 
+@pytest.mark.slow
 def test_resume_of_an_intact_finished_sweep_still_works(sweep_copy, capsys):
     assert main(["sweep", "--resume", str(sweep_copy), "--quiet"]) == 0
 
@@ -100,6 +123,7 @@ def _unfinished(folder: Path) -> list[Path]:
     return sorted((folder / "checkpoints" / "batch-000" / "manifests").glob("*.json"))
 
 
+@pytest.mark.slow
 def test_resume_with_only_empty_manifests_is_one_line_and_keeps_the_files(sweep_copy, capsys):
     manifests = _unfinished(sweep_copy)
     assert manifests
@@ -115,6 +139,7 @@ def test_resume_with_only_empty_manifests_is_one_line_and_keeps_the_files(sweep_
     assert all(m.read_text() == "{}" for m in manifests)
 
 
+@pytest.mark.slow
 def test_resume_with_every_checkpoint_corrupt_is_one_line(sweep_copy, capsys):
     _unfinished(sweep_copy)
     data = [f for f in (sweep_copy / "checkpoints").rglob("*")
@@ -127,6 +152,7 @@ def test_resume_with_every_checkpoint_corrupt_is_one_line(sweep_copy, capsys):
     assert "no usable checkpoint" in line and "corrupt or truncated" in line
 
 
+@pytest.mark.slow
 def test_plot_on_garbled_metrics_names_the_file_and_line(sweep_copy, capsys):
     (metrics,) = (sweep_copy / "runs").glob("*/metrics.csv")
     header = metrics.read_text().splitlines()[0]
@@ -209,3 +235,35 @@ def test_integer_options_have_bounds_checked_before_any_work(argv, expected, cap
     assert main(argv + ["--out", "/nonexistent/never-created"]) == 2
     assert expected in _error_line(capsys)
     assert not Path("/nonexistent/never-created").exists()
+
+
+@pytest.mark.slow
+def test_every_config_field_is_a_flag_recorded_and_resumed(tmp_path, capsys):
+    from predilect_jax.config.fields import config_fields
+
+    parser = cli.build_parser()
+    train = parser._subparsers._group_actions[0].choices["train"]
+    known = {s for a in train._actions for s in a.option_strings}
+    assert {f.flag for f in config_fields()} <= known
+    assert main(["train", "--env", "target", "--steps", "2048", "--out", str(tmp_path), "--quiet",
+                 "--ppo.learning-rate", "0.001", "--pref.reward-hidden", "32,32",
+                 "--no-pref.reward-obs-norm"]) == 0
+    (run,) = tmp_path.iterdir()
+    meta = json.loads((run / "sweep.json").read_text())
+    assert meta["train"]["ppo"]["learning_rate"] == 0.001
+    assert meta["train"]["pref"]["reward_hidden"] == [32, 32]
+    assert meta["train"]["pref"]["reward_obs_norm"] is False
+    capsys.readouterr()
+    assert main(["sweep", "--resume", str(run), "--quiet"]) == 0  # same config rebuilt
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["--ppo.num-envs", "0"], "ppo.num_envs = 0: must be > 0"),
+    (["--ppo.activation", "foo"], "ppo.activation = 'foo'; allowed: relu, tanh, elu, swish"),
+    (["--pref.max-gap", "-1"], "pref.max_gap = -1: must be >= 0"),
+    (["--pref.reward-hidden", "0"], "--pref.reward-hidden = '0': layer sizes"),
+    (["--ppo.gamma", "nan"], "--ppo.gamma = nan: must be a finite number"),
+])
+def test_a_bad_config_flag_is_one_line(argv, expected, capsys, tmp_path):
+    assert main(["train", "--env", "target", "--out", str(tmp_path)] + argv) == 2
+    assert expected in _error_line(capsys)

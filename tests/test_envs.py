@@ -15,7 +15,8 @@ ALL = envs.names()
 MJX = ["reacher", "halfcheetah", "walker2d"]
 
 
-@pytest.fixture(scope="module", params=ALL)
+@pytest.fixture(scope="module", params=[pytest.param(n, marks=pytest.mark.slow) if n in MJX
+                                        else n for n in ALL])
 def rollout(request):
     """A jitted 12-step random rollout of 3 envs through the wrapper (episode length 5)."""
     name = request.param
@@ -117,6 +118,7 @@ def _gym_step(name, env, m, d, action):
 
 
 @pytest.mark.parametrize("name", MJX)
+@pytest.mark.slow
 def test_reward_and_features_match_gym_formula(name):
     env = envs.make(name)
     state = jax.jit(env.reset)(jax.random.PRNGKey(7))
@@ -141,6 +143,7 @@ def test_reward_and_features_match_gym_formula(name):
 
 
 @pytest.mark.parametrize("name", MJX)
+@pytest.mark.slow
 def test_control_effort_is_the_last_feature_sum_of_squared_clipped_actions(name):
     env = envs.make(name)
     assert env.feature_names[-1] == "control_effort" and env.feature_directions[-1] == -1
@@ -171,6 +174,7 @@ def test_registry_errors_name_value():
         envs.make("target", episode_length=-1)
 
 
+@pytest.mark.slow
 def test_ls_iterations_caps_the_line_search_and_keeps_the_physics():
     """HalfCheetah's line search converges within 4 iterations on these steps (at 4 the MJX
     step is several times faster under vmap): capped and uncapped trajectories agree."""

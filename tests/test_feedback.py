@@ -246,6 +246,7 @@ def live_server(qdir, tmp_path):
     t.join(10)
 
 
+@pytest.mark.slow
 def test_browser_click_through_two_queries(live_server):
     reason = _chromium_ready()
     if reason:
@@ -315,6 +316,7 @@ def test_answers_become_labels_and_explanations(qdir, tmp_path):
     assert buf2.label.shape == (4,)
 
 
+@pytest.mark.slow
 def test_train_command_makes_a_run_folder_that_plot_reads(qdir, tmp_path, capsys):
     db = tmp_path / "a.db"
     _recorded_answers(qdir, db)
@@ -370,6 +372,7 @@ def test_feedback_command_errors_are_one_line(tmp_path, capsys):
     assert "no queries.json" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_queries_from_a_trained_run_use_its_policy(tmp_path, capsys):
     assert cli.main(["sweep", "--env", "social_nav", "--preset", "smoke", "--methods",
                      "ppo-true", "--seeds", "2", "--steps", "512", "--out", str(tmp_path),
@@ -418,6 +421,7 @@ def _queries_cli(tmp_path, name, env_vars):
                           timeout=600, cwd=tmp_path)
 
 
+@pytest.mark.slow
 def test_mjx_segments_render_with_mujoco_or_say_what_is_missing(tmp_path):
     bad = _queries_cli(tmp_path, "glfw", {"MUJOCO_GL": "glfw"})  # glfw without a display
     assert bad.returncode == 2
@@ -434,6 +438,7 @@ def test_mjx_segments_render_with_mujoco_or_say_what_is_missing(tmp_path):
     assert frame.std() > 5  # a picture, not a blank frame
 
 
+@pytest.mark.slow
 def test_pairs_selected_by_ensemble_disagreement(tmp_path):
     assert cli.main(["sweep", "--env", "social_nav", "--preset", "smoke", "--methods",
                      "baseline", "--queries", "10", "--seeds", "1", "--steps", "1024",

@@ -235,6 +235,7 @@ def test_explain_features_paper_on_the_command_line():
 
 
 @pytest.mark.parametrize("sentiment,sign", [(1.0, 1), (-1.0, -1)])
+@pytest.mark.slow
 def test_gradient_cosine_tells_highlights_that_agree_from_ones_that_fight(target_program,
                                                                           sentiment, sign):
     """With the paper form, a positive window in the preferred segment pulls the same way as

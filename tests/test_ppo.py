@@ -59,6 +59,7 @@ def test_running_stats_match_numpy():
     np.testing.assert_allclose(s.var, allx.var(0), rtol=1e-3)
 
 
+@pytest.mark.slow
 def test_ppo_reaches_known_optimum_on_tiny_env():
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=20_000, updates_per_chunk=10)
     prog = make_train(cfg)
@@ -70,6 +71,7 @@ def test_ppo_reaches_known_optimum_on_tiny_env():
     assert np.nanmean(ret[-5:]) > 0.97 * optimum
 
 
+@pytest.mark.slow
 def test_policy_evaluation_counts_one_episode_and_finds_the_trained_optimum():
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=20_000, updates_per_chunk=10)
     prog = make_train(cfg)
@@ -88,6 +90,7 @@ def test_policy_evaluation_counts_one_episode_and_finds_the_trained_optimum():
     assert float(np.asarray(ev(untrained.ppo, k, 64, length)).mean()) < 0.9 * length
 
 
+@pytest.mark.slow
 def test_vmapped_seeds_equal_single_runs():
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2)
     prog = make_train(cfg)
@@ -130,6 +133,7 @@ def test_actor_out_scale_scales_the_initial_action_means():
     assert float(jnp.abs(means[1.0]).mean()) > 0.3 > 30 * float(jnp.abs(means[0.01]).mean())
 
 
+@pytest.mark.slow
 def test_learned_reward_params_are_an_argument_not_a_constant():
     """A reward function with parameters: changing them changes rewards without recompiling."""
     from envs.wrappers import wrap
@@ -150,6 +154,7 @@ def test_learned_reward_params_are_an_argument_not_a_constant():
     assert update._cache_size() == 1
 
 
+@pytest.mark.slow
 def test_unrolled_sgd_loop_gives_the_same_run():
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2)
     out = []

@@ -114,6 +114,7 @@ def program():
 
 @pytest.mark.parametrize("label,sentiment,sign", [(1.0, 1.0, +1), (0.0, 1.0, +1),
                                                   (1.0, -1.0, -1), (0.0, -1.0, -1)])
+@pytest.mark.slow
 def test_program_reward_loss_moves_preferred_window(program, label, sentiment, sign):
     """Through the program's own loss: one step with alpha+ (alpha-) raises (lowers) the reward
     summed over the highlight window of the *preferred* segment, whichever of the pair it is."""
@@ -174,6 +175,7 @@ def test_ties_get_no_explanation():
     np.testing.assert_array_equal(m.present, [[1, 1], [0, 0], [1, 1]])
 
 
+@pytest.mark.slow
 def test_predilect_run_explains_queries_and_llm_only_trains_without_ce(program):
     cfg, prog = program
     train = jax.jit(prog.train)

@@ -73,6 +73,7 @@ def test_teacher_ties_skip_and_myopic_discount():
 
 # --- segments --------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_segments_continue_across_restarts_and_mark_them():
     """Target env with 4-step episodes, 10-step segments: every segment holds restarts."""
     cfg = TrainConfig.from_preset(
@@ -118,6 +119,7 @@ def test_segment_gaps_and_sampling_validity():
 
 # --- reward model probe ----------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_reward_model_recovers_linear_reward_on_probe():
     """Random segments with r = w . obs, noiseless labels: held-out pair accuracy > 0.9."""
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
@@ -242,6 +244,7 @@ def small_program():
     return cfg, make_train(cfg)
 
 
+@pytest.mark.slow
 def test_dynamic_values_do_not_recompile(small_program):
     cfg, prog = small_program
     chunk = jax.jit(vmap_chunk(prog))
@@ -264,6 +267,7 @@ def test_dynamic_values_do_not_recompile(small_program):
     assert init._cache_size() == 1
 
 
+@pytest.mark.slow
 def test_budget_is_respected_and_sessions_follow_schedule(small_program):
     cfg, prog = small_program
     dyns = [DynamicParams.from_config(cfg, queries=q) for q in (40, 15, 0)]
@@ -276,6 +280,7 @@ def test_budget_is_respected_and_sessions_follow_schedule(small_program):
     assert used[0, first_u] == 4 and used[1, first_u] == 2  # ceil(N / 10) per session
 
 
+@pytest.mark.slow
 def test_vmapped_runs_equal_runs_one_by_one(small_program):
     cfg, prog = small_program
     dyns = [DynamicParams.from_config(cfg, queries=q, error_rate=e)
@@ -298,6 +303,7 @@ def test_vmapped_runs_equal_runs_one_by_one(small_program):
 
 
 @pytest.mark.parametrize("norm", [True, False])
+@pytest.mark.slow
 def test_learned_reward_run_improves_true_return(small_program, norm):
     """8 seeds vmapped (single tiny runs vary a lot: one seed in 8 ends below its start)."""
     cfg, _ = small_program

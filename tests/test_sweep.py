@@ -47,6 +47,7 @@ def reference(tmp_path_factory):
     return folder
 
 
+@pytest.mark.slow
 def test_sweep_writes_runs_summary_and_plots(reference, tmp_path):
     runs = csvs(reference)
     assert len(runs) == NUM_RUNS
@@ -67,6 +68,7 @@ def test_sweep_writes_runs_summary_and_plots(reference, tmp_path):
         assert (tmp_path / name).stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_summary_numbers_match_the_csvs(reference):
     from predilect_jax import results
     from predilect_jax.summary import read_run
@@ -94,6 +96,7 @@ display.SweepDisplay.__call__ = _killer
 """
 
 
+@pytest.mark.slow
 def test_resume_after_sigkill_is_exact(reference, tmp_path):
     folder, p = sweep_cli(tmp_path, "--checkpoint-every", "2", prelude=KILL_AT_CHUNK_3)
     assert p.returncode == -9  # killed after chunk 3, i.e. one chunk after the checkpoint at 2
@@ -149,6 +152,7 @@ def jax_tree_scale(tree, k):
     return {n: v * k for n, v in tree.items()}
 
 
+@pytest.mark.slow
 def test_resume_uses_previous_checkpoint_when_latest_is_corrupt(reference, tmp_path):
     folder, p = sweep_cli(tmp_path, "--checkpoint-every", "2", prelude=KILL_AT_CHUNK_3.replace(
         '["chunk"] == 3', '["chunk"] == 5'))
@@ -166,6 +170,7 @@ def test_resume_uses_previous_checkpoint_when_latest_is_corrupt(reference, tmp_p
 
 
 @pytest.mark.parametrize("devices", [4, 8])
+@pytest.mark.slow
 def test_sharded_over_fake_cpu_devices_equals_one_device(reference, tmp_path, devices):
     """10 runs over 4 (8) fake devices, padded to 12 (16), equal the same runs on one device,
     in one batch of 10 and in batches of the per-device size, to float rounding over the first 4
@@ -196,6 +201,7 @@ def test_sharded_over_fake_cpu_devices_equals_one_device(reference, tmp_path, de
                               x[~ok], y[~ok])
 
 
+@pytest.mark.slow
 def test_max_batch_splits_the_grid_and_says_so(tmp_path):
     folder, p = sweep_cli(tmp_path, "--max-batch", "4")
     assert p.returncode == 0, p.stderr[-3000:]
@@ -238,6 +244,7 @@ def test_resume_of_a_folder_that_is_not_a_sweep_is_refused(tmp_path, capsys):
     assert "no sweep.json" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_time_limit_stops_cleanly_and_resume_finishes(reference, tmp_path):
     folder, p = sweep_cli(tmp_path, "--time-limit", "0.001")
     assert p.returncode == 3, p.stderr[-3000:]
@@ -253,6 +260,7 @@ def test_time_limit_stops_cleanly_and_resume_finishes(reference, tmp_path):
     assert timing["chunks"] == 6 and len(timing["parts"]) == 2
 
 
+@pytest.mark.slow
 def test_resume_of_a_folder_recorded_before_an_option_existed(reference, tmp_path):
     """sweep.json without a later option (here reward_input) resumes at its default."""
     folder, p = sweep_cli(tmp_path, "--time-limit", "0.001")
@@ -265,6 +273,7 @@ def test_resume_of_a_folder_recorded_before_an_option_existed(reference, tmp_pat
     assert csvs(folder) == csvs(reference)
 
 
+@pytest.mark.slow
 def test_resume_by_code_logging_other_metrics_keeps_every_column(reference, tmp_path):
     """Rows after a resume go under the file's own columns: a metric the older code did not log
     is added (blank before), one it logged and the newer code does not stays (blank after)."""
@@ -306,6 +315,7 @@ def test_smoothing_of_sparse_returns_is_one_line():
     np.testing.assert_allclose(_smooth(np.array([1.0, 3.0, 5.0]), 2), [1, 2, 4])
 
 
+@pytest.mark.slow
 def test_parts_of_a_grid_merge_into_the_whole(reference, tmp_path, capsys):
     """Seeds 0 and 1 run as two sweeps, merged, give the one sweep's metrics exactly; bad
     merges are refused with the folder or run named, and nothing of the parts changes."""
@@ -377,6 +387,7 @@ def test_grid_axes_cross_only_the_methods_they_apply_to():
     assert len({s.name for s in specs}) == len(specs)
 
 
+@pytest.mark.slow
 def test_a_grid_of_two_axes_is_one_compilation():
     from predilect_jax.grid import grid_params, parse_grid
     from predilect_jax.train import TrainConfig, make_train, vmap_chunk
@@ -417,6 +428,7 @@ def test_bad_grid_settings_give_one_line_errors(grid, message, capsys, tmp_path)
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.slow
 def test_grid_settings_are_recorded_summarised_plotted_and_merged(tmp_path, capsys):
     extra = ["--methods", "baseline,predilect", "--queries", "10", "--grid", "alpha=0.5,2",
              "--grid", "explainer=threshold,comparative"]
