@@ -13,7 +13,6 @@ Truncation (time limits) and automatic resets are added by ``envs.wrappers``, ne
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any, ClassVar, Sequence
 
 import contextlib
@@ -25,6 +24,7 @@ import mujoco
 from etils import epath
 
 from predilect_jax.config import ConfigError, check_positive  # noqa: F401  (re-exported)
+from predilect_jax.config.envs import MjxEnvConfig  # noqa: F401  (re-exported)
 
 with contextlib.redirect_stdout(io.StringIO()):  # mjx prints a notice when warp is absent
     from brax.envs.base import Env, State
@@ -34,35 +34,6 @@ with contextlib.redirect_stdout(io.StringIO()):  # mjx prints a notice when warp
 def brax_asset(name: str) -> str:
     """Path of an MJCF file shipped with brax (Gym-equivalent models, tuned for MJX)."""
     return str(epath.resource_path("brax") / "envs" / "assets" / name)
-
-
-@dataclasses.dataclass(frozen=True)
-class MjxEnvConfig:
-    """Fields every MJX environment shares.
-
-    Attributes:
-      episode_length: steps before truncation (applied by ``envs.wrappers.wrap``).
-      reset_noise_scale: scale of the noise added to the initial state (Gym's meaning per env).
-      ls_iterations: cap on the MJX solver's line-search iterations per solver iteration; 0
-        keeps the model's own (brax's HalfCheetah, Walker2d and Reacher files leave MuJoCo's
-        default, 50). Under vmap a batch runs as many iterations as its slowest member needs.
-    """
-
-    episode_length: int = 1000
-    reset_noise_scale: float = 0.1
-    ls_iterations: int = 0
-
-    def validate(self) -> None:
-        check_positive(type(self).__name__, episode_length=self.episode_length)
-        if not (isinstance(self.ls_iterations, int) and self.ls_iterations >= 0):
-            raise ConfigError(
-                f"{type(self).__name__}.ls_iterations = {self.ls_iterations!r}: must be an "
-                "integer >= 0 (0 keeps the model's own)"
-            )
-        if self.reset_noise_scale < 0:
-            raise ConfigError(
-                f"{type(self).__name__}.reset_noise_scale = {self.reset_noise_scale!r}: must be >= 0"
-            )
 
 
 class JaxEnv(Env):

@@ -9,23 +9,13 @@ x_velocity = (qpos[0]' - qpos[0]) / dt and dt = 5 * 0.01 s. Never terminates; th
 
 from __future__ import annotations
 
-import dataclasses
 
 import jax
 import jax.numpy as jnp
 from brax.envs.base import State
 
-from envs.base import MjxEnv, MjxEnvConfig
-
-
-@dataclasses.dataclass(frozen=True)
-class HalfCheetahConfig(MjxEnvConfig):
-    """Gym's HalfCheetah defaults."""
-
-    episode_length: int = 1000
-    reset_noise_scale: float = 0.1
-    forward_reward_weight: float = 1.0
-    ctrl_cost_weight: float = 0.1
+from envs.base import MjxEnv
+from predilect_jax.config.envs import HalfCheetahConfig  # noqa: F401  (re-exported)
 
 
 class HalfCheetah(MjxEnv):

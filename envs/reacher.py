@@ -9,25 +9,14 @@ rejection sampling). Episodes last 50 steps. Features: ``fingertip_distance`` (m
 
 from __future__ import annotations
 
-import dataclasses
 
 import jax
 import jax.numpy as jnp
 import mujoco
 from brax.envs.base import State
 
-from envs.base import MjxEnv, MjxEnvConfig
-
-
-@dataclasses.dataclass(frozen=True)
-class ReacherConfig(MjxEnvConfig):
-    """Gym's Reacher defaults."""
-
-    episode_length: int = 50
-    reset_noise_scale: float = 0.1
-    reward_dist_weight: float = 1.0
-    reward_control_weight: float = 1.0
-    target_radius: float = 0.2
+from envs.base import MjxEnv
+from predilect_jax.config.envs import ReacherConfig  # noqa: F401  (re-exported)
 
 
 class Reacher(MjxEnv):

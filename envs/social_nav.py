@@ -31,66 +31,8 @@ import jax
 import jax.numpy as jnp
 from brax.envs.base import State
 
-from envs.base import ConfigError, JaxEnv, check_positive
-
-
-@dataclasses.dataclass(frozen=True)
-class SocialNavConfig:
-    episode_length: int = 300
-    length: float = 12.0  # corridor, m
-    width: float = 4.0
-    num_humans: int = 3
-    num_goals: int = 2
-    num_rays: int = 16
-    ray_range: float = 5.0
-    dt: float = 0.1
-    robot_radius: float = 0.3
-    human_radius: float = 0.25
-    goal_radius: float = 0.4
-    robot_speed: float = 1.2  # m/s at full command
-    human_speed: float = 1.0  # desired walking speed
-    human_tau: float = 0.5  # relaxation time, s
-    social_a: float = 2.0  # repulsion strength between bodies, m/s^2
-    social_b: float = 0.3  # repulsion range, m
-    wall_a: float = 5.0
-    wall_b: float = 0.1
-    gain_max: float = 2.0
-    gain_rate: float = 2.0
-    gain_init: float = 0.5
-    personal_space: float = 0.8  # m, surface to surface
-    progress_weight: float = 0.1  # 0.04 left PPO without a signal (docs/design.md)
-    goal_reward: float = 0.3
-    collision_cost: float = 0.05
-    wall_cost: float = 0.01
-    intrusion_cost: float = 0.01
-    time_cost: float = 0.0005
-
-    def validate(self) -> None:
-        name = type(self).__name__
-        check_positive(name, episode_length=self.episode_length, length=self.length,
-                       width=self.width, num_goals=self.num_goals, num_rays=self.num_rays,
-                       ray_range=self.ray_range, dt=self.dt, robot_radius=self.robot_radius,
-                       human_radius=self.human_radius, goal_radius=self.goal_radius,
-                       robot_speed=self.robot_speed, human_tau=self.human_tau, social_b=self.social_b, wall_b=self.wall_b,
-                       gain_max=self.gain_max)
-        for field in ("num_humans", "human_speed", "social_a", "wall_a", "gain_rate", "personal_space",
-                      "progress_weight", "goal_reward", "collision_cost", "wall_cost",
-                      "intrusion_cost", "time_cost"):
-            if getattr(self, field) < 0:
-                raise ConfigError(f"{name}.{field} = {getattr(self, field)!r}: must be >= 0")
-        if not 0 <= self.gain_init <= self.gain_max:
-            raise ConfigError(f"{name}.gain_init = {self.gain_init!r}: must be in "
-                              f"[0, gain_max = {self.gain_max}]")
-        body = 2 * max(self.robot_radius, self.human_radius, self.goal_radius)
-        if self.width <= body:
-            raise ConfigError(f"{name}.width = {self.width!r}: must exceed {body} (the largest "
-                              "body's diameter)")
-        # humans are spawned on a grid of cells of 4 radii, one per cell, robot cell excluded
-        cell = 4 * self.human_radius
-        capacity = int(self.length // cell) * int(self.width // cell) - 2
-        if self.num_humans > capacity:
-            raise ConfigError(f"{name}.num_humans = {self.num_humans}: the corridor holds at "
-                              f"most {max(capacity, 0)} humans of radius {self.human_radius}")
+from envs.base import JaxEnv
+from predilect_jax.config.envs import SocialNavConfig  # noqa: F401  (re-exported)
 
 
 @jax.tree_util.register_pytree_node_class

@@ -16,22 +16,8 @@ import jax
 import jax.numpy as jnp
 from brax.envs.base import State
 
-from envs.base import ConfigError, JaxEnv, check_positive
-
-
-@dataclasses.dataclass(frozen=True)
-class TargetConfig:
-    episode_length: int = 10
-    target_range: float = 0.5
-    fail_error: float = 0.0
-
-    def validate(self) -> None:
-        check_positive("TargetConfig", episode_length=self.episode_length,
-                       target_range=self.target_range)
-        if self.target_range > 1.0:
-            raise ConfigError(f"TargetConfig.target_range = {self.target_range!r}: must be <= 1")
-        if self.fail_error < 0:
-            raise ConfigError(f"TargetConfig.fail_error = {self.fail_error!r}: must be >= 0")
+from envs.base import JaxEnv
+from predilect_jax.config.envs import TargetConfig  # noqa: F401  (re-exported)
 
 
 @jax.tree_util.register_pytree_node_class

@@ -10,28 +10,14 @@ clipped action applied in the step; 0 at reset).
 
 from __future__ import annotations
 
-import dataclasses
 
 import jax
 import jax.numpy as jnp
 import mujoco
 from brax.envs.base import State
 
-from envs.base import MjxEnv, MjxEnvConfig
-
-
-@dataclasses.dataclass(frozen=True)
-class Walker2dConfig(MjxEnvConfig):
-    """Gym's Walker2d defaults."""
-
-    episode_length: int = 1000
-    reset_noise_scale: float = 5e-3
-    forward_reward_weight: float = 1.0
-    ctrl_cost_weight: float = 1e-3
-    healthy_reward: float = 1.0
-    healthy_z_min: float = 0.8
-    healthy_z_max: float = 2.0
-    healthy_angle_max: float = 1.0
+from envs.base import MjxEnv
+from predilect_jax.config.envs import Walker2dConfig  # noqa: F401  (re-exported)
 
 
 class Walker2d(MjxEnv):

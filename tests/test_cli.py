@@ -122,7 +122,7 @@ def test_provenance_names_the_code_that_ran(tmp_path):
             shutil.copytree(results._PACKAGE_ROOT / d, tmp_path / name / d,
                             ignore=shutil.ignore_patterns("__pycache__"))
     target = tmp_path / "edited" / "envs" / "target.py"
-    target.write_text(target.read_text().replace("0.", "1.", 1))
+    target.write_text(target.read_text() + "#")  # a one-character edit
     here = results.source_digest()
     assert results.source_digest(tmp_path / "same") == here
     assert results.source_digest(tmp_path / "edited") != here

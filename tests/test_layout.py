@@ -44,3 +44,21 @@ def test_a_sweep_builds_its_env_once(monkeypatch):
     for q in (10, 20, 30):
         DynamicParams.from_config(cfg, method="predilect", queries=q)
     assert len(made) == 1
+
+
+def test_every_config_dataclass_is_defined_in_the_floor():
+    import ast
+    import dataclasses
+
+    import envs
+
+    for name in envs.names():
+        assert envs.config_class(name).__module__ == "predilect_jax.config.envs", name
+    for d in ("predilect_jax", "envs"):
+        for p in (ROOT / d).rglob("*.py"):
+            if "config" in p.relative_to(ROOT).parts[:2]:
+                continue
+            for node in ast.walk(ast.parse(p.read_text())):
+                if isinstance(node, ast.ClassDef) and node.name.endswith("Config"):
+                    raise AssertionError(f"{p.relative_to(ROOT)} defines {node.name}")
+    assert dataclasses.is_dataclass(envs.config_class("social_nav"))

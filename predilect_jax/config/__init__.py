@@ -1,7 +1,8 @@
 """The config floor: every setting of an experiment and the error a bad one raises.
 
 ``base`` (the error type, the methods table, the names of the dynamic settings), ``learning``
-(PPO and preference learning), ``experiment`` (``TrainConfig``). Nothing here imports the
+(PPO and preference learning), ``envs`` (each environment's settings), ``experiment``
+(``TrainConfig``). Nothing here imports the
 training code or jax; every other module may import it. Import from the package:
 ``from predilect_jax.config import ConfigError, TrainConfig``.
 """
@@ -11,6 +12,8 @@ from predilect_jax.config.base import (ACTIVATION_NAMES, ALPHA, EXPLAINER_MODES,
                                        METHOD_TABLE, METHODS, REWARD_INPUTS, TRUE_REWARD,
                                        ConfigError, Method, check_positive, form_code, method,
                                        mode_code)
+from predilect_jax.config.envs import (HalfCheetahConfig, MjxEnvConfig, ReacherConfig,
+                                       SocialNavConfig, TargetConfig, Walker2dConfig)
 from predilect_jax.config.experiment import (MAX_STEPS, RECORDED_BEFORE, TrainConfig,
                                              check_budget, check_error_rate)
 from predilect_jax.config.learning import PPOConfig, PrefConfig
@@ -19,4 +22,5 @@ __all__ = ["ACTIVATION_NAMES", "ALPHA", "EXPLAINER_MODES", "EXPLAINER_NOISE", "F
            "HIGHLIGHT_METHODS", "LAMBDA", "LEARNED_METHODS", "MAX_STEPS", "METHOD_TABLE",
            "METHODS", "RECORDED_BEFORE", "REWARD_INPUTS", "TRUE_REWARD", "ConfigError", "Method",
            "PPOConfig", "PrefConfig", "TrainConfig", "check_budget", "check_error_rate",
-           "check_positive", "form_code", "method", "mode_code"]
+           "check_positive", "form_code", "method", "mode_code", "HalfCheetahConfig",
+           "MjxEnvConfig", "ReacherConfig", "SocialNavConfig", "TargetConfig", "Walker2dConfig"]
