@@ -8,6 +8,7 @@ from pathlib import Path
 
 from predilect_jax.cli import UsageError, _check_out, build_parser
 from predilect_jax.config import TRUE_REWARD
+from predilect_jax.config.fields import config_fields
 
 
 def _setup_jax_cache() -> None:
@@ -51,8 +52,6 @@ def build_config(args, method: str, default_queries: int | None):
         cfg = TrainConfig.from_preset(args.env, args.preset, method=method,
                                       error_rate=args.error_rate,
                                       explainer_noise=args.explainer_noise)
-        from predilect_jax.config.fields import config_fields
-
         given = {"ppo": {}, "pref": {}}
         for f in config_fields():
             if getattr(args, f.dest, None) is not None:
@@ -130,22 +129,13 @@ def cmd_train(args) -> int:
     return 0 if out["complete"] else 3
 
 
-def _fields(cls_name: str) -> list[str]:
-    import dataclasses
-
-    from predilect_jax import config
-
-    return [f.name for f in dataclasses.fields(getattr(config, cls_name))]
-
-
 _SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
                "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
                "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
                "max_queries", "explain_features", "ensemble", "session_interval",
                "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations", "grid",
                "highlight_form", "explainer",
-               *(f"{sec}.{name}" for sec, cls in (("ppo", "PPOConfig"), ("pref", "PrefConfig"))
-                 for name in _fields(cls)))
+               *(f.dest for f in config_fields()))
 
 
 def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
