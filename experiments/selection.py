@@ -68,11 +68,11 @@ def main(argv=None) -> int:
     if a.ls_iterations:
         sweep_argv += ["--ls-iterations", str(a.ls_iterations)]
     args = cli.build_parser().parse_args(sweep_argv)
-    cfg = commands.build_config(args, "baseline", 400)
+    cfg = commands.run_config(args, "baseline", 400)
     if not a.resume:
         grid = specs(a.seeds, a.seed)
         folder = results.new_run_dir(a.out, f"{a.env}-selection")
-        meta = {"args": {k: getattr(args, k, None) for k in commands._SWEEP_ARGS},
+        meta = {"args": {k: getattr(args, k, None) for k in commands._sweep_args()},
                 "selection_options": {"env": a.env, "ls_iterations": a.ls_iterations,
                                       "seeds": a.seeds, "seed": a.seed, "preset": a.preset,
                                       "steps": a.steps},

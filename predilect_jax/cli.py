@@ -1,207 +1,24 @@
-"""The ``predilect`` command line: the parser, its option types and the entry point. The
-commands are in ``commands`` (training, sweeps, plots) and ``language.commands`` (explain,
-llm-eval); ``feedback.cli`` has the labelling study's."""
+"""The ``predilect`` command line: the parser and the entry point. The option types are in
+``argtypes``, a run's options (each a setting of its config) in ``run_options``; the commands
+are in ``commands`` (training, sweeps, plots) and ``language.commands`` (explain, llm-eval);
+``feedback.cli`` has the labelling study's."""
 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
-from pathlib import Path
 
+from predilect_jax.argtypes import (  # noqa: F401 - the option types, used here and re-exported
+    UsageError, _check_out, _check_out_file, _csv, _float, _int, _positive_int, _sizes)
 from predilect_jax.config import LEARNED_METHODS, METHOD_TABLE, TRUE_REWARD
-
-
-class UsageError(Exception):
-    """Bad command-line input; printed as a single ``error:`` line, exit status 2."""
+from predilect_jax.run_options import (  # noqa: F401 - re-exported for the commands
+    RUN_SETTINGS, _add_run_options, run_settings, setting_flag)
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, no usage dump
         raise UsageError(message)
-
-
-_MAX_STEPS = 2**31 - 1  # env steps are counted in int32 on the device
-
-
-def _positive_int(name, hi: int | None = None):
-    def parse(text):
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a positive integer")
-        if v <= 0:
-            raise argparse.ArgumentTypeError(f"{name} = {v}: must be a positive integer")
-        if hi is not None and v > hi:
-            raise argparse.ArgumentTypeError(f"{name} = {v}: must be an integer in [1, {hi}]")
-        return v
-
-    return parse
-
-
-def _float(name, lo=float("-inf"), hi=float("inf"), lo_open=False):
-    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
-    def parse(text):
-        left = "(" if lo_open else "["
-        allowed = f"must be a finite number in {left}{lo:g}, {hi:g}]"
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: {allowed}") from None
-        if not (math.isfinite(v) and (lo < v if lo_open else lo <= v) and v <= hi):
-            raise argparse.ArgumentTypeError(f"{name} = {text}: {allowed}")
-        return v
-
-    return parse
-
-
-def _check_out(path: str, option: str = "--out") -> None:
-    """An output folder given on the command line must be a folder or not exist yet."""
-    if Path(path).exists() and not Path(path).is_dir():
-        raise UsageError(f"{option} {path!r}: exists and is not a folder")
-
-
-def _check_out_file(path: str, option: str = "--out") -> None:
-    """An output file given on the command line: not a folder, in a folder that exists."""
-    if Path(path).is_dir():
-        raise UsageError(f"{option} {path!r}: is a folder; give a file name")
-    parent = Path(path).parent
-    if not parent.is_dir():
-        raise UsageError(f"{option} {path!r}: the folder {str(parent)!r} does not exist")
-
-
-def _csv(kind, name):
-    def parse(text):
-        items = [x.strip() for x in text.split(",") if x.strip()]
-        if not items:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: give a comma-separated list")
-        if kind is int:
-            try:
-                values = [int(x) for x in items]
-            except ValueError:
-                raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be integers, e.g. 100,200")
-            bad = [v for v in values if not 1 <= v <= 1_000_000]
-            if bad:
-                raise argparse.ArgumentTypeError(f"{name} = {text!r}: {bad[0]} is not in "
-                                                 "[1, 1000000]")
-            return values
-        return items
-
-    return parse
-
-
-def _int(name):
-    """An argparse type: an integer (the config's own check says which range is allowed)."""
-    def parse(text):
-        try:
-            return int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer")
-    return parse
-
-
-def _sizes(name):
-    """An argparse type: layer sizes, e.g. ``256,256``."""
-    def parse(text):
-        try:
-            sizes = tuple(int(x) for x in text.split(",") if x.strip())
-        except ValueError:
-            sizes = ()
-        if not sizes or min(sizes) <= 0 or max(sizes) > 1 << 16:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: layer sizes, positive "
-                                             "integers up to 65536, e.g. 256,256")
-        return sizes
-    return parse
-
-
-def _add_config_flags(t) -> None:
-    """Every field of PPOConfig and PrefConfig as ``--ppo.FIELD`` / ``--pref.FIELD``, its help
-    from the field's docstring; each overrides the preset (a short flag such as --num-envs,
-    given too, wins)."""
-    from predilect_jax.config.fields import config_fields
-
-    g = t.add_argument_group("every PPO and preference-learning setting (default: the preset's)")
-    for f in config_fields():
-        kw = dict(dest=f.dest, default=None, help=f"{f.doc} (code default: {f.default!r})"
-                  .replace("%", "%%"))
-        if f.kind is bool:
-            g.add_argument(f.flag, action=argparse.BooleanOptionalAction, **kw)
-        else:
-            kind = {int: _int, float: _float, tuple: _sizes}.get(f.kind)
-            g.add_argument(f.flag, type=kind(f.flag) if kind else str,
-                           metavar=f.kind.__name__.upper() if f.kind is not tuple else "SIZES",
-                           **kw)
-
-
-def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | None = None,
-                     env: str = "reacher") -> None:
-    """Options shared by ``train``, ``sweep`` and ``compare``."""
-    preset = preset or ("paper" if multi else "smoke")
-    t.add_argument("--env", default=env, help=f"environment name (default: {env})")
-    t.add_argument("--preset", default=preset,
-                   help=f"paper | paper-literal | smoke (default: {preset})")
-    t.add_argument("--steps", type=_positive_int("--steps", _MAX_STEPS), default=None,
-                   help="env steps per run (default: the preset's)")
-    t.add_argument("--error-rate", type=_float("--error-rate", 0.0, 1.0), default=0.1,
-                   help="simulated teacher's error rate, in [0, 1] (default: 0.1)")
-    t.add_argument("--explainer-noise", default="none",
-                   help="simulated explainer noise: none | llm (the paper's Table 4 rates)")
-    t.add_argument("--alpha-plus", type=_float("--alpha-plus", 0.0), default=None, help="weight of L+ (predilect, llm-only)")
-    t.add_argument("--alpha-minus", type=_float("--alpha-minus", 0.0), default=None, help="weight of L- (predilect, llm-only)")
-    t.add_argument("--highlight-lambda", type=_float("--highlight-lambda", 0.0, 1.0, lo_open=True),
-                   default=None, help="highlight window discount")
-    t.add_argument("--highlight-form", default=None,
-                   help="form of L+ and L-: paper (eq. 7 as printed), bounded (window against "
-                        "its segment, softplus), bounded-scaled (the same on the preference "
-                        "term's logit scale); docs/design.md")
-    t.add_argument("--explainer", default=None,
-                   help="simulated explainer: threshold (the paper's), comparative (what "
-                        "separates the two segments), oracle (windows on the true reward)")
-    t.add_argument("--highlight-length", type=_positive_int("--highlight-length", 1_000_000),
-                   default=None,
-                   help="highlight window length L (steps)")
-    t.add_argument("--seeds", type=_positive_int("--seeds", 10_000),
-                   default=seeds or (5 if multi else 1),
-                   help="number of seeds, run together as one vmapped program")
-    t.add_argument("--seed", type=int, default=0, help="first seed")
-    t.add_argument("--num-envs", type=_positive_int("--num-envs", 1 << 20), default=None,
-                   help="parallel envs per run (default: the preset's)")
-    t.add_argument("--chunk", type=_positive_int("--chunk", 1 << 20), default=None,
-                   help="PPO updates per compiled chunk (progress is drawn between chunks)")
-    t.add_argument("--explain-features", type=_csv(str, "--explain-features"), default=None,
-                   help="env features the simulated explainer may mention, comma-separated, "
-                        "'paper' for the paper's or 'all' (default: all)")
-    t.add_argument("--max-queries", type=_positive_int("--max-queries", 1_000_000),
-                   default=None,
-                   help="size of the query buffer, the largest allowed budget (default: the "
-                        "preset's)")
-    t.add_argument("--session-interval", type=_positive_int("--session-interval", _MAX_STEPS),
-                   default=None,
-                   help="env steps between feedback sessions (default: the preset's, 20k: "
-                        "the paper's; the budget is spread over 10 sessions)")
-    t.add_argument("--ensemble", type=_positive_int("--ensemble", 64), default=None,
-                   help="reward-model ensemble members (default: the preset's, 1); an "
-                        "ensemble lets `feedback queries --select disagreement` pick pairs")
-    t.add_argument("--actor-out-scale", type=_float("--actor-out-scale", 0.0, lo_open=True),
-                   default=None, metavar="S",
-                   help="scale of the policy output layer's initial weights (default 1: "
-                        "flax's init; 0.01 starts with action means near 0, like SB3)")
-    # the choices are config.REWARD_INPUTS, spelled out so that building the parser imports no jax
-    t.add_argument("--reward-input", choices=("obs-action", "obs"), default=None,
-                   help="what the reward model sees (default: obs-action, the paper's)")
-    t.add_argument("--reward-obs-norm", action=argparse.BooleanOptionalAction, default=None,
-                   help="standardise the reward model's observations by the mean and std of "
-                        "the labelled segments, renewed at every session (default: on; "
-                        "--no-reward-obs-norm feeds them raw)")
-    t.add_argument("--ls-iterations", type=_positive_int("--ls-iterations", 1000), default=None,
-                   metavar="N",
-                   help="MJX envs: cap the solver's line search at N iterations (default: the "
-                        "model's own, 50); 4 steps a vmapped HalfCheetah grid 2.5x faster on a "
-                        "GPU with the same physics to 1e-4 (docs/benchmarks.md)")
-    t.add_argument("--out", default="runs", help="parent folder of the run folder")
-    t.add_argument("--quiet", action="store_true", help="no progress display")
-    _add_config_flags(t)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -6,7 +6,8 @@ import argparse
 import os
 from pathlib import Path
 
-from predilect_jax.cli import UsageError, _check_out, build_parser
+from predilect_jax.cli import (UsageError, _check_out, build_parser, run_settings,
+                           setting_flag)
 from predilect_jax.config import TRUE_REWARD
 from predilect_jax.config.fields import config_fields
 
@@ -38,74 +39,23 @@ def _check_common(args) -> None:
                          f"{', '.join(teacher.EXPLAINER_NOISE)}")
 
 
-def build_config(args, method: str, default_queries: int | None):
-    """The TrainConfig the options describe (validated; ConfigError becomes UsageError)."""
-    import dataclasses
+def run_config(args, method: str, queries: int | None):
+    """The TrainConfig the options describe (``TrainConfig.from_settings`` of every setting
+    given; ConfigError becomes UsageError)."""
+    from predilect_jax.config import ConfigError, TrainConfig
 
     import envs
-    from predilect_jax import presets
-    from predilect_jax.config import ConfigError
-    from predilect_jax.train import TrainConfig
 
     _check_out(args.out)
+    settings = run_settings(args)
     try:
-        cfg = TrainConfig.from_preset(args.env, args.preset, method=method,
-                                      error_rate=args.error_rate,
-                                      explainer_noise=args.explainer_noise)
-        given = {"ppo": {}, "pref": {}}
-        for f in config_fields():
-            if getattr(args, f.dest, None) is not None:
-                given[f.section][f.name] = getattr(args, f.dest)
-        cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, **given["ppo"]),
-                                  pref=dataclasses.replace(cfg.pref, **given["pref"]))
-        pref = cfg.pref
-        if args.max_queries:
-            pref = dataclasses.replace(pref, max_queries=args.max_queries)
-        if default_queries and default_queries > pref.max_queries:
-            raise ConfigError(f"queries = {default_queries}: must be in [1, max_queries = "
-                              f"{pref.max_queries}] (raise it with --max-queries)")
-        if args.highlight_length:
-            pref = dataclasses.replace(pref, highlight_length=args.highlight_length)
-        if args.ensemble:
-            pref = dataclasses.replace(pref, ensemble=args.ensemble)
-        if args.session_interval:
-            pref = dataclasses.replace(pref, session_interval=args.session_interval)
-        if args.reward_input:
-            pref = dataclasses.replace(pref, reward_input=args.reward_input)
-        if args.reward_obs_norm is not None:
-            pref = dataclasses.replace(pref, reward_obs_norm=args.reward_obs_norm)
-        cfg = dataclasses.replace(cfg, pref=pref,
-                                  queries=default_queries or min(400, pref.max_queries))
-        for opt, field in (("alpha_plus", "alpha_plus"), ("alpha_minus", "alpha_minus"),
-                           ("highlight_lambda", "highlight_lambda"),
-                           ("highlight_form", "highlight_form"), ("explainer", "explainer_mode")):
-            if getattr(args, opt) is not None:
-                cfg = dataclasses.replace(cfg, **{field: getattr(args, opt)})
-        if args.explain_features:
-            cfg = dataclasses.replace(cfg, explain_features=presets.explain_features(
-                args.env, args.explain_features))
-            cfg.explainer_mask()
-        if args.steps:
-            cfg = dataclasses.replace(cfg, total_steps=args.steps)
-        if args.num_envs:
-            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, num_envs=args.num_envs))
-        if args.actor_out_scale is not None:
-            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(
-                cfg.ppo, actor_out_scale=args.actor_out_scale))
-        if args.ls_iterations is not None:
-            envs.require_mjx(args.env, f"--ls-iterations {args.ls_iterations}")
-            cfg = cfg.with_env(ls_iterations=args.ls_iterations)
-        if args.chunk:
-            cfg = dataclasses.replace(cfg, updates_per_chunk=args.chunk)
-        else:  # about 20 progress points per run
-            per_update = max(1, cfg.ppo.batch_size)  # 0 is refused by validate() below
-            cfg = dataclasses.replace(
-                cfg, updates_per_chunk=max(1, cfg.total_steps // (20 * per_update))
-            )
-        cfg.validate()
+        for path, value in settings.items():  # env settings: the message names the flag
+            if path.startswith("env."):
+                envs.require_mjx(args.env, f"{setting_flag(path)} {value}")
+        return TrainConfig.from_settings(args.env, args.preset, settings, method=method,
+                                         queries=queries)
     except ConfigError as e:
         raise UsageError(str(e)) from None
-    return cfg
 
 
 def cmd_train(args) -> int:
@@ -117,7 +67,7 @@ def cmd_train(args) -> int:
     if args.method not in METHODS:
         raise UsageError(f"--method {args.method!r} is unknown; allowed: {', '.join(METHODS)}")
     if args.queries is None:
-        args.queries = min(400, build_config(args, "baseline", None).pref.max_queries)
+        args.queries = min(400, run_config(args, "baseline", None).pref.max_queries)
     args.methods, args.queries = [args.method], [args.queries]
     args.grid, args.resume, args.distributed, args.max_batch = None, None, False, None
     args.name = f"{args.env}-{args.method}"
@@ -129,13 +79,14 @@ def cmd_train(args) -> int:
     return 0 if out["complete"] else 3
 
 
-_SWEEP_ARGS = ("env", "preset", "steps", "error_rate", "explainer_noise", "alpha_plus",
-               "alpha_minus", "highlight_lambda", "highlight_length", "seeds", "seed",
-               "num_envs", "chunk", "methods", "queries", "checkpoint_every", "max_batch",
-               "max_queries", "explain_features", "ensemble", "session_interval",
-               "reward_input", "reward_obs_norm", "actor_out_scale", "ls_iterations", "grid",
-               "highlight_form", "explainer",
-               *(f.dest for f in config_fields()))
+def _sweep_args() -> tuple[str, ...]:
+    """The options a sweep records in sweep.json ("args") and reads back on resume: every run
+    setting (by its option's dest), the generated config flags and the sweep's own options."""
+    from predilect_jax.cli import RUN_SETTINGS
+
+    build_parser()  # declares the run settings
+    return ("env", "preset", "seeds", "seed", "methods", "queries", "checkpoint_every",
+            "max_batch", "grid", *RUN_SETTINGS, *(f.dest for f in config_fields()))
 
 
 def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
@@ -144,7 +95,7 @@ def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
     sweep = build_parser()._subparsers._group_actions[0].choices["sweep"]
     flags = {a.dest: a for a in sweep._actions if a.option_strings}
     argv = []
-    for k in _SWEEP_ARGS:
+    for k in _sweep_args():
         v = record.get(k)
         if v is None or k not in flags:
             continue
@@ -229,7 +180,7 @@ def _sweep(args) -> dict:
             raise UsageError(f"--resume {args.resume!r}: its sweep.json records no sweep "
                              "options ('args'); it was not started by predilect sweep")
         recorded = _recorded_args(args.resume, meta["args"])
-        for k in _SWEEP_ARGS:  # options added later keep their defaults for older folders
+        for k in _sweep_args():  # options added later keep their defaults for older folders
             if k in meta["args"]:
                 setattr(args, k, getattr(recorded, k))
     _check_common(args)
@@ -246,10 +197,10 @@ def _sweep(args) -> dict:
     except ConfigError as e:
         raise UsageError(str(e)) from None
     if args.queries is None:
-        cap = build_config(args, "baseline", None).pref.max_queries
+        cap = run_config(args, "baseline", None).pref.max_queries
         args.queries = [100, 200, 400] if cap >= 400 else sorted({max(1, cap // 4),
                                                                    max(1, cap // 2), cap})
-    cfg = build_config(args, "baseline", max(args.queries + pinned_budgets(args.methods)))
+    cfg = run_config(args, "baseline", max(args.queries + pinned_budgets(args.methods)))
     try:
         specs = build_grid(args.methods, args.queries, args.seeds, cfg.pref.max_queries,
                            args.seed, grid)
@@ -266,6 +217,13 @@ def _sweep(args) -> dict:
             raise UsageError(f"--resume {args.resume!r}: the config this code builds from the "
                              "sweep's options differs from the one recorded in sweep.json "
                              "(the code changed); resume with the version that started it")
+    if args.tensorboard:  # before any work: a missing package is one line
+        from predilect_jax.metrics_log import tensorboard_writer_class
+
+        try:
+            tensorboard_writer_class()
+        except ConfigError as e:
+            raise UsageError(str(e)) from None
     if args.distributed:
         import jax
 
@@ -275,17 +233,20 @@ def _sweep(args) -> dict:
 
     if not args.resume:
         folder = results.new_run_dir(args.out, args.name or f"{args.env}-sweep")
-        meta = {"args": {k: getattr(args, k) for k in _SWEEP_ARGS}, "train": train_json,
+        meta = {"args": {k: getattr(args, k) for k in _sweep_args()}, "train": train_json,
                 "env": args.env, "grid": [dataclasses.asdict(s) for s in specs],
                 "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk,
                 "environment": results.environment_info()}
         results.write_json(folder / "sweep.json", meta)
     display = SweepDisplay(quiet=args.quiet, folder=folder)
     sweep = Sweep(cfg, specs, folder, meta, checkpoint_every=args.checkpoint_every,
-                  max_batch=args.max_batch, progress=display, time_limit=args.time_limit)
+                  max_batch=args.max_batch, progress=display, time_limit=args.time_limit,
+                  tensorboard=args.tensorboard)
     with display:
         out = sweep.run()
     display.final(out["summary"], out["timing"])
+    if args.tensorboard and not args.quiet:
+        print(f"TensorBoard: tensorboard --logdir {folder / 'runs'}")
     return {**out, "folder": folder}
 
 

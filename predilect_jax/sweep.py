@@ -10,7 +10,8 @@ same shape), and the host says so.
 Sweep folder::
 
   sweep.json                 resolved config, grid, batches, versions, devices, git commit
-  runs/<run>/metrics.csv     one row per PPO update
+  runs/<run>/metrics.csv     one row per PPO update (metrics_log); metrics.jsonl the same rows
+  runs/<run>/tensorboard/    the same scalars as TensorBoard event files (--tensorboard)
   checkpoints/batch-<b>/     orbax checkpoints of the batch's whole train state
   timing.json                wall time and env steps/s per batch
   summary.json, summary.md   final true return (mean, 95% CI) and AUC per (method, budget)
@@ -22,7 +23,6 @@ spans them; process 0 writes the folder.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -38,6 +38,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from predilect_jax import results
 from predilect_jax.checkpoint import Checkpoints
 from predilect_jax.grid import RunSpec, grid_params
+from predilect_jax.metrics_log import RunMetrics
 from predilect_jax.config import ConfigError
 from predilect_jax.summary import read_meta, summarize
 from predilect_jax.train import TrainConfig, TrainProgram, make_train, vmap_chunk
@@ -81,7 +82,7 @@ class Sweep:
     def __init__(self, cfg: TrainConfig, specs: list[RunSpec], folder: Path, meta: dict[str, Any],
                  checkpoint_every: int = 10, max_batch: int | None = None,
                  progress: Callable[..., None] | None = None, time_limit: float | None = None,
-                 prog: TrainProgram | None = None):
+                 prog: TrainProgram | None = None, tensorboard: bool = False):
         self.cfg, self.specs, self.folder = cfg, specs, Path(folder)
         self.meta = meta
         self.checkpoint_every = checkpoint_every
@@ -96,6 +97,8 @@ class Sweep:
         self.replicated = NamedSharding(self.mesh, PartitionSpec())
         self.writer = jax.process_index() == 0
         self._told_widened = False
+        self.tensorboard = tensorboard
+        self._logs: dict[str, RunMetrics] = {}
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -137,67 +140,28 @@ class Sweep:
     def _run_dir(self, spec: RunSpec) -> Path:
         return self.folder / "runs" / spec.name
 
-    def _truncate_metrics(self, spec: RunSpec, rows: int) -> None:
-        path = self._run_dir(spec) / "metrics.csv"
-        if not path.exists():
-            return
-        with open(path, newline="") as f:
-            lines = list(csv.reader(f))
-        with open(path.with_suffix(".tmp"), "w", newline="") as f:
-            csv.writer(f).writerows(lines[: rows + 1])
-        os.replace(path.with_suffix(".tmp"), path)
+    def _metrics(self, spec: RunSpec) -> RunMetrics:
+        if spec.name not in self._logs:
+            self._logs[spec.name] = RunMetrics(self._run_dir(spec), self.tensorboard,
+                                               on_widen=self._tell_widened)
+        return self._logs[spec.name]
 
-    def _append_metrics(self, spec: RunSpec, metrics: dict[str, np.ndarray], r: int,
-                        first_update: int) -> None:
-        """Appends run ``r``'s rows of a chunk, by the columns of the file's header.
-
-        A folder resumed by code that logs other metrics keeps every column: new ones are added
-        to the header (blank in the rows written before), and ones no longer logged stay blank
-        in the new rows."""
-        path = self._run_dir(spec) / "metrics.csv"
-        path.parent.mkdir(parents=True, exist_ok=True)
-        names = sorted(metrics)
-        header = ["update", *names]
-        if path.exists() and path.stat().st_size > 0:
-            with open(path, newline="") as f:
-                old = next(csv.reader(f))
-            added = [n for n in header if n not in old]
-            if added:
-                self._widen_metrics(path, old + added)
-                if not self._told_widened:
-                    self._told_widened = True
-                    self.progress("message", text=f"{self.folder / 'runs'}: metrics.csv gains "
-                                  f"the columns {', '.join(added)} (blank in the rows written "
-                                  "before this resume)")
-            header = old + added
-        else:
-            with open(path, "w", newline="") as f:
-                csv.writer(f).writerow(header)
-        pos = {n: i for i, n in enumerate(header)}
-        with open(path, "a", newline="") as f:
-            w = csv.writer(f)
-            k = np.asarray(metrics[names[0]]).shape[1]
-            for i in range(k):
-                row = [""] * len(header)
-                row[0] = first_update + i
-                for n in names:
-                    v = float(np.asarray(metrics[n])[r, i])
-                    row[pos[n]] = "" if math.isnan(v) else f"{v:.7g}"
-                w.writerow(row)
-
-    @staticmethod
-    def _widen_metrics(path: Path, header: list[str]) -> None:
-        """Rewrites ``path`` (atomically) under a longer ``header``; old rows get blanks."""
-        with open(path, newline="") as f:
-            lines = list(csv.reader(f))
-        width = len(header)
-        with open(path.with_suffix(".tmp"), "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(header)
-            w.writerows(row + [""] * (width - len(row)) for row in lines[1:])
-        os.replace(path.with_suffix(".tmp"), path)
+    def _tell_widened(self, added: list[str]) -> None:
+        if not self._told_widened:
+            self._told_widened = True
+            self.progress("message", text=f"{self.folder / 'runs'}: metrics.csv gains the "
+                          f"columns {', '.join(added)} (blank in the rows written before this "
+                          "resume)")
 
     def run(self) -> dict[str, Any]:
+        """Runs every batch not finished yet; the metrics files are closed however it ends."""
+        try:
+            return self._run()
+        finally:
+            for log in self._logs.values():
+                log.close()
+
+    def _run(self) -> dict[str, Any]:
         cfg = self.cfg
         size, batches = self.plan_batches()
         if len(batches) > 1:
@@ -225,12 +189,8 @@ class Sweep:
                 self.progress("message", text=f"batch {b}: resuming after chunk {start} "
                               f"of {cfg.num_chunks}")
             for s in specs:  # rows written after the checkpoint are dropped and recomputed
-                if start == 0:
-                    path = self._run_dir(s) / "metrics.csv"
-                    if path.exists():
-                        path.unlink()
-                else:
-                    self._truncate_metrics(s, start * cfg.updates_per_chunk)
+                if self.writer:
+                    self._metrics(s).truncate(start * cfg.updates_per_chunk)
             if start >= cfg.num_chunks:
                 self.progress("batch_done", batch=b, skipped=True)
                 continue
@@ -240,7 +200,7 @@ class Sweep:
                 metrics = jax.device_get(metrics)
                 if self.writer:
                     for r, s in enumerate(specs):
-                        self._append_metrics(s, metrics, r, c * cfg.updates_per_chunk)
+                        self._metrics(s).append(metrics, r, c * cfg.updates_per_chunk)
                 done = c + 1
                 chunk_s = (time.time() - t0) / (done - start)
                 stop = (self.time_limit is not None and done < cfg.num_chunks and

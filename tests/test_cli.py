@@ -84,28 +84,28 @@ def test_bad_values_give_one_line_errors(argv, expected):
 
 def test_reward_options_reach_the_config():
     from predilect_jax.cli import build_parser
-    from predilect_jax.commands import build_config
+    from predilect_jax.commands import run_config
 
     args = build_parser().parse_args(["sweep", "--env", "reacher", "--session-interval",
                                       "100000", "--ensemble", "3"])
-    cfg = build_config(args, "baseline", 400)
+    cfg = run_config(args, "baseline", 400)
     assert cfg.pref.session_interval == 100_000 and cfg.pref.ensemble == 3
-    other = build_config(build_parser().parse_args(
+    other = run_config(build_parser().parse_args(
         ["sweep", "--env", "reacher", "--actor-out-scale", "0.01", "--reward-input", "obs"]),
         "baseline", 400)
     assert other.ppo.actor_out_scale == 0.01 and other.pref.reward_input == "obs"
     assert cfg.pref.reward_obs_norm is True  # the default
-    raw = build_config(build_parser().parse_args(
+    raw = run_config(build_parser().parse_args(
         ["sweep", "--env", "reacher", "--no-reward-obs-norm"]), "baseline", 400)
     assert raw.pref.reward_obs_norm is False
     # sessions now spread over the whole run: 10 sessions, the last after 900k steps
     updates = [u for u, _ in cfg.session_schedule()]
     assert len(updates) == 10 and updates[-1] * cfg.ppo.batch_size >= 900_000
-    default = build_config(build_parser().parse_args(["sweep", "--env", "reacher"]),
+    default = run_config(build_parser().parse_args(["sweep", "--env", "reacher"]),
                            "baseline", 400)
     assert [u for u, _ in default.session_schedule()][-1] * default.ppo.batch_size < 200_000
     assert default.env_overrides == ()  # the model's line-search cap unless asked
-    capped = build_config(build_parser().parse_args(
+    capped = run_config(build_parser().parse_args(
         ["sweep", "--env", "halfcheetah", "--ls-iterations", "4"]), "baseline", 400)
     assert dict(capped.env_overrides)["ls_iterations"] == 4
 
@@ -133,11 +133,11 @@ def test_provenance_names_the_code_that_ran(tmp_path):
 
 def test_explain_features_all_paper_and_names():
     from predilect_jax.cli import UsageError, build_parser
-    from predilect_jax.commands import build_config
+    from predilect_jax.commands import run_config
 
     def feats(*opt):
         args = build_parser().parse_args(["sweep", "--env", "reacher", *opt])
-        return build_config(args, "predilect", 200).explain_features
+        return run_config(args, "predilect", 200).explain_features
 
     assert feats() is None and feats("--explain-features", "all") is None
     assert feats("--explain-features", "paper") == ("fingertip_distance",)

@@ -228,9 +228,9 @@ def test_explain_features_paper_on_the_command_line():
 
     args = cli.build_parser().parse_args(["sweep", "--env", "reacher", "--preset", "smoke",
                                           "--explain-features", "paper"])
-    from predilect_jax.commands import build_config
+    from predilect_jax.commands import run_config
 
-    cfg = build_config(args, "baseline", 40)
+    cfg = run_config(args, "baseline", 40)
     assert cfg.explain_features == ("fingertip_distance",)
 
 

@@ -1,6 +1,7 @@
 """Sweeps end to end on the tiny env: files and counts, exact resume after SIGKILL, corrupt
 checkpoints, sharding over fake CPU devices, batching and bad grid values."""
 
+import csv
 import json
 import os
 import subprocess
@@ -37,7 +38,17 @@ def sweep_cli(out: Path, *extra: str, env: dict | None = None, prelude: str = ""
 
 
 def csvs(folder: Path) -> dict[str, str]:
-    return {p.parent.name: p.read_text() for p in sorted((folder / "runs").glob("*/metrics.csv"))}
+    """Every run's metrics.csv by run name; each run's metrics.jsonl is checked to hold the same
+    rows and columns on the way."""
+    out = {}
+    for p in sorted((folder / "runs").glob("*/metrics.csv")):
+        out[p.parent.name] = p.read_text()
+        rows = list(csv.DictReader(out[p.parent.name].splitlines()))
+        lines = [json.loads(x) for x in (p.parent / "metrics.jsonl").read_text().splitlines()]
+        assert [list(r) for r in rows] == [list(x) for x in lines], p.parent
+        assert rows == [{k: "" if v is None else (str(v) if k == "update" else f"{v:.7g}")
+                         for k, v in x.items()} for x in lines], p.parent
+    return out
 
 
 @pytest.fixture(scope="module")

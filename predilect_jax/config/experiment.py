@@ -108,6 +108,38 @@ class TrainConfig:
         return dataclasses.replace(base, **changes)
 
     @classmethod
+    def from_settings(cls, env: str, preset: str, settings: dict[str, Any], *,
+                      method: str = TRUE_REWARD, queries: int | None = None) -> TrainConfig:
+        """The validated config of ``preset`` for ``env`` with ``settings`` applied, each by its
+        path in the config: a field (``"total_steps"``), a field of a part (``"ppo.num_envs"``,
+        ``"pref.highlight_length"``) or an env config field (``"env.ls_iterations"``, added to
+        ``env_overrides``). ``explain_features`` takes names, "paper" or "all"
+        (``presets.explain_features``). ``queries`` defaults to 400 or ``max_queries`` if
+        smaller; ``updates_per_chunk``, unless set, gives about 20 chunks a run."""
+        from predilect_jax import presets
+
+        cfg = cls.from_preset(env, preset, method=method)
+        for path, value in settings.items():
+            if path == "explain_features":
+                value = presets.explain_features(env, value)
+            if path.startswith("env."):
+                import envs  # the env registry (envs import this floor, never the reverse)
+
+                envs.require_mjx(env, f"{path.removeprefix('env.')} = {value}")
+            cfg = _with_path(cfg, path, value)
+        if queries is not None and queries > cfg.pref.max_queries:
+            raise ConfigError(f"queries = {queries}: must be in [1, max_queries = "
+                              f"{cfg.pref.max_queries}] (raise it with --max-queries)")
+        cfg = dataclasses.replace(cfg, queries=queries or min(400, cfg.pref.max_queries))
+        if "updates_per_chunk" not in settings:
+            per_update = max(1, cfg.ppo.batch_size)  # 0 is refused by validate() below
+            cfg = dataclasses.replace(
+                cfg, updates_per_chunk=max(1, cfg.total_steps // (20 * per_update)))
+        cfg.explainer_mask()
+        cfg.validate()
+        return cfg
+
+    @classmethod
     def from_json(cls, d: dict[str, Any]) -> TrainConfig:
         """The config a sweep folder recorded (``sweep.json``'s "train"), rebuilt exactly; fields
         added since it was recorded take their defaults, or, where the default changed how a
@@ -207,6 +239,22 @@ class TrainConfig:
             raise ConfigError(f"env {self.env!r} has no default explainer thresholds; "
                               "set TrainConfig.thresholds")
         return presets.THRESHOLDS[self.env]
+
+
+def _with_path(cfg, path: str, value: Any, whole: str | None = None):
+    """``cfg`` (a config dataclass) with the field at dotted ``path`` replaced by ``value``
+    (``whole``: the full path, for the message)."""
+    whole = whole or path
+    head, _, rest = path.partition(".")
+    if head == "env" and rest and isinstance(cfg, TrainConfig):
+        return cfg.with_env(**{rest: value})
+    names = {f.name for f in dataclasses.fields(cfg)}
+    if head not in names or (rest and not dataclasses.is_dataclass(getattr(cfg, head))):
+        raise ConfigError(f"{whole!r} is not a setting of {type(cfg).__name__}; allowed: "
+                          f"{', '.join(sorted(names))}")
+    if rest:
+        value = _with_path(getattr(cfg, head), rest, value, whole)
+    return dataclasses.replace(cfg, **{head: value})
 
 
 def check_budget(queries, max_queries: int) -> None:
