@@ -31,6 +31,21 @@ def _positive_int(name, hi: int | None = None):
     return parse
 
 
+def _nonnegative_int(name, hi: int):
+    """An argparse type: an integer in [0, hi]."""
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or not 0 <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be an integer in "
+                                             f"[0, {hi}]")
+        return v
+
+    return parse
+
+
 def _float(name, lo=float("-inf"), hi=float("inf"), lo_open=False):
     """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
     def parse(text):

@@ -56,11 +56,19 @@ _SOCIAL = PPOConfig(
     learning_rate=3e-4, gamma=0.95, gae_lambda=0.99, clip_eps=0.2, ent_coef=5e-4, vf_coef=0.5,
 )
 
+# The MJX envs' line search capped at 4 iterations per solver iteration (the models' own: 50):
+# under vmap the batch waits for its slowest env, and the cap makes the HalfCheetah paper grid
+# 2.5x faster on a GPU while its rollouts agree with the uncapped ones to within what a 1e-6
+# change of the initial state does; Reacher's agree exactly (docs/benchmarks.md, "The
+# line-search cap"). Every preset records it in its env overrides; --ls-iterations 0 runs the
+# model's own.
+LS_CAP = {"ls_iterations": 4}
+
 _PAPER = {
-    "halfcheetah": Preset(_CHEETAH, 1_000_000),
+    "halfcheetah": Preset(_CHEETAH, 1_000_000, LS_CAP),
     "reacher": Preset(dataclasses.replace(_CHEETAH, actor_hidden=(128, 128),
-                                          critic_hidden=(128, 128)), 1_000_000),
-    "walker2d": Preset(_WALKER, 1_000_000),
+                                          critic_hidden=(128, 128)), 1_000_000, LS_CAP),
+    "walker2d": Preset(_WALKER, 1_000_000, LS_CAP),
     "social_nav": Preset(_SOCIAL, 500_000),
     "target": Preset(dataclasses.replace(_SOCIAL, num_envs=16, unroll_length=16,
                                          minibatch_size=64, gamma=0.9, gae_lambda=0.9,
@@ -77,13 +85,13 @@ _SMOKE_PREF = PrefConfig(
     initial_epochs=20, epochs=5, batch_size=16, reward_hidden=(32, 32), eval_pairs=16,
 )
 _SMOKE = {
-    "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}, _SMOKE_PREF),
-    "walker2d": Preset(_SMOKE_PPO, 1024, {"episode_length": 64}, _SMOKE_PREF),
+    "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64, **LS_CAP}, _SMOKE_PREF),
+    "walker2d": Preset(_SMOKE_PPO, 1024, {"episode_length": 64, **LS_CAP}, _SMOKE_PREF),
     "reacher": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=32, unroll_length=25,
                                           minibatch_size=200, update_epochs=4,
                                           actor_hidden=(64, 64), critic_hidden=(64, 64),
                                           learning_rate=1e-3, log_std_init=-0.5, gamma=0.95),
-                      100_000, {}, dataclasses.replace(_SMOKE_PREF, segment_length=25,
+                      100_000, LS_CAP, dataclasses.replace(_SMOKE_PREF, segment_length=25,
                                                        session_interval=8000, max_queries=100)),
     "social_nav": Preset(_SMOKE_PPO, 2048, {}, _SMOKE_PREF),
     "target": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=16, update_epochs=4,

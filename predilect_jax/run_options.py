@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import argparse
 
-from predilect_jax.argtypes import _MAX_STEPS, _csv, _float, _int, _positive_int, _sizes
+from predilect_jax.argtypes import (_MAX_STEPS, _csv, _float, _int, _nonnegative_int,
+                                    _positive_int, _sizes)
 
 # dest of a run option -> its path in TrainConfig (TrainConfig.from_settings), filled as the
 # options are declared; the generated --ppo.* / --pref.* flags' dests are their paths already
@@ -118,11 +119,12 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                    help="standardise the reward model's observations by the mean and std of "
                         "the labelled segments, renewed at every session (default: on; "
                         "--no-reward-obs-norm feeds them raw)")
-    _setting(t, "--ls-iterations", "env.ls_iterations", type=_positive_int("--ls-iterations", 1000), default=None,
-                   metavar="N",
-                   help="MJX envs: cap the solver's line search at N iterations (default: the "
-                        "model's own, 50); 4 steps a vmapped HalfCheetah grid 2.5x faster on a "
-                        "GPU with the same physics to 1e-4 (docs/benchmarks.md)")
+    _setting(t, "--ls-iterations", "env.ls_iterations",
+             type=_nonnegative_int("--ls-iterations", 1000), default=None, metavar="N",
+             help="MJX envs: cap the solver's line search at N iterations per solver "
+                  "iteration (default: the preset's, 4; 0: the model's own, 50); the cap makes "
+                  "a vmapped HalfCheetah grid 2.5x faster on a GPU and changes its rollouts "
+                  "less than a 1e-6 nudge of the initial state does (docs/benchmarks.md)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
     t.add_argument("--quiet", action="store_true", help="no progress display")
     t.add_argument("--tensorboard", action="store_true",

@@ -58,7 +58,7 @@ def test_train_baseline_spends_the_budget(tmp_path):
     (["train", "--actor-out-scale", "-1"], "--actor-out-scale = -1: must be a finite number in (0, inf]"),
     (["train", "--env", "social_nav", "--ls-iterations", "4"],
      "--ls-iterations 4: social_nav is not an MJX env; allowed with: halfcheetah, reacher, walker2d"),
-    (["train", "--ls-iterations", "0"], "--ls-iterations = 0: must be a positive integer"),
+    (["train", "--ls-iterations", "-1"], "--ls-iterations = '-1': must be an integer in [0, 1000]"),
     (["train", "--steps", "100000000000000000000"],
      "--steps = 100000000000000000000: must be an integer in [1, 2147483647]"),
     (["train", "--alpha-plus", "inf"], "--alpha-plus = inf: must be a finite number in [0, inf]"),
@@ -104,10 +104,16 @@ def test_reward_options_reach_the_config():
     default = run_config(build_parser().parse_args(["sweep", "--env", "reacher"]),
                            "baseline", 400)
     assert [u for u, _ in default.session_schedule()][-1] * default.ppo.batch_size < 200_000
-    assert default.env_overrides == ()  # the model's line-search cap unless asked
+    assert dict(default.env_overrides)["ls_iterations"] == 4  # the presets' cap
+    own = run_config(build_parser().parse_args(
+        ["sweep", "--env", "reacher", "--ls-iterations", "0"]), "baseline", 400)
+    assert dict(own.env_overrides)["ls_iterations"] == 0  # the model's own
+    import envs
+
+    assert envs.make("reacher", **dict(own.env_overrides)).mj_model.opt.ls_iterations == 50
     capped = run_config(build_parser().parse_args(
-        ["sweep", "--env", "halfcheetah", "--ls-iterations", "4"]), "baseline", 400)
-    assert dict(capped.env_overrides)["ls_iterations"] == 4
+        ["sweep", "--env", "halfcheetah", "--ls-iterations", "8"]), "baseline", 400)
+    assert dict(capped.env_overrides)["ls_iterations"] == 8
 
 
 def test_provenance_names_the_code_that_ran(tmp_path):
