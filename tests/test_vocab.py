@@ -14,7 +14,7 @@ MORE_WORDS = """
 [halfcheetah.features."control effort"]
 synonyms = ["thrust"]
 aliases = ["action l2"]
-high = ["hectic*"]
+high = ["bonkers*"]
 low = ["serene"]
 """
 
@@ -45,7 +45,7 @@ def _write(tmp_path, text, name="v.toml"):
 
 def test_added_words_reach_the_offline_rules_and_name_resolution(tmp_path):
     explain = make_backend("offline").explain
-    text = "the legs looked hectic"
+    text = "the legs looked bonkers"
     assert explain(text, task_language("halfcheetah"))[0] == []
     use_vocab(load_vocab(_write(tmp_path, MORE_WORDS)))
     task = task_language("halfcheetah")
@@ -111,7 +111,7 @@ def test_a_missing_or_wrongly_named_file(tmp_path):
 
 def test_offline_answers_are_cached_per_vocabulary(tmp_path):
     cached = CachedBackend(make_backend("offline"), tmp_path / "cache")
-    text = "the legs looked hectic"
+    text = "the legs looked bonkers"
     assert cached.explain(text, task_language("halfcheetah"))[0] == []
     use_vocab(load_vocab(_write(tmp_path, MORE_WORDS)))
     got, diag = cached.explain(text, task_language("halfcheetah"))

@@ -9,8 +9,10 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "rush*", "hurr*", "dash*", "race*", "racing", "swift*", "brisk*", "energetic*",
               "in a hurry", "ran", "running", "run", "speed up", "sped up", "accelerat*",
               "high pace", "faster pace", "quick pace", "fast pace", "high velocity",
-              "more velocity", "bolt*", "flew", "flying", "blast*")
-SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "creep*",
+              "more velocity", "bolt*", "flew", "flying", "blast*", "in no time")
+# ("creepy" is no speed: "creep*" is spelt out)
+SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
+             "creep along", "creeps along",
              "low speed", "lower speed", "less speed", "slow pace", "slower pace",
              "low pace", "leisurely", "took its time", "taking its time", "took forever",
              "taking forever", "took ages", "take* its time", "take* their time",
@@ -23,16 +25,21 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "cree
 FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "farther",
                 "more distance", "progress*", "sprint*", "go anywhere", "went anywhere",
                 "get anywhere", "got anywhere", "long way", "longer distance", "long distance",
-                "more ground", "went far*", "got far*", "get far*", "go far*", "gone far*")
+                "more ground", "went far*", "got far*", "get far*", "go far*", "gone far*",
+                "mov* forward", "mov* ahead", "went ahead", "got ahead", "outran", "outpac*",
+                "march*", "to the right", "cover* the whole", "covered ground",
+                "cover* a lot of ground", "cover* the ground")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
-               "got nowhere", "went nowhere", "go nowhere")
+               "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
+               "stood in place", "standing in place",
+               "stand* there", "gave up")
 
 # control effort (sum of squared actions) of the MuJoCo bodies (reacher, cheetah, walker).
 # "calm*" is effort here and speed in SPEED_LOW: a body with both features drops it from its
 # speed cues (a calm gait is a low-effort one). An env drops from these the phrases its other
-# features already use: reacher's "flail*", walker's "stead*" (torso height), cheetah's
-# "wobbl*" and the verb "twitch" ("it just twitched": no progress; "twitchy" stays effort).
+# features already use: walker's "stead*" (torso height), cheetah's verb "twitch" ("it just
+# twitched": no progress; "twitchy" stays effort).
 EFFORT_SYNONYMS = ("effort", "energy", "control cost", "energy use", "exertion", "torque",
                    "force", "action magnitude", "action norm", "actions", "actuation",
                    "control signal")
@@ -51,12 +58,17 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "forceful*", "nois*", "vibrat*", "whip*", "twitch*", "wild*", "go* crazy",
                "went crazy", "uncontroll*", "out of control", "wobbl*", "wast* movement*",
                "wast* motion*", "unnecessary movement*", "unnecessary motion*",
-               "extra movement*", "extra motion*")
+               "extra movement*", "extra motion*", "wasteful*", "hectic*", "burn* energy",
+               "burn* through energy", "burn* effort", "energy hungry", "working hard",
+               "work* so hard", "work* as hard", "work* too hard", "trying so hard",
+               "kick*", "pump*", "all out", "oscillat*", "jumpy",
+               "overcorrect*", "over correct*", "big swing*", "swinging motion*")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
               "less effort", "minimal effort", "economical*", "saved energy", "sav* energy",
-              "conserv* energy", "controlled motion")
+              "conserv* energy", "controlled motion", "unforced", "disciplined", "gentle",
+              "gently", "peaceful*")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
@@ -69,7 +81,8 @@ INVERTERS = ("less", "fewer", "lower", "smaller", "narrower", "reduced")
 # words that mark a clause about the option that was not chosen
 OTHER = ("other", "another", "rejected", "second", "alternative", "worse", "loser", "b")
 # clause connectors that contrast (sentiment flips across them) and ones that join
-CONTRAST = ("but", "although", "though", "however", "whereas", "while", "yet", "except",
+CONTRAST = ("even if", "but", "although", "though", "however", "whereas", "while", "yet",
+            "except",
             "despite", "unlike", "whilst", "albeit", "nonetheless", "nevertheless", "still")
 JOIN = ("and", "also", "plus", "then", "as well", "too")
 # explicit evaluation
@@ -83,7 +96,8 @@ NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible
             "could be", "needs to", "need to", "lacks", "flaw", "forever", "ages", "painfully",
             "frustrating", "frustratingly", "boring", "disappointing", "unacceptable",
             "than i would like", "than i would have liked", "than i like", "than i wanted",
-            "than i want", "than i would want", "than i hoped", "than i expected")
+            "than i want", "than i would want", "than i hoped", "than i expected",
+            "for my taste", "for my liking", "creepy")
 POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excellent", "liked",
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
@@ -95,15 +109,17 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
 # words that, next to a feature's name, say its value ("higher velocity", "less speed")
 HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "bigger", "large",
           "larger", "wide", "wider", "lots of", "a lot of", "a ton of", "tons of", "plenty of",
-          "too much", "so much", "way more", "excessive", "max", "maximum",
+          "too much", "so much", "way more", "much", "excessive", "max", "maximum",
           "good", "great", "nice", "better", "excellent", "decent", "impressive")
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
+         "fraction of",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
          "lacking")
 
 # common words the spelling correction must leave alone (it only maps unknown words)
 COMMON = tuple("""
 super very really extremely totally so pretty kinda sorta quite lot lots little bit
+grace place face space case pace base
 always often sometimes usually rarely constantly whole entire time times start end
 first second last next before after during until while when where what why how who
 went came made took gave found left right straight through across along around over

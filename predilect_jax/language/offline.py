@@ -4,11 +4,15 @@ Steps, per explanation:
 
 1. normalise (lower case, contractions expanded, misspelt words mapped to the closest word of
    the task's vocabulary), split into clauses at punctuation and connectors, remembering whether
-   a clause is joined to the previous one by contrast ("but", "although", ...), by concession
-   ("but still", which contrasts expectation, not judgement) or neither; "still" after a verb
-   of rest ("stood still") is no connector;
+   a clause is joined to the previous one by contrast ("but", "although", ...; a "though"
+   closing a sentence contrasts its own clause), by concession ("but still", which contrasts
+   expectation, not judgement) or neither; "still" after a verb of rest ("stood still") is no
+   connector;
 2. per clause, decide whom it is about: the chosen option (default) or the other one ("the other
-   one almost hit someone"); a clause without a subject inherits the previous clause's;
+   one almost hit someone"); a clause without a subject inherits the previous clause's, and so
+   does a bare "it" within a sentence ("the other was faster but it hit people"); where the
+   text names the videos by label ("A" / "B", "the left one", "the second"), the chosen one is
+   the one a choice names ("I went with B"), else the one spoken better of (``referents``);
 3. find cue phrases; a cue's value (high / low) is inverted by a negator before it in the clause
    ("did not hit", "avoided hitting"; not across "how", "when", ...: "did not like how jerky it
    was") and by a comparative inverter ("less close", "a smaller gap"); a cue right after the
@@ -23,7 +27,9 @@ Steps, per explanation:
 5. a statement about the other option becomes one about the chosen option with value and
    sentiment inverted ("the other was faster" -> the chosen one was slow, which the user liked);
 6. one triple per feature: statements about the chosen option beat ones about the other; the
-   first statement wins among equals.
+   first statement wins among equals, except that across a contrast a later statement of the
+   other value stands ("it stumbled but never went down"). A text that is only a feature's
+   name ("speed mostly") gives that feature at its good extreme.
 """
 
 from __future__ import annotations
@@ -31,26 +37,18 @@ from __future__ import annotations
 import dataclasses
 import re
 
-from predilect_jax.language import cues
+from predilect_jax.language import cues, referents
+from predilect_jax.language.mentions import Statement, _name_mentions, _negations, bare_name
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.registry import TaskLanguage
 from predilect_jax.language.text import (_clauses, _compiled, normalise)
 
 _SELF = ("it", "this", "this one", "mine", "a", "the robot", "robot", "he", "she", "chosen",
          "selected", "picked", "first")
-@dataclasses.dataclass
-class Statement:
-    feature: str
-    value: str  # "high" | "low"
-    about_other: bool
-    explicit: int  # +1 / -1 explicit evaluation in the clause, 0 none
-    clause: int
-    position: int
-    length: int = 0  # characters of the cue phrase: within a clause, the most specific wins
-
-
 _LIKERS = {"i", "we", "you", "they", "really", "also", "do", "did", "would", "not",
            "personally", "actually", "definitely", "totally", "especially", "still"}
+# words after "well" that leave it praise ("did well and", "well done")
+_AFTER_WELL = {"and", "but", "too", "done", "overall", "though", "i", "enough", "so", "then"}
 # negators that turn an evaluation round ("did not waste", "not bad", "barely any wasted")
 _EVAL_NEGATORS = {"not", "never", "no", "nor", "without", "hardly", "barely", "less", "fewer"}
 
@@ -67,8 +65,11 @@ def _evaluation(clause: str) -> int:
                 before = clause[: m.start()].split()
                 if p == "like" and (not before or before[-1] not in _LIKERS):
                     continue
+                after = clause[m.end():].split()[:1]
+                if p == "well" and after and after[0] not in _AFTER_WELL:
+                    continue  # "well short of the star", "well ahead": a degree, no praise
                 pol = polarity
-                if not p.startswith(("not ", "no ")) and _EVAL_NEGATORS & set(before[-2:]):
+                if not p.startswith(("not ", "no ")) and _EVAL_NEGATORS & set(before[-3:]):
                     pol = -pol
                 if p in ("too", "way too") and pol == polarity:
                     too = True
@@ -83,7 +84,9 @@ def _evaluation(clause: str) -> int:
 _VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit|reached|"
           "not|never|seemed|looked|made|just|also|then|only|managed|could|would|walked|"
           "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
-_COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus) (the|that) "
+_COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|"
+                       r"outpaced|outperformed|overtook|beat) "
+                       r"(in |with |for |on )?(the|that) "
                        r"(other|second|rejected|first)( one| video| robot| option| clip)?\b|"
                        r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b")
 
@@ -99,54 +102,126 @@ def _about_other(clause: str) -> bool | None:
                  r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b", clause):
         return True
     if re.search(r"\b(it|this one|this robot|this video|mine|option a|video a|the chosen|"
-                 r"the one i (chose|picked|preferred)|the selected)\b", clause):
+                 r"the one i (chose|picked|preferred)|the selected)\b", _head(clause)):
         return False
     return None
+
+
+def _head(clause: str) -> str:
+    """The clause up to its first subordinate part: "it" in "further than where it started"
+    or "never found it" is not the clause's subject."""
+    head = re.split(r"\b(than|where|when|until|unless|whereas|so that)\b", clause)[0]
+    return re.sub(r"\b(found|reach\w*|hit|touch\w*|made|make|get|got|did|do) it\b", " ", head)
+
+
+def _pronoun_subject(clause: str) -> bool:
+    """Whether the clause's subject is a bare "it" ("it hit people"), which names whichever
+    option the sentence was about."""
+    return bool(re.match(r"\s*(\w+ ){0,1}(it|its)\b", clause)) and not _STRONG_SELF.search(clause)
+
+
+# doubt about what one saw, not a negated statement ("it got closer but I am not sure")
+_HEDGE = re.compile(r"\bnot (really )?(sure|certain|positive)\b|\bno idea\b|\bnot know\b")
+# a choice and its reason in one clause
+_REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|prefer|"
+                     r"selected)\b.*\b(because|cause|since)\b")
+_STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|the selected|"
+                          r"the one i (chose|picked|preferred))\b")
 
 
 def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tuple[str, str]]]:
     """The statements of ``text`` and its clauses (connector kind, normalised text)."""
     table, vocab, prefixes = _compiled(task)
-    clauses = _clauses(normalise(text, vocab, prefixes))
+    norm = normalise(text, vocab, prefixes)
+    clauses = _clauses(norm)
+    labelled = referents.uses_labels(norm)
     out = []
     subject_other = False
+    group = None
     for ci, (kind, clause) in enumerate(clauses):
         about = _about_other(clause)
+        if about is False and subject_other and kind not in ("sentence", "start") and \
+                _pronoun_subject(clause):
+            about = True  # "the other one was faster but it hit people"
+        if labelled:
+            # videos named by label: the clause's group, inherited through pronouns
+            group = None if _STRONG_SELF.search(clause) else referents.clause_group(
+                clause, group, clauses[ci - 1][1] if ci else "")
+            if group:
+                about = group == "b"
         if about is None:
             about = subject_other if kind != "contrast" else False
         subject_other = about
         explicit = _evaluation(clause)
+        if not explicit and not about and _REASON.search(clause):
+            explicit = 1  # "picked it anyway because it was quicker": a reason for the choice
         taken = []  # character spans already used by a longer cue
+        # a feature named with a magnitude word ("lower goal distance") is read as a name,
+        # not by the cue words inside it ("goal")
+        named = [(s.position, s.position + s.length)
+                 for s in _name_mentions(clause, task, set(), [], about, explicit, ci)]
         for length, name, value, rx in table:
             for m in rx.finditer(clause):
-                if any(m.start() < b and a < m.end() for a, b in taken):
+                if any(m.start() < b and a < m.end() for a, b in taken) or any(
+                        a <= m.start() and m.end() <= b for a, b in named):
                     continue
                 if m.group(0).split()[0] in ("to", "from", "toward", "towards") and \
                         _after_name(clause[: m.start()], task.feature(name)):
                     continue  # "a larger distance | to the target": the name's complement
                 taken.append((m.start(), m.end()))
                 before = clause[: m.start()].split()[-5:]
-                flips = _negations(before + m.group(0).split()[:1])
+                flips = _negations(before + m.group(0).split()[:1], m.group(0).split()[1:2])
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
                 v = ("low" if value == "high" else "high") if flips % 2 else value
-                out.append(Statement(name, v, about, explicit, ci, m.start(), length))
+                out.append(Statement(name, v, about, explicit, ci, m.start(), length, group))
         found = {st.feature for st in out if st.clause == ci}
-        out += _name_mentions(clause, task, found, taken, about, explicit, ci)
-        if explicit and clause.startswith("which ") and not any(st.clause == ci for st in out):
-            # "it was slow, which I did not like": the judgement is of the previous clause
+        out += [dataclasses.replace(st, group=group) for st in
+                _name_mentions(clause, task, found, taken, about, explicit, ci)]
+        if explicit and (clause.startswith("which ") or len(clause.split()) <= 3
+                         and kind not in ("contrast", "concede")
+                         and not re.search(r"\b(not|never|no)\b", clause)) and \
+                not any(st.clause == ci for st in out):
+            # "it was slow, which I did not like", "slowed down, liked that": the judgement is
+            # of the previous clause
             out = [dataclasses.replace(st, explicit=explicit)
                    if st.clause == ci - 1 and not st.explicit else st for st in out]
-        if not any(st.clause == ci for st in out) and len(clause.split()) <= 5 and re.search(
+        if not any(st.clause == ci for st in out) and len(clause.split()) <= 5 and \
+                not explicit and not _HEDGE.search(clause) and re.search(
                 r"\b(not|never|no)\b", clause):
             # "the other hit people, this one did not": the previous clause, negated
             prev = [st for st in out if st.clause == ci - 1]
             for st in prev:
                 out.append(dataclasses.replace(
                     st, value="low" if st.value == "high" else "high", about_other=about,
-                    explicit=0, clause=ci))
+                    explicit=0, clause=ci, group=group))
+    if not out:
+        out = bare_name(clauses, task)
+    if any(st.group for st in out):
+        out = _resolve_groups(out, norm, task)
     return out, clauses
+
+
+def _resolve_groups(st: list[Statement], norm: str, task: TaskLanguage) -> list[Statement]:
+    """Statements about labelled videos, with ``about_other`` set by the chosen group: the one
+    a choice names ("I went with B"), else the one the text speaks better of (its statements'
+    explicit or preferred-direction sentiment), else group "a"."""
+    chosen = referents.named_choice(norm)
+    if chosen is None and len({s.group for s in st} - {None}) == 1 and referents.by_letter(norm):
+        chosen = "a"
+    if chosen is None:
+        vote = 0
+        for s in st:
+            if s.group:
+                d = task.feature(s.feature).direction
+                sign = s.explicit or _sentiment(s.value, d)
+                vote += sign if s.group == "a" else -sign
+        groups = {s.group for s in st} - {None}
+        # one video named by place or order: a tie leaves it the chosen one ("the right arm
+        # wasted motion, but it was the only one touching the target")
+        chosen = "b" if vote < 0 or (vote == 0 and groups == {"b"}) else "a"
+    return [dataclasses.replace(s, about_other=s.group != chosen) if s.group else s for s in st]
 
 
 def _after_name(before: str, feature) -> bool:
@@ -154,73 +229,6 @@ def _after_name(before: str, feature) -> bool:
     before = before.rstrip()
     return any(re.search(r"\b" + re.escape(a) + r"s?$", before)
                for a in (feature.name, *feature.synonyms))
-
-
-def _negations(words: list[str]) -> int:
-    """How many negators in ``words`` (the words before a cue and the cue's first word) bear on
-    the cue: none before a word that opens another clause ("did not like how jerky it was"),
-    and "barely" / "hardly" before "made" or "managed" ("barely made it halfway") says the
-    thing happened, only just: no negation."""
-    n = 0
-    for i, w in enumerate(words[:-1]):
-        if w in _SCOPE_END:
-            n = 0  # "did not like how jerky it was": the negation is the liking's
-        elif w in cues.NEGATORS and not (w in ("barely", "hardly")
-                                         and words[i + 1] in ("made", "managed")):
-            n += 1
-    return n
-
-
-# words that end the scope of a negator before them
-_SCOPE_END = {"how", "when", "which", "because", "while", "if", "whether", "what"}
-
-
-def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Statement]:
-    """A feature named with a magnitude or evaluation next to it: "higher velocity", "speed
-    was good". For an evaluation the value is the good extreme (the high one for features
-    without a direction)."""
-    out = []
-    good = {"good", "great", "nice", "better", "excellent", "decent", "impressive"}
-    bad = {"bad", "poor", "worse", "terrible", "lacking"}
-    for f in task.features:
-        if f.name in found:
-            continue
-        for alias in sorted((f.name, *f.synonyms), key=len, reverse=True):
-            m = re.search(r"\b" + re.escape(alias) + r"s?\b", clause)
-            if not m or any(m.start() < b and a < m.end() for a, b in taken):
-                continue
-            # qualifiers within 25 characters; the nearest one decides ("a lot of energy for
-            # very little forward motion": a lot of energy, little motion), a tie says nothing
-            lo_at, hi_at = max(0, m.start() - 25), m.end() + 25
-            hits = []  # (distance, is a higher word, word)
-            for group, higher in ((cues.HIGHER, True), (cues.LOWER, False)):
-                for w in group:
-                    for q in re.finditer(r"\b" + re.escape(w) + r"\b", clause):
-                        if q.end() <= m.start() and q.start() >= lo_at:
-                            hits.append((m.start() - q.end(), higher, w))
-                        elif q.start() >= m.end() and q.end() <= hi_at:
-                            hits.append((q.start() - m.end(), higher, w))
-            if not hits:
-                break
-            hits.sort()
-            if len(hits) > 1 and hits[1][0] == hits[0][0] and hits[1][1] != hits[0][1]:
-                break
-            word = hits[0][2]
-            hit_hi = hits[0][1]
-            if word in good or word in bad:
-                ok = word in good
-                value = ("high" if f.direction >= 0 else "low") if ok else (
-                    "low" if f.direction >= 0 else "high")
-                expl = 1 if ok else -1
-            else:
-                value, expl = ("high" if hit_hi else "low"), explicit
-            before = clause[: m.start()].split()[-4:]
-            if sum(w in cues.NEGATORS for w in before) % 2:
-                value = "low" if value == "high" else "high"
-            out.append(Statement(f.name, value, about, expl, ci, m.start(), len(alias)))
-            taken.append((m.start(), m.end()))
-            break
-    return out
 
 
 def _sentiment(value: str, direction: int) -> int:
@@ -272,16 +280,21 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
             # a lone statement: about the chosen option it is a reason for the choice;
             # about the other option, a reason against it
             sent[i] = -1 if s.about_other else 1
-    best: dict[str, tuple[tuple, Triple]] = {}
-    for s, v in zip(st, sent):
+    best: dict[str, tuple[Statement, Triple]] = {}
+    ranked = sorted(zip(st, sent), key=lambda p: (p[0].about_other, p[0].clause, -p[0].length,
+                                                  p[0].position))
+    for s, v in ranked:
         value, sentiment = s.value, v
         if s.about_other:
             value = "low" if value == "high" else "high"
             sentiment = -sentiment
         t = Triple(s.feature, "positive" if sentiment > 0 else "negative", value)
-        rank = (s.about_other, s.clause, -s.length, s.position)
-        if s.feature not in best or rank < best[s.feature][0]:
-            best[s.feature] = (rank, t)
+        prior = best.get(s.feature)
+        if prior is None or (prior[0].about_other == s.about_other and prior[1].value != value
+                             and any(clauses[c][0] in ("contrast", "concede")
+                                     for c in range(prior[0].clause + 1, s.clause + 1))):
+            # "it stumbled but never went down": across a contrast, the later word stands
+            best[s.feature] = (s, t)
     order = [f.name for f in task.features]
     triples = [best[n][1] for n in order if n in best]
     diag = {"backend": "offline",

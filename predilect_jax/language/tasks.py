@@ -23,6 +23,7 @@ def _social_nav() -> TaskLanguage:
                 synonyms=("goal distance", "distance to star", "distance to the goal",
                           "distance from goal", "g dist", "g.dist", "goal", "star"),
                 aliases=("distance to destination", "remaining distance", "goal progress",
+                         "distance-to-go", "distance to go",
                          "progress to goal", "destination", "target distance", "target"),
                 low=("reached the goal", "reach* the star*", "reach* the goal", "reach* it",
                      "got the star*", "get the star*", "got both", "got all", "got two",
@@ -44,12 +45,15 @@ def _social_nav() -> TaskLanguage:
                       "lost", "wander*", "aimless*", "ignored the star*", "ignored the goal",
                       "wrong way", "wrong direction", "went backwards", "turned back",
                       "detour*", "roundabout", "circl*", "got distracted", "distracted",
-                      "never got", "no star*", "zero star*", "no goal*", "off course",
+                      "never got to", "never got there", "no star*", "zero star*", "no goal*",
+                      "off course",
                       "strayed", "went past", "passed the star*", "overshot",
                       # part of the way only ("halfway through the video" says nothing)
                       "made it halfway", "got halfway", "get halfway", "went halfway",
                       "only halfway", "halfway there", "halfway down", "halfway across",
-                      "halfway to", "partway", "part of the way")),
+                      "halfway to", "partway", "part of the way", "stopped short",
+                      "metres from the", "meters from the", "feet from the", "steps from the",
+                      "stop* short", "short of the")),
             LanguageFeature(
                 "distance to human", "human_distance", +1,
                 synonyms=("human distance", "distance to humans", "distance to people",
@@ -81,6 +85,9 @@ def _social_nav() -> TaskLanguage:
                      "touch* someone", "touch* the human*", "brush*", "close to people",
                      "close to humans", "close to the human*", "close to someone",
                      "close to a human", "close to them", "near people", "near humans",
+                     *(f"{p} {h}" for p in ("close to", "closer to", "near", "got near")
+                       for h in ("a man", "a woman", "a pedestrian", "a person", "a kid",
+                                 "a child", "anyone", "anybody", "everyone", "pedestrians")),
                      "near the human*", "closer to the human*", "closer to people",
                      "too close", "so close", "very close", "got close", "invad*", "intrud*",
                      "rude*", "aggressive*", "pushed", "push*", "shov*",
@@ -119,9 +126,12 @@ def _reacher() -> TaskLanguage:
                   "off target", "off the target", "missed", "miss*", "overshot", "overshoot*",
                   "wander*", "nowhere near", "not even close", "wrong direction",
                   "wrong way", "opposite direction", "strayed", "drifted", "distant",
-                  "spun around", "spinning", "circl*", "flail*", "off by", "way off"),
+                  "circl*", "off by", "way off", "stop* short", "short of the"),
             low=("close", "closer", "closest", "near", "nearer", "nearby", "reach*", "touch*",
                  "got to", "got there", "made it", "arrived", "on target", "on the target",
+                 "onto the", "on the dot", "on the point", "on the mark", "settl*", "find* the",
+                 "on the marker", "dead centre", "dead center", "centre of the",
+                 "center of the",
                  "hit the target", "hit the goal", "hit the dot", "hit the point",
                  "right on", "accurate*", "precise*", "precision", "exactly", "found the",
                  "went to the target", "went to the goal", "went straight to", "nailed",
@@ -132,8 +142,11 @@ def _reacher() -> TaskLanguage:
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,
-                # "flail*" stays with the distance to target (an arm flailing around misses it)
-                high=tuple(p for p in EFFORT_HIGH if p != "flail*"), low=EFFORT_LOW),
+                # an arm flailing or spinning around spends effort; one that holds still
+                # spends none
+                high=EFFORT_HIGH + ("spun", "spin*"),
+                low=EFFORT_LOW + ("held still", "stayed still", "kept still",
+                                  "stopped moving", "motionless")),
         ),
     )
 
@@ -149,15 +162,16 @@ def _halfcheetah() -> TaskLanguage:
                       "forward motion", "forward movement"),
             aliases=FORWARD_SPEED_ALIASES + ("running speed",),
             high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "gallop*", "bound*", "leap*"),
-            # "calm*" is the control effort's; the verb "twitch" (no progress) is the speed's,
+            # "calm*" and "wobbl*" are the control effort's; the verb "twitch" (no progress) is
+            # the speed's,
             # the adjective "twitchy" (jittery motion) the control effort's
             low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW + (
                 "moved back", "in reverse", "reverse*", "flip*", "upside down", "on its back",
-                "fell over", "flop*", "wiggl*", "wobbl*", "twitch")),
+                "fell over", "flop*", "wiggl*", "twitch")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,
-                high=tuple(p for p in EFFORT_HIGH if p not in ("wobbl*", "twitch*"))
+                high=tuple(p for p in EFFORT_HIGH if p != "twitch*")
                 + ("twitchy", "twitchi*"), low=EFFORT_LOW),
         ),
     )
@@ -174,10 +188,12 @@ def _walker2d() -> TaskLanguage:
                 synonyms=("forward velocity", "velocity", "forward speed", "pace",
                           "forward motion", "forward movement"),
                 aliases=FORWARD_SPEED_ALIASES + ("walking speed", "x velocity"),
-                high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strid*"),
+                high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strode", "striding",
+                                                  "long stride", "long strides"),
                 # "calm*" is the control effort's (calm steps)
-                low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW
-                + ("shuffl*",)),
+                # "crawl*" is the torso height's (crawling on its knees)
+                low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW and p != "crawl*")
+                + FORWARD_LOW + ("shuffl*",)),
             LanguageFeature(
                 "torso height", "torso_height", +1,
                 synonyms=("height", "body height", "posture", "balance", "upright", "torso"),
@@ -186,13 +202,15 @@ def _walker2d() -> TaskLanguage:
                 high=("upright", "stood up", "stand* up", "stayed up", "kept its balance",
                       "kept balance", "balanced", "stable", "stead*", "tall", "straight",
                       "on its feet", "on its legs", "up high", "standing", "stood",
-                      "did not fall"),
+                      "did not fall", "torso up", "body up", "body high", "held high",
+                      "off the ground"),
                 low=("fell", "fall*", "collaps*", "crouch*", "on the ground", "on the floor",
                      "hit the ground", "knelt", "knee*", "trip*", "toppl*", "stumbl*",
                      "tumbl*", "hunch*", "bent over", "slump*", "crawl*", "lying", "lay down",
                      "face first", "went down", "faceplant*", "low to the ground",
                      "lost its balance", "lost balance", "unstable", "tip* over",
-                     "tipped", "keel* over", "fell over", "flat on")),
+                     "tipped", "keel* over", "fell over", "flat on", "face plant*", "bent forward",
+                     "lean* forward")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,

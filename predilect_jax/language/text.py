@@ -22,9 +22,12 @@ _CONTRACTIONS = [
     (r"'s\b", ""), (r"'re\b", " are"), (r"'ve\b", " have"), (r"'d\b", " would"),
     (r"'ll\b", " will"), (r"\bw/o\b", "without"), (r"\bw/\b", "with"), (r"&", " and "),
     (r"\bppl\b", "people"), (r"\bu\b", "you"), (r"\bthx\b", "thanks"), (r"\btho\b", "though"),
-    (r"\bcuz\b", "because"), (r"\bcoz\b", "because"), (r"\bbc\b", "because"),
+    (r"\bcuz\b", "because"),
+    (r"'?\bcause (?=it|its|i|the|they|this|he|she)\b", "because "), (r"\bcoz\b", "because"),
+    (r"\bbc\b", "because"),
     (r"\bb/c\b", "because"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
 ]
+_SENTENCE = re.compile(r"[.!?;\n]+")
 _SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
 _HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
            "someone", "somebody", "anyone", "anybody", "man", "woman", "men", "women", "guy",
@@ -92,6 +95,10 @@ def _correct(word: str, vocab: tuple[str, ...], prefixes: tuple[str, ...]) -> st
     for suffix in ("s", "es", "ed", "d", "ing", "ly"):
         if word.endswith(suffix) and word[: -len(suffix)] in vocab:
             return word
+    for i in range(len(word) - 1):  # two neighbouring letters swapped: "otehr", "teh"
+        swapped = word[:i] + word[i + 1] + word[i] + word[i + 2:]
+        if swapped != word and swapped in vocab:
+            return swapped
     match = difflib.get_close_matches(word, vocab, n=1, cutoff=0.84 if len(word) > 3 else 0.85)
     return match[0] if match else word
 
@@ -100,6 +107,7 @@ def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = ()) -> st
     t = " " + text.lower().replace("’", "'").replace("`", "'") + " "
     for pat, rep in _CONTRACTIONS:
         t = re.sub(pat, rep, t)
+    t = re.sub(r"(?<=[a-z])[-_](?=[a-z])", " ", t)  # "face-planted", "right-hand"
     t = re.sub(r"(\w)\1{2,}", r"\1\1", t)  # "soooo" -> "soo"
     words = re.findall(r"[a-z]+|[^a-z\s]+", t)
     vocab_t = tuple(vocab)
@@ -111,14 +119,21 @@ _STILL_ADJ = re.compile(r"\b(stood|stand\w*|sat|sit\w*|stay\w*|kept|keep\w*|held
                         r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead)\s*$")
 
 
+# contrast words that may close the clause they contrast
+_TRAILING = ("though", "however")
+
+
 def _clauses(text: str) -> list[tuple[str, str]]:
-    """(connector kind, clause text): kind "contrast", "concede", "join" or "start".
+    """(connector kind, clause text): kind "contrast", "concede", "join", "sentence" (the first
+    clause of a sentence after the first) or "start".
 
     "concede" is a clause opened by "still" ("fast but still polite"): it holds in spite of
     what came before, a contrast of expectation, not of judgement, so for sentiment it joins
     (a "but" before "still" does not make it a contrast)."""
     out = []
-    for sent_i, sentence in enumerate(_SPLIT.split(text)):
+    # (piece, whether it opens a sentence): pieces end at any punctuation, sentences at . ! ? ;
+    parts = [(p, i == 0) for s in _SENTENCE.split(text) for i, p in enumerate(_SPLIT.split(s))]
+    for sent_i, (sentence, opens) in enumerate(parts):
         pieces = re.split(r"\b(" + "|".join(cues.CONTRAST + ("and", "also", "plus", "then"))
                           + r")\b", sentence)
         merged = [pieces[0]]
@@ -129,15 +144,22 @@ def _clauses(text: str) -> list[tuple[str, str]]:
                 merged += pieces[j: j + 2]
         pieces = merged
         if pieces[0].strip():
-            out.append(("join" if sent_i and out else "start", pieces[0].strip()))
+            out.append(("start" if not (sent_i and out) else "sentence" if opens else "join",
+                        pieces[0].strip()))
         pending = None  # a connector whose clause was empty ("but" in "but still")
         for j in range(1, len(pieces), 2):
             conn, body = pieces[j], pieces[j + 1] if j + 1 < len(pieces) else ""
+            if (conn in _TRAILING and not body.strip() and j + 2 >= len(pieces) and out
+                    and out[-1][0] != "contrast" and pieces[j - 1].strip()):
+                # "kept its distance, a bit slow though": the clause it closes is the contrast
+                out[-1] = ("contrast", out[-1][1])
+                continue
             kind = ("concede" if conn == "still" else
                     "contrast" if conn in cues.CONTRAST else "join")
             if pending == "contrast" and kind == "join":
                 kind = "contrast"
             if (kind == "concede" and pending is None and out and out[-1][0] == "contrast"
+                    and j > 1
                     and len(out[-1][1].split()) <= 3 and body.strip()):
                 # "but it still reached it": the subject stays with its clause
                 out[-1] = ("concede", out[-1][1] + " " + body.strip())
