@@ -26,9 +26,13 @@ import envs  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
 
 
-def rate(name: str, batch: int, steps: int, ls_iterations: int | None = None) -> float:
-    w = wrap(envs.make(name) if ls_iterations is None
-             else envs.make(name, ls_iterations=ls_iterations))
+def rate(name: str, batch: int, steps: int, ls_iterations: int | None = None,
+         physics: str | None = None) -> float:
+    """Env steps/s of ``batch`` envs; ``ls_iterations`` and ``physics`` (MJX envs) override the
+    env's defaults when given."""
+    overrides = {k: v for k, v in (("ls_iterations", ls_iterations), ("physics", physics))
+                 if v is not None}
+    w = wrap(envs.make(name, **overrides))
     a = w.action_size
 
     @jax.jit

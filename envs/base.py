@@ -36,6 +36,17 @@ def brax_asset(name: str) -> str:
     return str(epath.resource_path("brax") / "envs" / "assets" / name)
 
 
+def require_warp() -> None:
+    """Raises ``ConfigError`` saying how to install MuJoCo Warp when ``warp`` does not import."""
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # warp prints a banner at first use
+            import warp  # noqa: F401
+    except ImportError:
+        raise ConfigError("physics = 'warp' needs the warp-lang package (MuJoCo Warp): pip "
+                          "install -c constraints.txt -e '.[warp]' (warp-lang 1.18, about 150 MB); "
+                          "or use physics = 'jax'") from None
+
+
 class JaxEnv(Env):
     """Base of the pure-JAX envs: ``config.episode_length`` and the "jax" backend."""
 
@@ -67,7 +78,9 @@ class MjxEnv(Env):
         self.mj_model = mujoco.MjModel.from_xml_path(brax_asset(self.xml_file))
         if config.ls_iterations:
             self.mj_model.opt.ls_iterations = config.ls_iterations
-        self.mjx_model = mjx.put_model(self.mj_model, impl="jax")
+        if config.physics == "warp":
+            require_warp()
+        self.mjx_model = mjx.put_model(self.mj_model, impl=config.physics)
         self._init_q = jnp.asarray(self.mj_model.qpos0, dtype=jnp.float32)
         self._ctrl_range = jnp.asarray(self.mj_model.actuator_ctrlrange, dtype=jnp.float32)
 
@@ -95,7 +108,9 @@ class MjxEnv(Env):
 
     # --- physics ------------------------------------------------------------------------------
     def pipeline_init(self, qpos: jax.Array, qvel: jax.Array) -> mjx.Data:
-        data = mjx.make_data(self.mjx_model, impl="jax")
+        # MuJoCo Warp builds its data from the C model; MJX in JAX from its own
+        model = self.mj_model if self.config.physics == "warp" else self.mjx_model
+        data = mjx.make_data(model, impl=self.config.physics)
         data = data.replace(qpos=qpos, qvel=qvel, ctrl=jnp.zeros(self.mj_model.nu))
         return mjx.forward(self.mjx_model, data)
 

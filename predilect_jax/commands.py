@@ -39,6 +39,18 @@ def _check_common(args) -> None:
                          f"{', '.join(teacher.EXPLAINER_NOISE)}")
 
 
+def _check_warp() -> None:
+    """``--physics warp`` needs warp-lang and a GPU (MuJoCo Warp's kernels also run on a CPU,
+    slowly, which the tests use through ``envs.make``; training there is refused)."""
+    import jax
+    from envs.base import require_warp
+
+    require_warp()
+    if jax.default_backend() != "gpu":
+        raise UsageError(f"--physics warp needs a GPU: jax's default backend here is "
+                         f"{jax.default_backend()!r}; use --physics jax")
+
+
 def run_config(args, method: str, queries: int | None):
     """The TrainConfig the options describe (``TrainConfig.from_settings`` of every setting
     given; ConfigError becomes UsageError)."""
@@ -52,6 +64,8 @@ def run_config(args, method: str, queries: int | None):
         for path, value in settings.items():  # env settings: the message names the flag
             if path.startswith("env."):
                 envs.require_mjx(args.env, f"{setting_flag(path)} {value}")
+        if settings.get("env.physics") == "warp":
+            _check_warp()
         return TrainConfig.from_settings(args.env, args.preset, settings, method=method,
                                          queries=queries)
     except ConfigError as e:

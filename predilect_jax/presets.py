@@ -60,15 +60,15 @@ _SOCIAL = PPOConfig(
 # under vmap the batch waits for its slowest env, and the cap makes the HalfCheetah paper grid
 # 2.5x faster on a GPU while its rollouts agree with the uncapped ones to within what a 1e-6
 # change of the initial state does; Reacher's agree exactly (docs/benchmarks.md, "The
-# line-search cap"). Every preset records it in its env overrides; --ls-iterations 0 runs the
-# model's own.
-LS_CAP = {"ls_iterations": 4}
+# line-search cap"). Every preset records it, and the physics implementation (MJX in JAX), in
+# its env overrides; --ls-iterations 0 runs the model's own, --physics warp MuJoCo Warp.
+MJX_PHYSICS = {"ls_iterations": 4, "physics": "jax"}
 
 _PAPER = {
-    "halfcheetah": Preset(_CHEETAH, 1_000_000, LS_CAP),
+    "halfcheetah": Preset(_CHEETAH, 1_000_000, MJX_PHYSICS),
     "reacher": Preset(dataclasses.replace(_CHEETAH, actor_hidden=(128, 128),
-                                          critic_hidden=(128, 128)), 1_000_000, LS_CAP),
-    "walker2d": Preset(_WALKER, 1_000_000, LS_CAP),
+                                          critic_hidden=(128, 128)), 1_000_000, MJX_PHYSICS),
+    "walker2d": Preset(_WALKER, 1_000_000, MJX_PHYSICS),
     "social_nav": Preset(_SOCIAL, 500_000),
     "target": Preset(dataclasses.replace(_SOCIAL, num_envs=16, unroll_length=16,
                                          minibatch_size=64, gamma=0.9, gae_lambda=0.9,
@@ -85,13 +85,13 @@ _SMOKE_PREF = PrefConfig(
     initial_epochs=20, epochs=5, batch_size=16, reward_hidden=(32, 32), eval_pairs=16,
 )
 _SMOKE = {
-    "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64, **LS_CAP}, _SMOKE_PREF),
-    "walker2d": Preset(_SMOKE_PPO, 1024, {"episode_length": 64, **LS_CAP}, _SMOKE_PREF),
+    "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64, **MJX_PHYSICS}, _SMOKE_PREF),
+    "walker2d": Preset(_SMOKE_PPO, 1024, {"episode_length": 64, **MJX_PHYSICS}, _SMOKE_PREF),
     "reacher": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=32, unroll_length=25,
                                           minibatch_size=200, update_epochs=4,
                                           actor_hidden=(64, 64), critic_hidden=(64, 64),
                                           learning_rate=1e-3, log_std_init=-0.5, gamma=0.95),
-                      100_000, LS_CAP, dataclasses.replace(_SMOKE_PREF, segment_length=25,
+                      100_000, MJX_PHYSICS, dataclasses.replace(_SMOKE_PREF, segment_length=25,
                                                        session_interval=8000, max_queries=100)),
     "social_nav": Preset(_SMOKE_PPO, 2048, {}, _SMOKE_PREF),
     "target": Preset(dataclasses.replace(_SMOKE_PPO, num_envs=16, update_epochs=4,

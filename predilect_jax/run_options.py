@@ -119,6 +119,10 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                    help="standardise the reward model's observations by the mean and std of "
                         "the labelled segments, renewed at every session (default: on; "
                         "--no-reward-obs-norm feeds them raw)")
+    _setting(t, "--physics", "env.physics", choices=("jax", "warp"), default=None,
+             help="MJX envs: what steps the physics: jax (MJX in JAX, the default) or warp "
+                  "(MuJoCo Warp, GPU only; needs the warp extra: pip install -e '.[warp]'); "
+                  "docs/benchmarks.md")
     _setting(t, "--ls-iterations", "env.ls_iterations",
              type=_nonnegative_int("--ls-iterations", 1000), default=None, metavar="N",
              help="MJX envs: cap the solver's line search at N iterations per solver "

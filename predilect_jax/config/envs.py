@@ -8,6 +8,9 @@ import dataclasses
 from predilect_jax.config.base import ConfigError, check_positive
 
 
+PHYSICS = ("jax", "warp")  # MjxEnvConfig.physics: mjx.put_model's impl
+
+
 @dataclasses.dataclass(frozen=True)
 class MjxEnvConfig:
     """Fields every MJX environment shares.
@@ -18,11 +21,15 @@ class MjxEnvConfig:
       ls_iterations: cap on the MJX solver's line-search iterations per solver iteration; 0
         keeps the model's own (brax's HalfCheetah, Walker2d and Reacher files leave MuJoCo's
         default, 50). Under vmap a batch runs as many iterations as its slowest member needs.
+      physics: MJX implementation that steps the model: "jax" (MJX in JAX, every device) or
+        "warp" (MuJoCo Warp's kernels called from JAX; needs the warp-lang package, built for
+        GPUs: the command line refuses it elsewhere).
     """
 
     episode_length: int = 1000
     reset_noise_scale: float = 0.1
     ls_iterations: int = 0
+    physics: str = "jax"
 
     def validate(self) -> None:
         check_positive(type(self).__name__, episode_length=self.episode_length)
@@ -31,6 +38,9 @@ class MjxEnvConfig:
                 f"{type(self).__name__}.ls_iterations = {self.ls_iterations!r}: must be an "
                 "integer >= 0 (0 keeps the model's own)"
             )
+        if self.physics not in PHYSICS:
+            raise ConfigError(f"{type(self).__name__}.physics = {self.physics!r}: allowed: "
+                              f"{', '.join(PHYSICS)}")
         if self.reset_noise_scale < 0:
             raise ConfigError(
                 f"{type(self).__name__}.reset_noise_scale = {self.reset_noise_scale!r}: must be >= 0"
