@@ -1,15 +1,19 @@
-"""The 100-run paper grid's wall time per physics backend and line-search cap, and raw stepping.
+"""The 100-run paper grid's wall time per physics backend and line-search cap, against raw
+stepping, and the cost of PREDILECT's update against the baseline's.
 
   python benchmarks/paper_grid.py --env halfcheetah --physics jax,warp --ls-iterations 4,0 \
-      [--steps 1000000] [--stepping 1024,4096,16384] [--json benchmarks/results/FILE.json]
+      [--steps 1000000] [--stepping 1024,4096,16384] [--update-ratio 20] \
+      [--json benchmarks/results/paper-grid.json]
 
 Grid rows: the paper's grid (baseline, predilect and llm-only at 100/200/400 queries plus
 ppo-true, 10 seeds: 100 runs, paper preset) as one sweep per (physics, cap), in one process on
 one card, each into a fresh temporary folder (compilation, the 10 feedback sessions and the
-final checkpoint included, as ``predilect sweep`` runs it). ``--steps`` shortens every run
-(the table says so); ``--seeds`` shrinks the grid. Stepping rows: ``--stepping`` batch sizes
-of the bare env under random actions (``env_throughput.rate``), per (physics, cap). The table
-is printed last; ``--json`` writes the rows with the device and versions.
+final checkpoint included, as ``predilect sweep`` runs it), each with raw stepping of the same
+physics at the grid's total batch (runs x envs per run) measured right after. ``--steps``
+shortens every run (the table says so); ``--seeds`` shrinks the grid. ``--stepping`` adds raw
+stepping at other batch sizes; ``--update-ratio N`` times N updates of PREDILECT against the
+baseline at the grid's run count. The table is printed last; ``--json`` writes the rows with the
+card and versions.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
 
 import envs  # noqa: E402
 
@@ -31,19 +36,19 @@ from benchmarks.env_throughput import rate  # noqa: E402
 from predilect_jax import results  # noqa: E402
 from predilect_jax.config import TrainConfig  # noqa: E402
 from predilect_jax.grid import build_grid  # noqa: E402
+from predilect_jax.state import DynamicParams, stack_params  # noqa: E402
 from predilect_jax.sweep import Sweep  # noqa: E402
+from predilect_jax.train import make_train, vmap_chunk  # noqa: E402
 
 METHODS = ["baseline", "predilect", "llm-only", "ppo-true"]
 QUERIES = [100, 200, 400]
 
 
 def grid_row(env: str, physics: str, cap: int, steps: int | None, seeds: int,
-             chunk: int) -> dict:
-    """One sweep of the paper grid; its wall time and env steps/s."""
-    settings = {"updates_per_chunk": chunk, **({"total_steps": steps} if steps else {})}
-    if envs.is_mjx(env):  # the pure-JAX envs (a quick check of the script) have no physics
-        settings.update({"env.physics": physics, "env.ls_iterations": cap})
-    cfg = TrainConfig.from_settings(env, "paper", settings, method="baseline", queries=400)
+             chunk: int, raw_steps: int) -> dict:
+    """One sweep of the paper grid (its wall time and env steps/s) and, in the same process,
+    raw stepping of the same physics at the grid's total batch (runs x envs per run)."""
+    cfg = _config(env, physics, cap, steps, chunk)
     specs = build_grid(METHODS, QUERIES, seeds, cfg.pref.max_queries)
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp) / "grid"
@@ -55,11 +60,52 @@ def grid_row(env: str, physics: str, cap: int, steps: int | None, seeds: int,
         t0 = time.perf_counter()
         out = Sweep(cfg, specs, folder, meta, checkpoint_every=10**6).run()
         wall = time.perf_counter() - t0
-    env_steps = len(specs) * cfg.num_chunks * cfg.steps_per_chunk
     assert out["complete"]
-    return {"what": f"grid, {len(specs)} runs", "physics": physics, "ls_iterations": cap,
-            "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk, "wall_seconds": wall,
-            "env_steps": env_steps, "env_steps_per_second": env_steps / wall}
+    env_steps = len(specs) * cfg.num_chunks * cfg.steps_per_chunk
+    batch = len(specs) * cfg.ppo.num_envs
+    raw = rate(env, batch, raw_steps, **_physics(env, physics, cap))
+    return {"runs": len(specs), "physics": physics, "ls_iterations": cap,
+            "card": jax.devices()[0].device_kind, "steps_per_run": meta["steps_per_run"],
+            "wall_s": wall, "env_steps": env_steps, "env_steps_per_s": env_steps / wall,
+            "raw_batch": batch, "raw_env_steps_per_s": raw,
+            "grid_vs_raw": env_steps / wall / raw}
+
+
+def update_ratio(env: str, physics: str, cap: int, runs: int, updates: int) -> dict:
+    """Seconds per update of ``runs`` vmapped runs of predilect and of baseline: a chunk of
+    ``updates`` updates without a feedback session, timed after another one (the compilation)."""
+    out = {}
+    for method in ("baseline", "predilect"):
+        cfg = _config(env, physics, cap, None, updates, method=method)
+        prog = make_train(cfg)
+        dyn = stack_params([DynamicParams.from_config(cfg)] * runs)
+        state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(runs)),
+                                              dyn)
+        step = jax.jit(vmap_chunk(prog), donate_argnums=0)
+        sessions = {u for u, _ in cfg.session_schedule()}
+        warm, timed = [c for c in range(cfg.num_chunks)
+                       if not sessions & set(range(c * updates, (c + 1) * updates))][:2]
+        state, m = step(state, dyn, jnp.int32(warm))
+        jax.block_until_ready(m)
+        t0 = time.perf_counter()
+        state, m = step(state, dyn, jnp.int32(timed))
+        jax.block_until_ready(m)
+        out[method] = (time.perf_counter() - t0) / updates
+    return {"runs": runs, "physics": physics, "ls_iterations": cap,
+            "baseline_s_per_update": out["baseline"], "predilect_s_per_update": out["predilect"],
+            "ratio": out["predilect"] / out["baseline"]}
+
+
+def _physics(env: str, physics: str, cap: int) -> dict:
+    """The env overrides of a (physics, cap); none for the pure-JAX envs (a quick check of the
+    script), which have no physics settings."""
+    return {"physics": physics, "ls_iterations": cap} if envs.is_mjx(env) else {}
+
+
+def _config(env, physics, cap, steps, chunk, method="baseline") -> TrainConfig:
+    settings = {"updates_per_chunk": chunk, **({"total_steps": steps} if steps else {}),
+                **{f"env.{k}": v for k, v in _physics(env, physics, cap).items()}}
+    return TrainConfig.from_settings(env, "paper", settings, method=method, queries=400)
 
 
 def main():
@@ -70,38 +116,53 @@ def main():
     p.add_argument("--steps", type=int, default=None, help="env steps per run (default: 1M)")
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--chunk", type=int, default=25, help="PPO updates per compiled chunk")
-    p.add_argument("--stepping", default="", help="batch sizes of raw stepping, comma-separated")
-    p.add_argument("--stepping-steps", type=int, default=100)
-    p.add_argument("--no-grid", action="store_true", help="raw stepping rows only")
-    p.add_argument("--json", default=None, help="write the rows here")
+    p.add_argument("--raw-steps", type=int, default=100, help="steps of each raw-stepping row")
+    p.add_argument("--stepping", default="", help="more raw-stepping batch sizes, e.g. "
+                   "1024,4096,16384")
+    p.add_argument("--update-ratio", type=int, default=0, metavar="UPDATES",
+                   help="also time UPDATES updates of predilect against baseline at the grid's "
+                        "run count (first physics and cap)")
+    p.add_argument("--no-grid", action="store_true", help="no grid rows")
+    p.add_argument("--json", default=None, help="write the rows here, e.g. "
+                   "benchmarks/results/paper-grid.json")
     a = p.parse_args()
     physics = [x for x in a.physics.split(",") if x]
     caps = [int(x) for x in a.ls_iterations.split(",") if x]
-    rows = []
-    print(f"device: {jax.devices()[0].device_kind}; env {a.env}", flush=True)
+    card = jax.devices()[0].device_kind
+    print(f"device: {card}; env {a.env}", flush=True)
+    rows, stepping, ratio = [], [], None
     for ph in physics:
         for cap in caps:
             if not a.no_grid:
-                rows.append(grid_row(a.env, ph, cap, a.steps, a.seeds, a.chunk))
+                rows.append(grid_row(a.env, ph, cap, a.steps, a.seeds, a.chunk, a.raw_steps))
                 print(rows[-1], flush=True)
             for b in (int(x) for x in a.stepping.split(",") if x):
-                sps = rate(a.env, b, a.stepping_steps, cap or None, physics=ph)
-                rows.append({"what": f"stepping, B={b}", "physics": ph, "ls_iterations": cap,
-                             "env_steps_per_second": sps})
-                print(rows[-1], flush=True)
+                stepping.append({"batch": b, "physics": ph, "ls_iterations": cap, "card": card,
+                                 "env_steps_per_s": rate(a.env, b, a.raw_steps,
+                                                         **_physics(a.env, ph, cap))})
+                print(stepping[-1], flush=True)
+    if a.update_ratio:
+        runs = len(build_grid(METHODS, QUERIES, a.seeds, 400))
+        ratio = update_ratio(a.env, physics[0], caps[0], runs, a.update_ratio)
+        print(ratio, flush=True)
     if a.json:
-        results.write_json(Path(a.json), {"device": jax.devices()[0].device_kind,
-                                          "env": a.env, "rows": rows,
-                                          "environment": results.environment_info()})
+        results.write_json(Path(a.json), {
+            "card": card, "env": a.env, "rows": rows, "stepping": stepping,
+            "predilect_vs_baseline_update": ratio and ratio["ratio"], "update_timing": ratio,
+            "environment": results.environment_info()})
     print()
-    print("| what | physics | line-search cap | steps per run | wall time s | env steps/s |")
-    print("|---|---|---|---|---|---|")
+    print("| runs | physics | line-search cap | steps per run | wall s | env steps/s | raw "
+          "stepping at the same batch | grid / raw |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        cap = r["ls_iterations"] or "model's"
-        wall = f"{r['wall_seconds']:.1f}" if "wall_seconds" in r else "-"
-        per = f"{r['steps_per_run']:,}" if "steps_per_run" in r else "-"
-        print(f"| {r['what']} | {r['physics']} | {cap} | {per} | {wall} | "
-              f"{r['env_steps_per_second']:,.0f} |")
+        print(f"| {r['runs']} | {r['physics']} | {r['ls_iterations'] or 'model'} | "
+              f"{r['steps_per_run']:,} | {r['wall_s']:.1f} | {r['env_steps_per_s']:,.0f} | "
+              f"{r['raw_env_steps_per_s']:,.0f} (B={r['raw_batch']}) | {r['grid_vs_raw']:.2f} |")
+    for r in stepping:
+        print(f"| raw stepping B={r['batch']} | {r['physics']} | {r['ls_iterations'] or 'model'}"
+              f" | - | - | {r['env_steps_per_s']:,.0f} | - | - |")
+    if ratio:
+        print(f"PREDILECT update / baseline update at {ratio['runs']} runs: {ratio['ratio']:.3f}")
 
 
 if __name__ == "__main__":

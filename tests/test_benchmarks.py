@@ -16,12 +16,20 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_paper_grid_prints_its_table_and_writes_its_rows(tmp_path):
     out = tmp_path / "grid.json"
     p = subprocess.run([sys.executable, "benchmarks/paper_grid.py", "--env", "target",
-                        "--steps", "1024", "--seeds", "1", "--chunk", "2", "--json", str(out)],
+                        "--steps", "1024", "--seeds", "1", "--chunk", "2", "--update-ratio", "2",
+                        "--json", str(out)],
                        cwd=ROOT, capture_output=True, text=True, timeout=600,
                        env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(ROOT / ".cache/jax")})
     assert p.returncode == 0, p.stderr[-3000:]
-    (row,) = json.loads(out.read_text())["rows"]
-    assert row["what"] == "grid, 10 runs" and row["env_steps"] == 10 * row["steps_per_run"]
-    assert row["env_steps_per_second"] == pytest.approx(row["env_steps"] / row["wall_seconds"])
+    written = json.loads(out.read_text())
+    (row,) = written["rows"]
+    assert row["runs"] == 10 and row["env_steps"] == 10 * row["steps_per_run"]
+    assert row["env_steps_per_s"] == pytest.approx(row["env_steps"] / row["wall_s"])
+    assert row["raw_batch"] == 10 * 16 and row["raw_env_steps_per_s"] > 0
+    assert row["grid_vs_raw"] == pytest.approx(row["env_steps_per_s"] / row["raw_env_steps_per_s"])
+    timing = written["update_timing"]
+    assert written["predilect_vs_baseline_update"] == pytest.approx(
+        timing["predilect_s_per_update"] / timing["baseline_s_per_update"])
     table = p.stdout.strip().splitlines()
-    assert table[-3].startswith("| what | physics") and table[-1].startswith("| grid, 10 runs")
+    assert table[-4].startswith("| runs | physics") and table[-2].startswith("| 10 | jax")
+    assert table[-1].startswith("PREDILECT update / baseline update at 10 runs")
