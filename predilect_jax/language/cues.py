@@ -9,7 +9,8 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "rush*", "hurr*", "dash*", "race*", "racing", "swift*", "brisk*", "energetic*",
               "in a hurry", "ran", "running", "run", "speed up", "sped up", "accelerat*",
               "high pace", "faster pace", "quick pace", "fast pace", "high velocity",
-              "more velocity", "bolt*", "flew", "flying", "blast*", "in no time")
+              "more velocity", "bolt*", "flew", "flying", "blast*", "in no time",
+              "sooner", "barrel*")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -27,8 +28,10 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "get anywhere", "got anywhere", "long way", "longer distance", "long distance",
                 "more ground", "went far*", "got far*", "get far*", "go far*", "gone far*",
                 "mov* forward", "mov* ahead", "went ahead", "got ahead", "outran", "outpac*",
+                "out pac*",
                 "march*", "to the right", "cover* the whole", "covered ground",
-                "cover* a lot of ground", "cover* the ground")
+                "cover* a lot of ground", "cover* the ground", "twice the distance",
+                "double the distance", "twice as far")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
@@ -56,6 +59,8 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "jitter*", "shak*", "convuls*", "violent*", "chaotic*", "a lot of effort",
                "lots of effort", "too much effort", "so much effort", "overexert*",
                "forceful*", "nois*", "vibrat*", "whip*", "twitch*", "wild*", "go* crazy",
+               "chatter*",
+               "wast* actuation", "waste of actuation", "wast* torque",
                "went crazy", "uncontroll*", "out of control", "wobbl*", "wast* movement*",
                "wast* motion*", "unnecessary movement*", "unnecessary motion*",
                "extra movement*", "extra motion*", "wasteful*", "hectic*", "burn* energy",
@@ -77,13 +82,13 @@ NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely
             "refused", "failed", "fail", "fails", "failing", "zero", "nothing",
             "none", "nobody", "lack", "lacked", "lacking", "instead")
 # comparative words that invert ("less close" = farther) or keep ("more careful") a cue
-INVERTERS = ("less", "fewer", "lower", "smaller", "narrower", "reduced")
+INVERTERS = ("less", "fewer", "lower", "smaller", "narrower", "reduced", "tighter", "shorter")
 # words that mark a clause about the option that was not chosen
 OTHER = ("other", "another", "rejected", "second", "alternative", "worse", "loser", "b")
 # clause connectors that contrast (sentiment flips across them) and ones that join
-CONTRAST = ("even if", "but", "although", "though", "however", "whereas", "while", "yet",
-            "except",
-            "despite", "unlike", "whilst", "albeit", "nonetheless", "nevertheless", "still")
+CONTRAST = ("even if", "even though", "but", "although", "though", "however", "whereas", "while",
+            "yet", "except", "despite", "unlike", "whilst", "albeit", "nonetheless", "nevertheless",
+            "still")
 JOIN = ("and", "also", "plus", "then", "as well", "too")
 # explicit evaluation
 NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible", "awful",
@@ -97,7 +102,8 @@ NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible
             "frustrating", "frustratingly", "boring", "disappointing", "unacceptable",
             "than i would like", "than i would have liked", "than i like", "than i wanted",
             "than i want", "than i would want", "than i hoped", "than i expected",
-            "for my taste", "for my liking", "creepy")
+            "for my taste", "for my liking", "creepy", "lost time", "lost some time",
+            "a cost")
 POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excellent", "liked",
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
@@ -109,10 +115,12 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
 # words that, next to a feature's name, say its value ("higher velocity", "less speed")
 HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "bigger", "large",
           "larger", "wide", "wider", "lots of", "a lot of", "a ton of", "tons of", "plenty of",
-          "too much", "so much", "way more", "much", "excessive", "max", "maximum",
-          "good", "great", "nice", "better", "excellent", "decent", "impressive")
+          "too much", "so much", "way more", "much", "excessive", "max", "maximum", "twice",
+          "double",
+          "good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
+          "comfortable", "generous", "healthy", "respectable", "solid")
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
-         "fraction of",
+         "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
          "lacking")
 
@@ -130,4 +138,10 @@ way ways path route line direction corridor room hallway hall area place spot
 people person human humans man woman lady guy kid child someone anyone everyone nobody
 just even still already also only almost nearly maybe probably definitely clearly
 much many more most less least enough too quite rather somewhat slightly few
+halted consider considered own owns call calls apart controller controllers hand
+either fair step rank ranked kind kinds sort type note notes cost costs lose lost gain
+hands arms legs leg knee knees hip hips joint joints link links motor motors spring
+frame frames episode episodes rollout rollouts trial trials policy policies benchmark
+task tasks goal goals target targets half twice double fraction third quarter
+overall roughly nearly exactly clearly mostly mainly fairly noticeably visibly
 """.split())

@@ -1,7 +1,8 @@
 """Statements and the reading of a feature's own name in a clause (step 3 of
 ``language.offline``): the negators that bear on a cue, a feature named with a magnitude or
-evaluation word next to it ("higher velocity", "speed was good"), and a text that is a bare
-name ("speed mostly").
+evaluation word next to it ("higher velocity", "speed was good"), a feature named as what
+matters ("speed is what I care about"), cue matches that say nothing of their feature ("close
+to a coin flip", "a steady pace"), and a text that is a bare name ("speed mostly").
 """
 
 from __future__ import annotations
@@ -22,27 +23,36 @@ class Statement:
     position: int
     length: int = 0  # characters of the cue phrase: within a clause, the most specific wins
     group: str | None = None  # the label group ("a" / "b", ``referents``) of its clause
+    conceded: str = ""  # the connector of a clause that concedes a point ("although", "but")
+    general: bool = False  # said of robots in general ("a lower speed gives people time")
 
 
-def _negations(words: list[str], rest: list[str] = ()) -> int:
+def _negations(words: list[str], rest: list[str] = (), low: bool = False) -> int:
     """How many negators in ``words`` (the words before a cue and the cue's first word) bear on
     the cue: none before a word that opens another clause ("did not like how jerky it was"),
     and "barely" / "hardly" before "managed" or "made it" ("barely made it halfway") says the
     thing happened, only just: no negation ("barely made progress" is one); "rather than"
-    negates like "instead of". ``rest``: the cue's words after its first."""
+    negates like "instead of". ``rest``: the cue's words after its first; ``low``: whether the
+    cue says the feature was low, which "barely" / "hardly" only stress ("barely shuffled a
+    metre")."""
     words = list(words) + list(rest)
     n = 0
     for i, w in enumerate(words[:len(words) - len(rest) - 1]):
         if w in _SCOPE_END:
             n = 0  # "did not like how jerky it was": the negation is the liking's
         elif w in cues.NEGATORS and not (w in ("barely", "hardly") and (
-                words[i + 1] == "managed" or words[i + 1: i + 3] == ["made", "it"])):
+                low or words[i + 1] == "managed" or words[i + 1: i + 3] == ["made", "it"])):
             n += 1
         elif w == "than" and i and words[i - 1] == "rather":
             n += 1  # "a calm hand rather than a flailing one"
+        elif w == "before" and i and words[i - 1] in ("ended", "finished", "over", "out"):
+            n += 1  # "the clip ended before it reached the dot"
     return n
 
 
+# praise of a quantity that says it was right, not high: no value for a feature without a
+# direction ("at a reasonable speed")
+_MODERATE = {"reasonable", "comfortable", "healthy", "respectable", "solid", "decent"}
 # words that end the scope of a negator before them
 _SCOPE_END = {"how", "when", "which", "because", "while", "if", "whether", "what"}
 
@@ -52,7 +62,8 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
     was good". For an evaluation the value is the good extreme (the high one for features
     without a direction)."""
     out = []
-    good = {"good", "great", "nice", "better", "excellent", "decent", "impressive"}
+    good = {"good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
+            "comfortable", "generous", "healthy", "respectable", "solid"}
     bad = {"bad", "poor", "worse", "terrible", "lacking"}
     for f in task.features:
         if f.name in found:
@@ -68,6 +79,8 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
             for group, higher in ((cues.HIGHER, True), (cues.LOWER, False)):
                 for w in group:
                     for q in re.finditer(r"\b" + re.escape(w) + r"\b", clause):
+                        if w == "much" and re.match(r" \w+er\b", clause[q.end():]):
+                            continue  # "much lower": a degree of the comparative
                         if q.end() <= m.start() and q.start() >= lo_at:
                             hits.append((m.start() - q.end(), higher, w))
                         elif q.start() >= m.end() and q.end() <= hi_at:
@@ -79,6 +92,8 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
                 break
             word = hits[0][2]
             hit_hi = hits[0][1]
+            if word in _MODERATE and not f.direction:
+                break  # "a reasonable speed": neither fast nor slow
             if word in good or word in bad:
                 ok = word in good
                 value = ("high" if f.direction >= 0 else "low") if ok else (
@@ -119,3 +134,57 @@ def bare_name(clauses: list[tuple[str, str]], task) -> list[Statement]:
             return [Statement(f.name, "high" if f.direction > 0 else "low", False, 1, 0, 0,
                               len(text))]
     return []
+
+
+# a feature named as what matters ("speed is what I care about", "I value a small error")
+_PRIORITY = (r"(?:is|was) (?:what i (?:care|cared) (?:most )?about|what matters|my (?:main |top )?"
+             r"priority|the priority|what i value|all that matters)|matters (?:most|more)")
+_PRIORITY_BEFORE = r"\bi (?:care|cared) (?:most |mainly |mostly )?about (?:the )?"
+
+
+def priority(clause: str, task, found: set, ci: int) -> list[Statement]:
+    """A feature named as what matters to the writer: the writer's preference, its good
+    extreme (the high one for features without a direction), explicitly good."""
+    out = []
+    for f in task.features:
+        if f.name in found:
+            continue
+        for alias in sorted({_spelt(a) for a in (f.name, *f.synonyms)}, key=len, reverse=True):
+            a = re.escape(alias)
+            m = re.search(r"\b" + a + r"s? (?:" + _PRIORITY + ")", clause) or re.search(
+                _PRIORITY_BEFORE + a + r"s?\b", clause)
+            if m:
+                out.append(Statement(f.name, "low" if f.direction < 0 else "high", False, 1,
+                                     ci, m.start(), len(alias)))
+                break
+    return out
+
+
+_MOTION = r"(?:pace|clip|progress|gallop|speed|velocity|rhythm|rate|advance|cadence)"
+# "its progress was steadier": the steadiness of another feature's quantity
+_MOTION_WAS = re.compile(r"\b" + _MOTION + r" (?:was|is|looked|looks|seemed|stayed|remained) "
+                         r"(?:\w+ )?$|\b(?:moved|moves|walked|walks|ran|runs|advanced|advances|"
+                         r"progressed|went|goes|marched|trotted|jogged) $")
+# a cue word that here judges the choice or qualifies another feature's noun
+_NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|tie|draw|call|"
+                        r"arbitrary|random|identical|equal|even|same|impossible|perfect|nothing|"
+                        r"zero|none)\b|stead\w* " + _MOTION + r"\b|"
+                        r"far (?:too|more|less|much|\w+er)\b|lost (?:some |a little |a bit of |"
+                        r"more |much )?time\b")
+# "stopped right on the mark": where it ended, not how fast it went
+_WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |a \w+ |\w+ly )?"
+                            r"(?:on|at|short|near|before|beside|next|partway|halfway)\b")
+
+
+def not_a_cue(clause: str, m: re.Match) -> bool:
+    """Whether the cue matched at ``m`` is here no statement of its feature: a verdict ("close
+    to a coin flip"), the manner of another feature's quantity ("a steady pace", "its progress
+    was steadier", "moved steadily"), a degree ("far too much", "by far"), lost time, or where
+    the robot stopped ("stopped right on the mark")."""
+    if _NOT_A_CUE.match(clause, m.start()):
+        return True
+    if " " in m.group(0):
+        return False
+    before = clause[: m.start()]
+    return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
+                and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))

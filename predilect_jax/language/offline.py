@@ -12,7 +12,10 @@ Steps, per explanation:
    one almost hit someone"); a clause without a subject inherits the previous clause's, and so
    does a bare "it" within a sentence ("the other was faster but it hit people"); where the
    text names the videos by label ("A" / "B", "the left one", "the second"), the chosen one is
-   the one a choice names ("I went with B"), else the one spoken better of (``referents``);
+   the one a choice names ("I went with B", "Video 2." alone, "... so I had to pick it"), else
+   the one spoken better of, a conceded point counting half (``referents``); in a clause naming
+   both, each statement is about the label before it; a video named by what it did ("I went
+   for the slower walker ... the fast one") is the chosen or the other one;
 3. find cue phrases; a cue's value (high / low) is inverted by a negator before it in the clause
    ("did not hit", "avoided hitting"; not across "how", "when", ...: "did not like how jerky it
    was") and by a comparative inverter ("less close", "a smaller gap"); a cue right after the
@@ -28,8 +31,11 @@ Steps, per explanation:
    sentiment inverted ("the other was faster" -> the chosen one was slow, which the user liked);
 6. one triple per feature: statements about the chosen option beat ones about the other; the
    first statement wins among equals, except that across a contrast a later statement of the
-   other value stands ("it stumbled but never went down"). A text that is only a feature's
-   name ("speed mostly") gives that feature at its good extreme.
+   other value stands ("it stumbled but never went down"), and so does the main clause's after
+   a concession ("although it buckled, it never fell"), unless the earlier one was explicitly
+   judged. A point granted by "although" / "despite" about a feature without a direction is a
+   drawback of the choice ("despite its slower pace"). A text that is only a feature's name
+   ("speed mostly") gives that feature at its good extreme.
 """
 
 from __future__ import annotations
@@ -38,7 +44,8 @@ import dataclasses
 import re
 
 from predilect_jax.language import cues, referents
-from predilect_jax.language.mentions import Statement, _name_mentions, _negations, bare_name
+from predilect_jax.language.mentions import (Statement, _name_mentions, _negations, bare_name,
+                                             not_a_cue, priority)
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.registry import TaskLanguage
 from predilect_jax.language.text import (_clauses, _compiled, normalise)
@@ -59,6 +66,9 @@ def _evaluation(clause: str) -> int:
     wins, except that an unnegated "too" always makes the clause negative."""
     first = {1: -1, -1: -1}
     too = False
+    # "than I would normally like" reads as "than I would like"
+    clause = re.sub(r"\b(would|do) (?:normally|usually|ideally|typically|generally) ", r"\1 ",
+                    clause)
     for group, polarity in ((cues.NEGATIVE, -1), (cues.POSITIVE, 1)):
         for p in group:
             for m in re.finditer(r"\b" + re.escape(p) + r"\b", clause):
@@ -85,10 +95,12 @@ _VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit
           "not|never|seemed|looked|made|just|also|then|only|managed|could|would|walked|"
           "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
 _COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|"
-                       r"outpaced|outperformed|overtook|beat) "
+                       r"outpaced|outpaces|out paces|out paced|outperformed|overtook|beat) "
                        r"(in |with |for |on )?(the|that) "
                        r"(other|second|rejected|first)( one| video| robot| option| clip)?\b|"
-                       r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b")
+                       r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b|"
+                       r"\b(half|twice|double|fraction|third|quarter)( that)? of (the|that) "
+                       r"(other|second|rejected|first)( one| video| robot| option| clip)?\b")
 
 
 def _about_other(clause: str) -> bool | None:
@@ -125,6 +137,19 @@ _HEDGE = re.compile(r"\bnot (really )?(sure|certain|positive)\b|\bno idea\b|\bno
 # a choice and its reason in one clause
 _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|prefer|"
                      r"selected)\b.*\b(because|cause|since)\b")
+# a clause about how the video was shot, not how the robot behaved
+_PRESENTATION = re.compile(r"\b(?:camera|lighting|background|colou?rs?|framing|angle|"
+                           r"resolution|graphics|rendering)\b")
+# a choice and then the other option in one clause
+_CHOICE_THEN_OTHER = re.compile(r"\b(?:take|took|chose|choose|picked|pick|went with|went for|"
+                                r"prefer|preferred)\b.*?(?P<other>\b(?:the|that) other\b)")
+# a clause on robots in general ("a lower speed around people gives them time to react")
+_GENERAL = re.compile(r"(?:a|an) (?!its\b)(?:\w+ ){0,3}?(?:robot|agent|speed|pace|gait|policy|"
+                      r"controller)s? (?:\w+ ){0,3}?(?:is|are|gives|give|makes|make|tends|"
+                      r"should|can|will)\b|"
+                      r"robots (?:that|which|who)\b")
+_PICKS_IT = re.compile(r"\b(?:pick|picked|chose|choose|went with|go with|prefer|preferred|"
+                       r"selected|take|took) (?:it|this one|that one)\b")
 _STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|the selected|"
                           r"the one i (chose|picked|preferred))\b")
 
@@ -133,9 +158,14 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
     """The statements of ``text`` and its clauses (connector kind, normalised text)."""
     table, vocab, prefixes = _compiled(task)
     norm = normalise(text, vocab, prefixes)
-    clauses = _clauses(norm)
+    with_conn = _clauses(norm, connectors=True)
+    clauses = [c[:2] for c in with_conn]
     labelled = referents.uses_labels(norm)
-    out = []
+    chosen_by = referents.CHOSEN_BY_PROPERTY.search(norm)
+    desc = chosen_by.group(1) if chosen_by else None
+    desc = None if desc in referents.NOT_PROPERTY else desc
+    out, groups = [], []
+    picked = None  # the group of a clause that picks "it" ("..., so I had to pick it")
     subject_other = False
     group = None
     for ci, (kind, clause) in enumerate(clauses):
@@ -145,16 +175,27 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
             about = True  # "the other one was faster but it hit people"
         if labelled:
             # videos named by label: the clause's group, inherited through pronouns
+            before_group = group
             group = None if _STRONG_SELF.search(clause) else referents.clause_group(
                 clause, group, clauses[ci - 1][1] if ci else "")
             if group:
                 about = group == "b"
+        named = referents.BY_PROPERTY.search(_head(clause)) if desc else None
+        if named and named.group(1) not in referents.NOT_PROPERTY and \
+                not referents.CHOSEN_BY_PROPERTY.search(clause):
+            about = named.group(1) != desc  # "... because the fast one was lurching"
         if about is None:
             about = subject_other if kind != "contrast" else False
         subject_other = about
+        groups.append(group)
+        if group and picked is None and _PICKS_IT.search(clause):
+            picked = group
         explicit = _evaluation(clause)
-        if not explicit and not about and _REASON.search(clause):
+        reason = not explicit and not about and bool(_REASON.search(clause))
+        if reason:
             explicit = 1  # "picked it anyway because it was quicker": a reason for the choice
+        if _PRESENTATION.search(clause):
+            continue
         taken = []  # character spans already used by a longer cue
         # a feature named with a magnitude word ("lower goal distance") is read as a name,
         # not by the cue words inside it ("goal")
@@ -165,12 +206,15 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 if any(m.start() < b and a < m.end() for a, b in taken) or any(
                         a <= m.start() and m.end() <= b for a, b in named):
                     continue
+                if not_a_cue(clause, m):
+                    continue  # "close to a coin flip", "a steady pace": no closeness, no effort
                 if m.group(0).split()[0] in ("to", "from", "toward", "towards") and \
                         _after_name(clause[: m.start()], task.feature(name)):
                     continue  # "a larger distance | to the target": the name's complement
                 taken.append((m.start(), m.end()))
                 before = clause[: m.start()].split()[-5:]
-                flips = _negations(before + m.group(0).split()[:1], m.group(0).split()[1:2])
+                flips = _negations(before + m.group(0).split()[:1], m.group(0).split()[1:2],
+                                   value == "low")
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
@@ -179,6 +223,32 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         found = {st.feature for st in out if st.clause == ci}
         out += [dataclasses.replace(st, group=group) for st in
                 _name_mentions(clause, task, found, taken, about, explicit, ci)]
+        out += priority(clause, task, {st.feature for st in out if st.clause == ci}, ci)
+        if _GENERAL.match(clause):
+            # a remark on robots in general: the writer's preference, about neither video
+            out = [dataclasses.replace(st, general=True, explicit=st.explicit or 1)
+                   if st.clause == ci else st for st in out]
+        turn = _CHOICE_THEN_OTHER.search(clause) if about and not labelled else None
+        if turn:
+            # "I'll take the slower one since the other was shaking": the choice's own words
+            # are about the chosen one
+            out = [dataclasses.replace(st, about_other=False, explicit=0)
+                   if st.clause == ci and st.position < turn.start("other") else st for st in out]
+        named = referents.labels(clause) if labelled else []
+        early = [st for st in out if st.clause == ci and named and st.position < named[0][0]]
+        if early and before_group and not clause.startswith("which") and \
+                not clause.startswith("on the", named[0][0]):
+            # "B ... because the robot there kept clear, unlike the way the first one did": a
+            # statement before the clause's first label is still about the video before
+            out = [dataclasses.replace(st, group=before_group) if any(st is e for e in early)
+                   else st for st in out]
+            group = groups[-1] = before_group
+        elif group and referents.label_at(clause, len(clause)) not in (None, group):
+            # both videos in one clause ("I chose 1 because 2 went backwards"): each statement
+            # is about the label before it, and the clause after about the last one
+            out = [_regroup(st, referents.label_at(clause, st.position) or group, group,
+                            reason) if st.clause == ci else st for st in out]
+            group = referents.label_at(clause, len(clause))
         if explicit and (clause.startswith("which ") or len(clause.split()) <= 3
                          and kind not in ("contrast", "concede")
                          and not re.search(r"\b(not|never|no)\b", clause)) and \
@@ -198,24 +268,35 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                     explicit=0, clause=ci, group=group))
     if not out:
         out = bare_name(clauses, task)
+    conceding = referents.conceded(with_conn, groups)
+    out = [dataclasses.replace(st, conceded=conceding.get(st.clause, "")) for st in out]
     if any(st.group for st in out):
-        out = _resolve_groups(out, norm, task)
+        out = _resolve_groups(out, norm, task, picked)
     return out, clauses
 
 
-def _resolve_groups(st: list[Statement], norm: str, task: TaskLanguage) -> list[Statement]:
+def _regroup(st: Statement, group: str, clause_group: str, reason: bool) -> Statement:
+    """``st`` moved to the label before it; the praise of a reason for the choice stays with
+    the clause's own label ("I chose 1 because 2 went backwards")."""
+    explicit = 0 if reason and group != clause_group else st.explicit
+    return dataclasses.replace(st, group=group, explicit=explicit)
+
+
+def _resolve_groups(st: list[Statement], norm: str, task: TaskLanguage,
+                    picked: str | None = None) -> list[Statement]:
     """Statements about labelled videos, with ``about_other`` set by the chosen group: the one
-    a choice names ("I went with B"), else the one the text speaks better of (its statements'
-    explicit or preferred-direction sentiment), else group "a"."""
-    chosen = referents.named_choice(norm)
-    if chosen is None and len({s.group for s in st} - {None}) == 1 and referents.by_letter(norm):
+    a choice names ("I went with B"), else ``picked`` (the group of a clause picking "it"),
+    else the one the text speaks better of (its statements' explicit or preferred-direction
+    sentiment; a conceded point counts half), else group "a"."""
+    chosen = referents.named_choice(norm) or picked
+    if chosen is None and referents.named_groups(norm) == {"a"} and referents.by_letter(norm):
         chosen = "a"
     if chosen is None:
         vote = 0
         for s in st:
             if s.group:
                 d = task.feature(s.feature).direction
-                sign = s.explicit or _sentiment(s.value, d)
+                sign = (s.explicit or _sentiment(s.value, d)) * (0.5 if s.conceded else 1)
                 vote += sign if s.group == "a" else -sign
         groups = {s.group for s in st} - {None}
         # one video named by place or order: a tie leaves it the chosen one ("the right arm
@@ -248,6 +329,10 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
         d = task.feature(s.feature).direction
         if s.explicit:
             sent.append(s.explicit)
+        elif not d and s.conceded in referents.GRANTING:
+            # "despite its slower pace", "although the other got there first": a point granted
+            # against the choice, a flaw of the chosen video or a merit of the other
+            sent.append(1 if s.about_other else -1)
         elif d:
             sent.append(_sentiment(s.value, d))
         else:
@@ -260,14 +345,14 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
         if sent[i]:
             continue
         same = [j for j, o in enumerate(st) if j != i and o.feature == s.feature
-                and o.explicit and o.about_other == s.about_other]
+                and o.explicit and (o.about_other == s.about_other or o.general)]
         if same:
             j = min(same, key=lambda j: abs(st[j].clause - s.clause))
             sent[i] = st[j].explicit * (1 if st[j].value == s.value else -1)
             continue
         anchor = None
         for j, o in enumerate(st):
-            if j != i and sent[j] and o.about_other == s.about_other:
+            if j != i and sent[j] and o.about_other == s.about_other and not o.general:
                 d = (abs(o.clause - s.clause), abs(o.position - s.position))
                 if anchor is None or d < (abs(st[anchor].clause - s.clause),
                                           abs(st[anchor].position - s.position)):
@@ -284,6 +369,8 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
     ranked = sorted(zip(st, sent), key=lambda p: (p[0].about_other, p[0].clause, -p[0].length,
                                                   p[0].position))
     for s, v in ranked:
+        if s.general:
+            continue
         value, sentiment = s.value, v
         if s.about_other:
             value = "low" if value == "high" else "high"
@@ -291,9 +378,13 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
         t = Triple(s.feature, "positive" if sentiment > 0 else "negative", value)
         prior = best.get(s.feature)
         if prior is None or (prior[0].about_other == s.about_other and prior[1].value != value
-                             and any(clauses[c][0] in ("contrast", "concede")
-                                     for c in range(prior[0].clause + 1, s.clause + 1))):
-            # "it stumbled but never went down": across a contrast, the later word stands
+                             and (s.explicit or not prior[0].explicit)
+                             and (prior[0].conceded in referents.GRANTING
+                                                  or any(clauses[c][0] in ("contrast", "concede")
+                                                         for c in range(prior[0].clause + 1,
+                                                                        s.clause + 1)))):
+            # "it stumbled but never went down": across a contrast, the later word stands;
+            # "although its knees buckled, it never fell": so does the main clause's
             best[s.feature] = (s, t)
     order = [f.name for f in task.features]
     triples = [best[n][1] for n in order if n in best]

@@ -14,50 +14,64 @@ from __future__ import annotations
 
 import re
 
-_NOUNS = r"(?:one|video|clip|robot|arm|walker|cheetah|agent|option|policy|side|version|run)"
+_NOUNS = (r"(?:one|video|clip|robot|arm|walker|cheetah|agent|option|policy|side|version|run|"
+          r"rollout|trial|episode|controller)")
+# nouns before a letter or number that make it a label ("rollout A", "video 2")
+_BEFORE = r"(?:video|option|robot|walker|arm|cheetah|clip|agent|policy|rollout|run|trial|episode)"
 # "the first few seconds", "the first time": an ordinal of time, not a label
 _NOT_LABEL = (r"(?!\s+(?:few|time|times|half|part|second|seconds|minute|step|steps|moment|"
               r"bit|couple|try|attempt|place|thing|lap|stride|stretch|meter|metre|phase)\b)")
 # a clause opening "a" + verb is the label ("A kept going"), not the article ("a bit slow")
 _VERB = (r"(?:\w+ed|was|is|did|does|had|has|got|ran|moved|kept|stayed|went|just|also|then|only|"
          r"never|not|fell|stood|hit|made|took|came|seemed|looked|would|could|simply|clearly|"
-         r"actually|barely|spent|stopped|walked|reached|missed|managed|wins|won)\b")
+         r"actually|barely|spent|stopped|walked|reached|missed|managed|wins|won|"
+         r"\w+[^s\W]s|is|has|does|goes|at least|still|really|always|eventually|finally)\b")
 _GROUP_A = re.compile(
-    r"\b(?:video|option|robot|walker|arm|cheetah|clip|agent|policy) a\b|"
-    r"^a\b(?= " + _VERB + r")|\ba$|"
+    r"\b" + _BEFORE + r" (?:a|1|one)\b|"
+    r"^(?:a|1)\b(?= " + _VERB + r"| its\b)|\b(?:a|1)$|"
     r"\b(?:the|that) first\b" + _NOT_LABEL + r"|\bfirst " + _NOUNS + r"\b|"
     r"\b(?:the|that) left(?: hand)?\b|\bon the left\b|\bleft hand\b")
 _GROUP_B = re.compile(
-    r"\b(?:video|option|robot|walker|arm|cheetah|clip|agent|policy) b\b|\bb\b|"
+    r"\b" + _BEFORE + r" (?:b|2|two)\b|\bb\b|^2\b(?= " + _VERB + r"| its\b)|\b2$|"
     r"\b(?:the|that) second\b" + _NOT_LABEL + r"|\bsecond " + _NOUNS + r"\b|"
     r"\bthe right(?: hand)? " + _NOUNS + r"|\bon the right\b|\bright hand\b")
 _ORDINAL = re.compile(r"\b(?:the|that) (?:first|second)\b" + _NOT_LABEL + r"|\b(?:first|second) "
                       + _NOUNS + r"\b|\bthe (?:left|right)(?: hand)? " + _NOUNS + r"|\bthe left\b"
                       r"|\bon the (?:left|right)\b|\b(?:left|right) hand\b")
 # a label after these is the one compared with, not the clause's subject
-_COMPARED = re.compile(r"\b(?:than|unlike|compared to|compared with|vs|versus|like|over|as) "
+_COMPARED = re.compile(r"\b(?:than|unlike|compared to|compared with|vs|versus|like|over|as|"
+                       r"(?:half|twice|double|fraction|third|quarter)(?: that)? of) "
                        r"(?:video |option |robot )?(?:the |that )?(?:first|second|left|right"
                        r"|a|b)\b(?: hand)?(?: " + _NOUNS + r")?")
 _OTHER = re.compile(r"\b(?:the|that) other\b|\b(?:other|another) " + _NOUNS + r"\b")
-_CHOICE = re.compile(r"\b(?:chose|choose|chosen|picked|pick|preferred|prefer|went with|"
-                     r"went for|go with|going with|take|voted for|selected|select)\b"
-                     r"(?P<gap>[^.;!?]{0,40}?)(?P<label>\b(?:video |option |robot )?(?:a|b)$|"
-                     r"(?:video |option |robot )?\b(?:a|b)\b(?= because| since| as | for |"
-                     r" over| to |\s*[,.;]|$)|\b(?:the|that) (?:first|second)\b" + _NOT_LABEL +
-                     r"|\bthe (?:left|right)(?: hand)? " + _NOUNS + r"|\bon the (?:left|right)"
-                     r"|\b(?:first|second) " + _NOUNS + r")")
-_WINS = re.compile(r"(?P<label>\b(?:video |option |robot )?\b(?:a|b)|\b(?:the )?(?:first|second)"
+_CHOICE = re.compile(r"\b(?:chose|choose|chosen|choosing|picked|pick|picking|preferred|prefer|"
+                     r"went with|went for|go with|going with|take|voted for|selected|select|"
+                     r"opted for|opting for|deploy)\b"
+                     r"(?P<gap>[^.;!?]{0,40}?)(?P<label>\b(?:" + _BEFORE + r" )?(?:a|b|1|2)$|"
+                     r"(?:" + _BEFORE + r" )?\b(?:a|b|1|2)\b(?= because| since| as | for |"
+                     r" over| to | even| although| with|\s*[,.;]|$)|"
+                     r"\b(?:the|that) (?:first|second)\b"
+                     + _NOT_LABEL + r"|\bthe (?:left|right)(?: hand)?(?: " + _NOUNS + r")?\b"
+                     r"|\bon the (?:left|right)|\b(?:first|second) " + _NOUNS + r")")
+_LABEL = (r"(?:" + _BEFORE + r" )?(?:a|b|1|2)|(?:the )?(?:left|right|first|second)(?: hand)?"
+          r"(?: " + _NOUNS + r")?")
+_WINS = re.compile(r"(?P<label>\b(?:" + _BEFORE + r" )?\b(?:a|b|1|2)|\b(?:the )?(?:first|second)"
                    r"(?: " + _NOUNS + r")?|\bthe (?:left|right)(?: hand)? " + _NOUNS + r")"
                    r" (?:wins|won|is the winner|was the winner|takes it|is my pick|"
-                   r"was my pick|gets my vote)\b")
+                   r"was my pick|gets my vote|is my choice|is preferred|preferred|"
+                   r"is the one i would)\b")
+# a label alone as a sentence ("Video 2. Brisk pace ...", "B, although it was slow")
+_BARE = re.compile(r"(?:^|[.!?] )(?:so |then )?(?P<label>" + _LABEL + r")"
+                   r"(?= ?[.!?]| , (?:although|though|even|but|despite|since|because)\b|$)")
 
 
 def label_group(label: str) -> str | None:
     """The group ("a" or "b") a label names, None for none."""
-    if _GROUP_A.search(label):
-        return "a"
-    if _GROUP_B.search(label):
-        return "b"
+    for text in (label, "the " + label + " one"):
+        if _GROUP_A.search(text):
+            return "a"
+        if _GROUP_B.search(text):
+            return "b"
     return None
 
 
@@ -80,9 +94,34 @@ def clause_group(clause: str, previous: str | None, before: str = "") -> str | N
     return previous
 
 
+def labels(clause: str) -> list[tuple[int, str]]:
+    """(position, group) of each label in ``clause``, in order, not counting one it is
+    compared with ("faster than B")."""
+    compared = [(m.start(), m.end()) for m in _COMPARED.finditer(clause)]
+    return sorted((m.start(), group) for group, rx in (("a", _GROUP_A), ("b", _GROUP_B))
+                  for m in rx.finditer(clause)
+                  if not any(a <= m.start() < b for a, b in compared))
+
+
+def label_at(clause: str, position: int) -> str | None:
+    """The group of the last label in ``clause`` before ``position``."""
+    before = [g for p, g in labels(clause) if p < position]
+    return before[-1] if before else None
+
+
 def uses_labels(text: str) -> bool:
     """Whether the (normalised) text names the videos by label."""
     return any(clause_group(c.strip(), None) for c in re.split(r"[.;!?,]", text))
+
+
+def named_groups(text: str) -> set[str]:
+    """The groups the (normalised) text names anywhere, compared ones included ("slower than
+    A")."""
+    out = set()
+    for c in re.split(r"[.;!?,:]", text):
+        c = c.strip()
+        out |= {g for g, rx in (("a", _GROUP_A), ("b", _GROUP_B)) if rx.search(c)}
+    return out
 
 
 def by_letter(text: str) -> bool:
@@ -103,8 +142,59 @@ def named_choice(text: str) -> str | None:
         if re.search(r"\b(?:not|never)\b", m.group("gap")):
             continue
         return group
-    for m in _WINS.finditer(text):
-        group = label_group(m.group("label").strip())
-        if group:
-            return group
+    for rx in (_WINS, _BARE):
+        for m in rx.finditer(text):
+            group = label_group(m.group("label").strip())
+            if group:
+                return group
     return None
+
+
+# connectors after which the clause before concedes a point ("it was smooth, but it missed")
+# and ones that open a conceded clause ("although it fell, it got further")
+_COORDINATE = {"but", "yet", "however", "nonetheless", "nevertheless", "still"}
+SUBORDINATE = {"although", "though", "even if", "even though", "despite", "while", "whilst",
+               "albeit"}
+# of those, the ones that only grant a point ("while" may also say "at the same time")
+GRANTING = SUBORDINATE - {"while", "whilst"}
+
+
+def conceded(clauses: list[tuple], groups: list[str | None]) -> dict[int, str]:
+    """Clauses that concede a point about the video their main clause is about: before a "but"
+    about the same video ("B was smooth, yes, but it missed": the miss is the verdict), or
+    opened by "although", "despite", ... ("although the first fell, it got further"). Across
+    two videos a "while" compares ("A ran while B hopped"): no concession. ``clauses``: with
+    connectors (``text._clauses(..., connectors=True)``), ``groups``: each clause's group.
+    The result maps each conceding clause to the connector that makes it one."""
+    out: dict[int, str] = {}
+    for i, (kind, _, conn, opens) in enumerate(clauses):
+        if conn in _COORDINATE and kind in ("contrast", "concede"):
+            j = i - 1
+            while j >= 0 and groups[j] == groups[i]:
+                out.setdefault(j, conn)
+                if clauses[j][3]:
+                    break
+                j -= 1
+        elif conn in SUBORDINATE and kind == "contrast":
+            # the main clause: the one after, or (within a sentence) the one before, unless a
+            # connector, a relative pronoun or a new sentence opens it
+            k = i + 1
+            while opens and k < len(clauses) and not clauses[k][3] and not clauses[k][2] and \
+                    re.match(r"\w+ing\b", clauses[k][1]):
+                k += 1  # "although it stopped, leaving a gap, it ...": the concession goes on
+            mains = [j for j in ([k] if opens else [i + 1, i - 1]) if 0 <= j < len(clauses)
+                     and j not in out and not (j > i and (clauses[j][2] or clauses[j][3] or
+                                                          re.match(r"(which|who|that)\b",
+                                                                   clauses[j][1])))]
+            if any(groups[j] == groups[i] for j in mains):
+                out.update({j: conn for j in range(i, k if opens else i + 1)})
+    return out
+
+
+# a video named by what it did ("I went for the slower walker ... the fast one lurched")
+BY_PROPERTY = re.compile(r"\bthe (\w+) (?:one|walker|robot|arm|cheetah|video|run|rollout)\b")
+CHOSEN_BY_PROPERTY = re.compile(r"\b(?:take|took|chose|choose|picked|pick|went with|went for|"
+                                r"prefer|preferred) the (\w+) (?:one|walker|robot|arm|cheetah|"
+                                r"video|run|rollout)\b")
+NOT_PROPERTY = {"other", "first", "second", "left", "right", "chosen", "same", "last", "one",
+                "selected", "rejected", "better", "worse", "best", "only", "former", "latter"}

@@ -66,7 +66,7 @@ def _compiled(task: TaskLanguage):
     """Cue regexes per feature (longest first) and the task's vocabulary for spelling."""
     table = []
     vocab = (set(_FILLER) | set(cues.NEGATORS) | set(cues.INVERTERS) | set(_HUMANS)
-             | set(cues.COMMON))
+             | set(cues.COMMON) | {w for p in cues.HIGHER + cues.LOWER for w in p.split()})
     for group in (cues.OTHER, cues.CONTRAST, cues.JOIN, cues.NEGATIVE, cues.POSITIVE):
         for p in group:
             vocab.update(p.split())
@@ -104,7 +104,8 @@ def _correct(word: str, vocab: tuple[str, ...], prefixes: tuple[str, ...]) -> st
 
 
 def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = ()) -> str:
-    t = " " + text.lower().replace("’", "'").replace("`", "'") + " "
+    t = " " + text.replace("’", "'").replace("`", "'") + " "
+    t = re.sub(r"\b([AB12])'s\b", r"\1 its", t).lower()  # "B's arm": the label stays one
     for pat, rep in _CONTRACTIONS:
         t = re.sub(pat, rep, t)
     t = re.sub(r"(?<=[a-z])[-_](?=[a-z])", " ", t)  # "face-planted", "right-hand"
@@ -123,14 +124,16 @@ _STILL_ADJ = re.compile(r"\b(stood|stand\w*|sat|sit\w*|stay\w*|kept|keep\w*|held
 _TRAILING = ("though", "however")
 
 
-def _clauses(text: str) -> list[tuple[str, str]]:
+def _clauses(text: str, connectors: bool = False) -> list[tuple[str, ...]]:
     """(connector kind, clause text): kind "contrast", "concede", "join", "sentence" (the first
-    clause of a sentence after the first) or "start".
+    clause of a sentence after the first) or "start"; with ``connectors``, two more items: the
+    connector word that opens the clause ("" for none; "though" for one closing it) and whether
+    the clause opens its sentence ("although it fell, it got further").
 
     "concede" is a clause opened by "still" ("fast but still polite"): it holds in spite of
     what came before, a contrast of expectation, not of judgement, so for sentiment it joins
     (a "but" before "still" does not make it a contrast)."""
-    out = []
+    out, conns = [], []
     # (piece, whether it opens a sentence): pieces end at any punctuation, sentences at . ! ? ;
     parts = [(p, i == 0) for s in _SENTENCE.split(text) for i, p in enumerate(_SPLIT.split(s))]
     for sent_i, (sentence, opens) in enumerate(parts):
@@ -146,6 +149,7 @@ def _clauses(text: str) -> list[tuple[str, str]]:
         if pieces[0].strip():
             out.append(("start" if not (sent_i and out) else "sentence" if opens else "join",
                         pieces[0].strip()))
+            conns.append(("", opens or not out[:-1]))
         pending = None  # a connector whose clause was empty ("but" in "but still")
         for j in range(1, len(pieces), 2):
             conn, body = pieces[j], pieces[j + 1] if j + 1 < len(pieces) else ""
@@ -153,11 +157,13 @@ def _clauses(text: str) -> list[tuple[str, str]]:
                     and out[-1][0] != "contrast" and pieces[j - 1].strip()):
                 # "kept its distance, a bit slow though": the clause it closes is the contrast
                 out[-1] = ("contrast", out[-1][1])
+                conns[-1] = (conn, conns[-1][1])
                 continue
             kind = ("concede" if conn == "still" else
                     "contrast" if conn in cues.CONTRAST else "join")
             if pending == "contrast" and kind == "join":
                 kind = "contrast"
+                conn = pending_conn
             if (kind == "concede" and pending is None and out and out[-1][0] == "contrast"
                     and j > 1
                     and len(out[-1][1].split()) <= 3 and body.strip()):
@@ -166,10 +172,11 @@ def _clauses(text: str) -> list[tuple[str, str]]:
                 continue
             if body.strip():
                 out.append((kind, body.strip()))
+                conns.append((conn, opens and not pieces[0].strip() and j <= 3))
                 pending = None
             else:
-                pending = kind
-    return out
+                pending, pending_conn = kind, conn
+    return [(k, c, *w) for (k, c), w in zip(out, conns)] if connectors else out
 
 
 # words before "like" that make it the verb ("I like", "did not like"), not a comparison
