@@ -28,17 +28,15 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
 
 import envs  # noqa: E402
 
 from benchmarks.env_throughput import rate  # noqa: E402
+from benchmarks.vmap_runs import time_chunks  # noqa: E402
 from predilect_jax import results  # noqa: E402
 from predilect_jax.config import TrainConfig  # noqa: E402
 from predilect_jax.grid import build_grid  # noqa: E402
-from predilect_jax.state import DynamicParams, stack_params  # noqa: E402
 from predilect_jax.sweep import Sweep  # noqa: E402
-from predilect_jax.train import make_train, vmap_chunk  # noqa: E402
 
 METHODS = ["baseline", "predilect", "llm-only", "ppo-true"]
 QUERIES = [100, 200, 400]
@@ -77,20 +75,10 @@ def update_ratio(env: str, physics: str, cap: int, runs: int, updates: int) -> d
     out = {}
     for method in ("baseline", "predilect"):
         cfg = _config(env, physics, cap, None, updates, method=method)
-        prog = make_train(cfg)
-        dyn = stack_params([DynamicParams.from_config(cfg)] * runs)
-        state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(runs)),
-                                              dyn)
-        step = jax.jit(vmap_chunk(prog), donate_argnums=0)
         sessions = {u for u, _ in cfg.session_schedule()}
         warm, timed = [c for c in range(cfg.num_chunks)
                        if not sessions & set(range(c * updates, (c + 1) * updates))][:2]
-        state, m = step(state, dyn, jnp.int32(warm))
-        jax.block_until_ready(m)
-        t0 = time.perf_counter()
-        state, m = step(state, dyn, jnp.int32(timed))
-        jax.block_until_ready(m)
-        out[method] = (time.perf_counter() - t0) / updates
+        out[method] = time_chunks(cfg, runs, warm, timed)[1] / updates
     return {"runs": runs, "physics": physics, "ls_iterations": cap,
             "baseline_s_per_update": out["baseline"], "predilect_s_per_update": out["predilect"],
             "ratio": out["predilect"] / out["baseline"]}

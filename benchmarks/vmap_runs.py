@@ -27,6 +27,22 @@ import jax.numpy as jnp  # noqa: E402
 from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_chunk  # noqa: E402
 
 
+def time_chunks(cfg: TrainConfig, runs: int, warm: int = 0, timed: int = 1):
+    """(seconds of chunk ``warm``, compilation included, seconds of chunk ``timed`` after it)
+    of ``runs`` vmapped runs of ``cfg`` (distinct seeds) as one program."""
+    prog = make_train(cfg)
+    dyn = stack_params([DynamicParams.from_config(cfg)] * runs)
+    state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(runs)), dyn)
+    chunk = jax.jit(vmap_chunk(prog), donate_argnums=0)
+    seconds = []
+    for c in (warm, timed):
+        t0 = time.perf_counter()
+        state, m = chunk(state, dyn, jnp.int32(c))
+        jax.block_until_ready(m)
+        seconds.append(time.perf_counter() - t0)
+    return tuple(seconds)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--env", default="halfcheetah")
@@ -50,18 +66,7 @@ def main():
                                                                     sgd_unroll=unroll))
         if ls:
             cfg = cfg.with_env(ls_iterations=ls)
-        prog = make_train(cfg)
-        dyn = stack_params([DynamicParams.from_config(cfg)] * r)
-        state = jax.jit(jax.vmap(prog.init))(jax.vmap(jax.random.PRNGKey)(jnp.arange(r)), dyn)
-        chunk = jax.jit(vmap_chunk(prog), donate_argnums=0)
-        t0 = time.perf_counter()
-        state, m = chunk(state, dyn, jnp.int32(0))
-        jax.block_until_ready(m)
-        first = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        state, m = chunk(state, dyn, jnp.int32(1))
-        jax.block_until_ready(m)
-        dt = time.perf_counter() - t0
+        first, dt = time_chunks(cfg, r)
         sps = r * a.updates * cfg.ppo.batch_size / dt
         cap = str(ls) if ls else "model's"
         rows.append((r, unroll, cap, sps, first))
