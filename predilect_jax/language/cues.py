@@ -10,7 +10,12 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "in a hurry", "ran", "running", "run", "speed up", "sped up", "accelerat*",
               "high pace", "faster pace", "quick pace", "fast pace", "high velocity",
               "more velocity", "bolt*", "flew", "flying", "blast*", "in no time",
-              "sooner", "barrel*")
+              "sooner", "barrel*",
+              # slang and images of speed
+              "speedran", "speedrun*", "speed run*", "turbo", "full send", "mach", "zippy", "zippi*",
+              "whiz*", "whizz*", "hurtl*", "careen*", "pelt*", "scoot*", "scurr*", "rocket*",
+              "like lightning", "flat out", "top gear", "high gear", "open* up", "pushed on",
+              "push* on", "hauled", "got there first", "in a flash")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -20,7 +25,12 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crep
              "took their time", "stall*", "stuck", "stopp*", "stop", "stops",
              "halt*", "paus*", "froze", "frozen", "hesitat*", "dawdl*", "lazy", "lazily",
              "slowed", "slow down", "slowed down", "snail", "low velocity", "not moving",
-             "idle", "idling", "gentle", "gently", "cautious*", "careful pace", "calm*")
+             "idle", "idling", "gentle", "gently", "cautious*", "careful pace", "calm*",
+             # slang and images of slowness
+             "sightseeing", "molasses", "laggy", "stroll*", "plod*", "ambl*", "mosey*",
+             "trundl*", "chugg*", "tortoise", "turtle", "slowpoke", "glacial*", "coast*",
+             "low gear", "brak*", "eas* off", "eased up", "hung back", "hang* back",
+             "took longer", "takes longer")
 
 # progress of a forward-moving body (cheetah, walker), added to its speed cues
 FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "farther",
@@ -31,7 +41,10 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "out pac*",
                 "march*", "to the right", "cover* the whole", "covered ground",
                 "cover* a lot of ground", "cover* the ground", "twice the distance",
-                "double the distance", "twice as far")
+                "double the distance", "twice as far", "eat* up ground", "ate up ground",
+                "eat* up the ground", "ate up the ground", "headway", "gain* ground",
+                "ground gained", "slid forward", "slide* forward",
+                "way ahead", "covered twice", "lop*")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
@@ -67,13 +80,25 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "burn* through energy", "burn* effort", "energy hungry", "working hard",
                "work* so hard", "work* as hard", "work* too hard", "trying so hard",
                "kick*", "pump*", "all out", "oscillat*", "jumpy",
-               "overcorrect*", "over correct*", "big swing*", "swinging motion*")
+               "overcorrect*", "over correct*", "big swing*", "swinging motion*",
+               # slang and images of a body working hard or wildly
+               "spaz*", "fling*",
+               "flung", "windmill*", "helicopter*", "seizure*", "having a fit", "brr*",
+               "mash*", "doing the most", "strain*", "trembl*", "scrabbl*", "like mad",
+               "madly", "nineteen to the dozen", "lost its mind", "burn* calories",
+               "battery", "all over the place", "legs everywhere", "arms everywhere",
+               "every which way", "revving", "revved", "over rev*", "juice",
+               "guzzl*", "pistons", "choppy", "a lot of work", "lots of work", "hard work",
+               "max torque", "maximum torque", "full torque", "fidget*", "squirm*", "writh*",
+               "jolt*", "shudder*", "quiver*", "tryhard", "sweaty", "going ham", "redlin*")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
               "less effort", "minimal effort", "economical*", "saved energy", "sav* energy",
               "conserv* energy", "controlled motion", "unforced", "disciplined", "gentle",
-              "gently", "peaceful*")
+              "gently", "peaceful*", "tidy", "tidily", "elegant*", "clean", "cleanly", "glid*",
+              "nothing wasted", "frugal*", "stingy", "poised", "composed", "deliberate*",
+              "planned", "light touch", "economy of motion", "barely stirred")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
@@ -118,11 +143,12 @@ HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "b
           "too much", "so much", "way more", "much", "excessive", "max", "maximum", "twice",
           "double",
           "good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
-          "comfortable", "generous", "healthy", "respectable", "solid")
+          "comfortable", "generous", "healthy", "respectable", "solid", "heavy", "heavier",
+          "hefty", "huge", "massive")
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
          "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
-         "lacking")
+         "lacking", "modest", "under", "below", "light", "lighter")
 
 # common words the spelling correction must leave alone (it only maps unknown words)
 COMMON = tuple("""
