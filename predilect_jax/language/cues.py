@@ -15,7 +15,8 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "speedran", "speedrun*", "speed run*", "turbo", "full send", "mach", "zippy", "zippi*",
               "whiz*", "whizz*", "hurtl*", "careen*", "pelt*", "scoot*", "scurr*", "rocket*",
               "like lightning", "flat out", "top gear", "high gear", "open* up", "pushed on",
-              "push* on", "hauled", "got there first", "in a flash")
+              "push* on", "hauled", "got there first", "in a flash", "decent clip",
+              "good clip", "brisk clip", "quick clip", "fast clip", "at a clip")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -43,13 +44,15 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "cover* a lot of ground", "cover* the ground", "twice the distance",
                 "double the distance", "twice as far", "eat* up ground", "ate up ground",
                 "eat* up the ground", "ate up the ground", "headway", "gain* ground",
-                "ground gained", "slid forward", "slide* forward",
+                "ground gained", "slid forward", "slide* forward", "as much distance",
+                "as much ground", "much distance",
                 "way ahead", "covered twice", "lop*")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
                "stood in place", "standing in place",
-               "stand* there", "gave up")
+               "stand* there", "gave up", "little gain", "no gain", "nothing to show",
+               "little to show")
 
 # control effort (sum of squared actions) of the MuJoCo bodies (reacher, cheetah, walker).
 # "calm*" is effort here and speed in SPEED_LOW: a body with both features drops it from its
@@ -133,7 +136,7 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
             "awesome", "cool", "happy", "glad", "appreciate", "appreciated", "reasonable",
-            "appropriate", "appropriately", "sensible", "thankfully", "luckily", "properly",
+            "appropriate", "appropriately", "sensible", "paid off", "worth it", "thankfully", "luckily", "properly",
             "correctly", "decent", "solid", "ok", "okay", "fantastic", "amazing", "brilliant",
             "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully")
 

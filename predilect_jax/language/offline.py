@@ -109,7 +109,8 @@ def _about_other(clause: str) -> bool | None:
         return True
     if re.match(r"\s*(option |video |robot )a\b|\s*a\s*$|\s*a (" + _VERBS + r")\b", clause):
         return False
-    if re.search(r"\b(the|that) (other|second|rejected|alternative|first)\b|\b(other|another) "
+    if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b|"
+                 r"\b(other|another) "
                  r"(one|video|robot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
                  r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b", clause):
         return True
@@ -120,9 +121,10 @@ def _about_other(clause: str) -> bool | None:
 
 
 def _head(clause: str) -> str:
-    """The clause up to its first subordinate part: "it" in "further than where it started"
-    or "never found it" is not the clause's subject."""
-    head = re.split(r"\b(than|where|when|until|unless|whereas|so that)\b", clause)[0]
+    """The clause up to its first subordinate part: "it" in "further than where it started",
+    "never found it" or "spun like it had lost its mind" is not the clause's subject."""
+    head = re.split(r"\b(than|where|when|until|unless|whereas|so that|like|as if|as though)\b",
+                    clause)[0]
     return re.sub(r"\b(found|reach\w*|hit|touch\w*|made|make|get|got|did|do) it\b", " ", head)
 
 
@@ -132,6 +134,11 @@ def _pronoun_subject(clause: str) -> bool:
     return bool(re.match(r"\s*(\w+ ){0,1}(it|its)\b", clause)) and not _STRONG_SELF.search(clause)
 
 
+# a wish for what the video did not show ("could have been quicker", "I would have liked it
+# to open up", "I wish it were smoother")
+_COUNTERFACTUAL = re.compile(r"\b(?:could|should|might) have been\b|\bwish (?:it|they) "
+                             r"(?:was|were|had been|would)\b|\bwould have (?:liked|preferred|"
+                             r"wanted) (?:it|them) to\b|\bwould like it to\b")
 # doubt about what one saw, not a negated statement ("it got closer but I am not sure")
 _HEDGE = re.compile(r"\bnot (really )?(sure|certain|positive)\b|\bno idea\b|\bnot know\b")
 # a choice and its reason in one clause
@@ -218,6 +225,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
+                # "could have been quicker", "I wish it was smoother": it was not
+                flips += bool(_COUNTERFACTUAL.search(clause[: m.start()]))
                 v = ("low" if value == "high" else "high") if flips % 2 else value
                 out.append(Statement(name, v, about, explicit, ci, m.start(), length, group))
         found = {st.feature for st in out if st.clause == ci}

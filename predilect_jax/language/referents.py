@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import re
 
-_NOUNS = (r"(?:one|video|clip|robot|arm|walker|cheetah|agent|option|policy|side|version|run|"
+_NOUNS = (r"(?:one|video|clip|robot|bot|arm|walker|cheetah|agent|option|policy|side|version|run|"
           r"rollout|trial|episode|controller)")
 # nouns before a letter or number that make it a label ("rollout A", "video 2")
 _BEFORE = r"(?:video|option|robot|walker|arm|cheetah|clip|agent|policy|rollout|run|trial|episode)"
@@ -30,11 +30,13 @@ _GROUP_A = re.compile(
     r"\b" + _BEFORE + r" (?:a|1|one)\b|"
     r"^(?:a|1)\b(?= " + _VERB + r"| its\b)|\b(?:a|1)$|"
     r"\b(?:the|that) first\b" + _NOT_LABEL + r"|\bfirst " + _NOUNS + r"\b|"
-    r"\b(?:the|that) left(?: hand)?\b|\bon the left\b|\bleft hand\b")
+    r"\b(?:the|that) left(?: hand)?\b|\bon the left\b|\bleft hand\b|^left " + _NOUNS + r"\b|"
+    r"\b(?<!only )(?<!one )left " + _NOUNS + r"\b(?! (?:to|over|behind|standing)\b)")
 _GROUP_B = re.compile(
     r"\b" + _BEFORE + r" (?:b|2|two)\b|\bb\b|^2\b(?= " + _VERB + r"| its\b)|\b2$|"
     r"\b(?:the|that) second\b" + _NOT_LABEL + r"|\bsecond " + _NOUNS + r"\b|"
-    r"\bthe right(?: hand)? " + _NOUNS + r"|\bon the right\b|\bright hand\b")
+    r"\bthe right(?: hand)? " + _NOUNS + r"|\bon the right\b|\bright hand\b|^right " + _NOUNS
+    + r"\b|\b(?<!the )right (?!one\b)" + _NOUNS + r"\b")
 _ORDINAL = re.compile(r"\b(?:the|that) (?:first|second)\b" + _NOT_LABEL + r"|\b(?:first|second) "
                       + _NOUNS + r"\b|\bthe (?:left|right)(?: hand)? " + _NOUNS + r"|\bthe left\b"
                       r"|\bon the (?:left|right)\b|\b(?:left|right) hand\b")
@@ -60,8 +62,9 @@ _WINS = re.compile(r"(?P<label>\b(?:" + _BEFORE + r" )?\b(?:a|b|1|2)|\b(?:the )?
                    r" (?:wins|won|is the winner|was the winner|takes it|is my pick|"
                    r"was my pick|gets my vote|is my choice|is preferred|preferred|"
                    r"is the one i would)\b")
-# a label alone as a sentence ("Video 2. Brisk pace ...", "B, although it was slow")
-_BARE = re.compile(r"(?:^|[.!?] )(?:so |then )?(?P<label>" + _LABEL + r")"
+# a label alone as a sentence ("Video 2. Brisk pace ...", "B, although it was slow") or closing
+# one after "so" ("B kept stalling, so A.")
+_BARE = re.compile(r"(?:(?:^|[.!?] )(?:so |then )?|, so )(?P<label>" + _LABEL + r")"
                    r"(?= ?[.!?]| , (?:although|though|even|but|despite|since|because)\b|$)")
 
 

@@ -25,7 +25,11 @@ _CONTRACTIONS = [
     (r"\bcuz\b", "because"),
     (r"'?\bcause (?=it|its|i|the|they|this|he|she)\b", "because "), (r"\bcoz\b", "because"),
     (r"\bbc\b", "because"),
-    (r"\bb/c\b", "because"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
+    (r"\bb/c\b", "because"),
+    # "not once did it fall", "at no point did it touch anyone": it never did
+    (r"\b(?:not once|never once|at no point|at no time) (?:did|was|has|had|does|is|were) "
+     r"(it|they|this one|the \w+)\b", r"\1 never"), (r"\bnever once\b", "never"),
+    (r"\bthru\b", "through"), (r"\blil\b", "little"), (r"\bw\b(?= that| the| a| his| her)", "with"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
 ]
 _SENTENCE = re.compile(r"[.!?;\n]+")
 _SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
@@ -141,8 +145,11 @@ def _clauses(text: str, connectors: bool = False) -> list[tuple[str, ...]]:
                           + r")\b", sentence)
         merged = [pieces[0]]
         for j in range(1, len(pieces), 2):
-            if pieces[j] == "still" and _STILL_ADJ.search(merged[-1]):
-                merged[-1] += "still" + (pieces[j + 1] if j + 1 < len(pieces) else "")
+            nxt = pieces[j + 1] if j + 1 < len(pieces) else ""
+            if pieces[j] == "still" and _STILL_ADJ.search(merged[-1]) or pieces[j] == "and" \
+                    and merged[-1].split()[-1:] == nxt.split()[:1] != []:
+                # "stood still" is no connector, nor the "and" of "round and round"
+                merged[-1] += pieces[j] + nxt
             else:
                 merged += pieces[j: j + 2]
         pieces = merged

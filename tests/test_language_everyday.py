@@ -1,0 +1,81 @@
+"""Offline rules for everyday and trade words (slang, mechanics' and coaches' images, plain
+descriptions of what happened), wishes, "not once", repeated words and labels without "the"."""
+
+import pytest
+
+from predilect_jax.language.offline import explain_offline
+from predilect_jax.language.registry import task_language
+
+
+def read(text, task):
+    triples, _ = explain_offline(text, task_language(task))
+    return {(t.feature, t.sentiment, t.value) for t in triples}
+
+
+@pytest.mark.parametrize("task,text,triple", [
+    ("social_nav", "it basically speedran the hallway", ("speed", "positive", "high")),
+    ("social_nav", "it ambled along", ("speed", "positive", "low")),
+    ("social_nav", "it coasted in low gear", ("speed", "positive", "low")),
+    ("social_nav", "it was zippy", ("speed", "positive", "high")),
+    ("social_nav", "it body checked a guy", ("distance to human", "negative", "low")),
+    ("social_nav", "it squeezed past two students", ("distance to human", "negative", "low")),
+    ("social_nav", "it got too close to the lady with the dog",
+     ("distance to human", "negative", "low")),
+    ("social_nav", "it parked right on the star", ("distance to goal", "positive", "low")),
+    ("reacher", "it whiffed the target", ("distance to target", "negative", "high")),
+    ("reacher", "it booped the dot", ("distance to target", "positive", "low")),
+    ("reacher", "the tip ended up beside the dot", ("distance to target", "negative", "high")),
+    ("reacher", "the arm was windmilling", ("control effort", "negative", "high")),
+    ("reacher", "a tidy, elegant motion", ("control effort", "positive", "low")),
+    ("halfcheetah", "it was loping along", ("speed", "positive", "high")),
+    ("halfcheetah", "legs going like pistons", ("control effort", "negative", "high")),
+    ("halfcheetah", "it was eating up ground", ("speed", "positive", "high")),
+    ("walker2d", "it ate dirt", ("torso height", "negative", "low")),
+    ("walker2d", "it hit the deck", ("torso height", "negative", "low")),
+    ("walker2d", "it kept its head up", ("torso height", "positive", "high")),
+    ("walker2d", "it moved at a decent clip", ("speed", "positive", "high")),
+])
+def test_everyday_words_name_the_feature_and_its_value(task, text, triple):
+    assert triple in read(text, task)
+
+
+def test_not_once_negates_the_statement_it_opens():
+    assert read("Not once did it come within arm's reach of a person", "social_nav") == {
+        ("distance to human", "positive", "high")}
+    assert ("torso height", "positive", "high") in read("Not once did it lose its balance",
+                                                        "walker2d")
+
+
+def test_a_wish_says_the_video_fell_short_of_it():
+    assert read("it could have been a lot quicker", "social_nav") == {
+        ("speed", "negative", "low")}
+    assert read("I wish it were smoother", "reacher") == {
+        ("control effort", "negative", "high")}
+
+
+def test_a_repeated_word_joined_by_and_stays_one_clause():
+    assert read("the other one spun round and round like it had lost its mind",
+                "reacher") == {("control effort", "positive", "low")}
+
+
+def test_left_and_right_without_the_name_the_videos():
+    assert read("left one flailed like crazy, right one glided, team right",
+                "halfcheetah") >= {("control effort", "positive", "low")}
+
+
+def test_a_label_after_so_is_the_choice():
+    assert read("B kept stalling, so A.", "social_nav") == {("speed", "positive", "high")}
+
+
+def test_the_loser_is_the_other_video():
+    assert read("the loser kept falling over", "walker2d") == {
+        ("torso height", "positive", "high")}
+
+
+def test_words_that_look_like_cues_are_not():
+    # a crowded hallway is no closeness to people
+    assert read("it was slow, which I like in a crowded hallway", "social_nav") == {
+        ("speed", "positive", "low")}
+    # an unhurried cheetah says nothing of its speed (the speed word is social navigation's)
+    assert read("it moved in an unhurried, controlled way", "halfcheetah") == {
+        ("control effort", "positive", "low")}
