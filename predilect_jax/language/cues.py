@@ -12,7 +12,8 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "more velocity", "bolt*", "flew", "flying", "blast*", "in no time",
               "sooner", "barrel*",
               # slang and images of speed
-              "speedran", "speedrun*", "speed run*", "turbo", "full send", "mach", "zippy", "zippi*",
+              "speedran", "speedrun*", "speed run*", "turbo", "full send", "mach", "zippy",
+              "zippi*",
               "whiz*", "whizz*", "hurtl*", "careen*", "pelt*", "scoot*", "scurr*", "rocket*",
               "like lightning", "flat out", "top gear", "high gear", "open* up", "pushed on",
               "push* on", "hauled", "got there first", "in a flash", "decent clip",
@@ -136,7 +137,8 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
             "awesome", "cool", "happy", "glad", "appreciate", "appreciated", "reasonable",
-            "appropriate", "appropriately", "sensible", "paid off", "worth it", "thankfully", "luckily", "properly",
+            "appropriate", "appropriately", "sensible", "paid off", "worth it", "thankfully", "luckily",
+            "properly",
             "correctly", "decent", "solid", "ok", "okay", "fantastic", "amazing", "brilliant",
             "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully")
 

@@ -29,7 +29,8 @@ _CONTRACTIONS = [
     # "not once did it fall", "at no point did it touch anyone": it never did
     (r"\b(?:not once|never once|at no point|at no time) (?:did|was|has|had|does|is|were) "
      r"(it|they|this one|the \w+)\b", r"\1 never"), (r"\bnever once\b", "never"),
-    (r"\bthru\b", "through"), (r"\blil\b", "little"), (r"\bw\b(?= that| the| a| his| her)", "with"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
+    (r"\bthru\b", "through"), (r"\blil\b", "little"),
+    (r"\bw\b(?= that| the| a| his| her)", "with"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
 ]
 _SENTENCE = re.compile(r"[.!?;\n]+")
 _SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
