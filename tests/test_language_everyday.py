@@ -79,3 +79,18 @@ def test_words_that_look_like_cues_are_not():
     # an unhurried cheetah says nothing of its speed (the speed word is social navigation's)
     assert read("it moved in an unhurried, controlled way", "halfcheetah") == {
         ("control effort", "positive", "low")}
+
+
+def test_team_names_the_chosen_video():
+    assert read("left one was smoother, right one flailed, team left", "reacher") == {
+        ("control effort", "positive", "low")}
+    assert read("left one flailed, right one was smoother, team right", "reacher") == {
+        ("control effort", "positive", "low")}
+
+
+def test_a_feature_named_as_sensible_or_heavy():
+    assert read("Effort looked sensible.", "walker2d") == {("control effort", "positive", "low")}
+    assert read("Actuator usage heavy too.", "walker2d") == {
+        ("control effort", "negative", "high")}
+    # a sensible speed in a corridor is neither fast nor slow
+    assert read("speed looked sensible", "social_nav") == set()

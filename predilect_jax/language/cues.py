@@ -61,7 +61,7 @@ FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing st
 # features already use: walker's "stead*" (torso height), cheetah's verb "twitch" ("it just
 # twitched": no progress; "twitchy" stays effort).
 EFFORT_SYNONYMS = ("effort", "energy", "control cost", "energy use", "exertion", "torque",
-                   "force", "action magnitude", "action norm", "actions", "actuation",
+                   "force", "action magnitude", "action norm", "actions", "actuation", "actuator",
                    "control signal")
 # names of the same quantity in feature lists (resolving names only; ``LanguageFeature.aliases``)
 EFFORT_ALIASES = ("action magnitude", "action norm", "l2 norm of the action",
@@ -149,7 +149,7 @@ HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "b
           "double",
           "good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
           "comfortable", "generous", "healthy", "respectable", "solid", "heavy", "heavier",
-          "hefty", "huge", "massive")
+          "hefty", "huge", "massive", "sensible", "acceptable", "fine")
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
          "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",

@@ -52,7 +52,8 @@ def _negations(words: list[str], rest: list[str] = (), low: bool = False) -> int
 
 # praise of a quantity that says it was right, not high: no value for a feature without a
 # direction ("at a reasonable speed")
-_MODERATE = {"reasonable", "comfortable", "healthy", "respectable", "solid", "decent"}
+_MODERATE = {"reasonable", "comfortable", "healthy", "respectable", "solid", "decent", "sensible",
+             "acceptable", "fine"}
 # words that end the scope of a negator before them
 _SCOPE_END = {"how", "when", "which", "because", "while", "if", "whether", "what"}
 
@@ -63,7 +64,8 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
     without a direction)."""
     out = []
     good = {"good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
-            "comfortable", "generous", "healthy", "respectable", "solid"}
+            "comfortable", "generous", "healthy", "respectable", "solid", "sensible", "acceptable",
+            "fine"}
     bad = {"bad", "poor", "worse", "terrible", "lacking"}
     for f in task.features:
         if f.name in found:

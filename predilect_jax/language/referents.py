@@ -135,7 +135,11 @@ def by_letter(text: str) -> bool:
 
 
 def named_choice(text: str) -> str | None:
-    """The group a choice verb or "wins" names in the (normalised) text, None for none."""
+    """The group a choice verb, "wins" or "team ..." names in the (normalised) text, None for
+    none."""
+    team = re.search(r"\bteam (left|right|a|b|1|2)\b", text)
+    if team:
+        return label_group(team.group(1) if team.group(1) in "ab12" else f"the {team.group(1)}")
     for m in _CHOICE.finditer(text):
         group = label_group(m.group("label").strip())
         if group is None:
