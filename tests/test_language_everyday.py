@@ -94,3 +94,19 @@ def test_a_feature_named_as_sensible_or_heavy():
         ("control effort", "negative", "high")}
     # a sensible speed in a corridor is neither fast nor slow
     assert read("speed looked sensible", "social_nav") == set()
+
+
+def test_spelling_correction_leaves_real_words_alone():
+    from predilect_jax.language.text import _compiled, _targets, normalise
+
+    for task, text, word in [("social_nav", "tough call", "tough"),
+                             ("walker2d", "did it ever fall", "ever"),
+                             ("reacher", "yes it was slow", "yes"),
+                             ("reacher", "no necessary motion", "necessary"),
+                             ("social_nav", "the man in the coat", "coat")]:
+        t = task_language(task)
+        _, vocab, prefixes = _compiled(t)
+        assert word in normalise(text, vocab, prefixes, _targets(t)).split(), (task, text)
+    # misspellings still mapped: "fel down" is a fall, "quik" quick
+    assert read("fel down", "walker2d") == {("torso height", "negative", "low")}
+    assert read("realy quik", "halfcheetah") == {("speed", "positive", "high")}

@@ -175,4 +175,23 @@ hands arms legs leg knee knees hip hips joint joints link links motor motors spr
 frame frames episode episodes rollout rollouts trial trials policy policies benchmark
 task tasks goal goals target targets half twice double fraction third quarter
 overall roughly nearly exactly clearly mostly mainly fairly noticeably visibly
+again air are away bot break butt close closer coat completely constant dog done down easy
+efficiency ever expect finish form fully gone hard head heading heel here hey his her hers
+hopped impressed land lie main manage mean meter metre moment necessary nicer proper round
+saturation say seem seen short side sits slow slower ten three tie top tough trace visible
+width mid ish arrives look stalk stalking spring springy bag bags shirt jacket hat coffee
+cup shelf table floor ground wall door window street road track lane map screen game
+cat horse bird fish mouse monkey baby toddler dad mum mom grandpa uncle aunt teacher student
+red blue green yellow black white grey gray dark light bright big small tiny huge tall short
+one two four five six seven eight nine twenty hundred thousand once twice
+good fine nice bad poor okay great glad sad mad funny silly cute sweet weird strange crazy
+real really fake true false sure unsure maybe perhaps likely unlikely obvious obviously
+know knew known guess guessed suppose supposed mind minded matter matters mattered
+give gives given take takes taken make makes making bring brought keep kept hold held
+put puts set sets let lets show shows showed shown tell told ask asked answer try tried
+want wanted need needed hope hoped wish wished expect expected watch watching watched
+start started starting finish finished finishing begin began begun end ended ending
+open opened close closed turn turned turning return returned leave leaving
+point points pointed edge middle centre center corner top bottom front back inside outside
+hand head foot feet body face eye eyes nose mouth back shoulder shoulders elbow elbows tired
 """.split())

@@ -48,7 +48,7 @@ from predilect_jax.language.mentions import (Statement, _name_mentions, _negatio
                                              not_a_cue, priority)
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.registry import TaskLanguage
-from predilect_jax.language.text import (_clauses, _compiled, normalise)
+from predilect_jax.language.text import _clauses, _compiled, _targets, normalise
 
 _SELF = ("it", "this", "this one", "mine", "a", "the robot", "robot", "he", "she", "chosen",
          "selected", "picked", "first")
@@ -164,7 +164,7 @@ _STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|th
 def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tuple[str, str]]]:
     """The statements of ``text`` and its clauses (connector kind, normalised text)."""
     table, vocab, prefixes = _compiled(task)
-    norm = normalise(text, vocab, prefixes)
+    norm = normalise(text, vocab, prefixes, _targets(task))
     with_conn = _clauses(norm, connectors=True)
     clauses = [c[:2] for c in with_conn]
     labelled = referents.uses_labels(norm)

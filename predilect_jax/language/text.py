@@ -91,8 +91,22 @@ def _compiled(task: TaskLanguage):
     return table, sorted(vocab), tuple(prefixes)
 
 
+@lru_cache(maxsize=64)
+def _targets(task: TaskLanguage) -> tuple[str, ...]:
+    """The words a misspelt word may be corrected to: the task's vocabulary less the common
+    words that are there only to be left alone ("yes" is no misspelt "eyes", nor "stable" a
+    misspelt "table")."""
+    _, vocab, _ = _compiled(task)
+    used = set()
+    for f in task.features:
+        for p in (*f.high, *f.low, f.name, *f.synonyms):
+            used.update(w.rstrip("*") for w in p.split())
+    return tuple(w for w in vocab if w not in cues.COMMON or w in used)
+
+
 @lru_cache(maxsize=8192)
-def _correct(word: str, vocab: tuple[str, ...], prefixes: tuple[str, ...]) -> str:
+def _correct(word: str, vocab: tuple[str, ...], prefixes: tuple[str, ...],
+             targets: tuple[str, ...] | None = None) -> str:
     if len(word) < 3 or word in vocab or not word.isalpha():
         return word
     if any(word.startswith(p) for p in prefixes):
@@ -104,11 +118,15 @@ def _correct(word: str, vocab: tuple[str, ...], prefixes: tuple[str, ...]) -> st
         swapped = word[:i] + word[i + 1] + word[i] + word[i + 2:]
         if swapped != word and swapped in vocab:
             return swapped
-    match = difflib.get_close_matches(word, vocab, n=1, cutoff=0.84 if len(word) > 3 else 0.85)
+    match = difflib.get_close_matches(word, vocab if targets is None else targets, n=1,
+                                      cutoff=0.84 if len(word) > 3 else 0.85)
     return match[0] if match else word
 
 
-def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = ()) -> str:
+def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = (),
+              targets: tuple[str, ...] | None = None) -> str:
+    """``text`` in lower case, contractions expanded, and each word outside ``vocab`` mapped
+    to the closest of ``targets`` (default: ``vocab``) where one is close enough."""
     t = " " + text.replace("’", "'").replace("`", "'") + " "
     t = re.sub(r"\b([AB12])'s\b", r"\1 its", t).lower()  # "B's arm": the label stays one
     for pat, rep in _CONTRACTIONS:
@@ -117,7 +135,7 @@ def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = ()) -> st
     t = re.sub(r"(\w)\1{2,}", r"\1\1", t)  # "soooo" -> "soo"
     words = re.findall(r"[a-z]+|[^a-z\s]+", t)
     vocab_t = tuple(vocab)
-    return " ".join(_correct(w, vocab_t, prefixes) if w.isalpha() else w for w in words)
+    return " ".join(_correct(w, vocab_t, prefixes, targets) if w.isalpha() else w for w in words)
 
 
 # after these words "still" means motionless ("stood still"), not "nevertheless"
