@@ -34,6 +34,12 @@ def read(text, task):
     ("walker2d", "it hit the deck", ("torso height", "negative", "low")),
     ("walker2d", "it kept its head up", ("torso height", "positive", "high")),
     ("walker2d", "it moved at a decent clip", ("speed", "positive", "high")),
+    ("walker2d", "it was stooped and slouching", ("torso height", "negative", "low")),
+    ("walker2d", "it walked bolt upright", ("torso height", "positive", "high")),
+    ("reacher", "a bullseye", ("distance to target", "positive", "low")),
+    ("halfcheetah", "its legs went haywire", ("control effort", "negative", "high")),
+    ("social_nav", "it barged past a man", ("distance to human", "negative", "low")),
+    ("social_nav", "it lumbered along", ("speed", "positive", "low")),
 ])
 def test_everyday_words_name_the_feature_and_its_value(task, text, triple):
     assert triple in read(text, task)

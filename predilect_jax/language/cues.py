@@ -17,7 +17,9 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "whiz*", "whizz*", "hurtl*", "careen*", "pelt*", "scoot*", "scurr*", "rocket*",
               "like lightning", "flat out", "top gear", "high gear", "open* up", "pushed on",
               "push* on", "hauled", "got there first", "in a flash", "decent clip",
-              "good clip", "brisk clip", "quick clip", "fast clip", "at a clip")
+              "good clip", "brisk clip", "quick clip", "fast clip", "at a clip", "nippy",
+              "snappy", "spry", "hustl*", "scamper*", "breakneck", "warp speed", "lickety split",
+              "like a bullet", "like the wind")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -32,7 +34,8 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crep
              "sightseeing", "molasses", "laggy", "stroll*", "plod*", "ambl*", "mosey*",
              "trundl*", "chugg*", "tortoise", "turtle", "slowpoke", "glacial*", "coast*",
              "low gear", "brak*", "eas* off", "eased up", "hung back", "hang* back",
-             "took longer", "takes longer")
+             "took longer", "takes longer", "poky", "pokey",
+             "lumber*", "slog*", "inched", "inching", "waddl*", "at a crawl", "snail pace")
 
 # progress of a forward-moving body (cheetah, walker), added to its speed cues
 FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "farther",
@@ -94,7 +97,9 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "every which way", "revving", "revved", "over rev*", "juice",
                "guzzl*", "pistons", "choppy", "a lot of work", "lots of work", "hard work",
                "max torque", "maximum torque", "full torque", "fidget*", "squirm*", "writh*",
-               "jolt*", "shudder*", "quiver*", "tryhard", "sweaty", "going ham", "redlin*")
+               "jolt*", "shudder*", "quiver*", "tryhard", "sweaty", "going ham", "redlin*",
+               "frenz*", "manic*", "berserk", "haywire", "agitat*", "overwork*", "overdrive",
+               "furious*", "strenuous*", "labored", "laboured", "huff*", "exhaust*")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
@@ -102,7 +107,8 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "conserv* energy", "controlled motion", "unforced", "disciplined", "gentle",
               "gently", "peaceful*", "tidy", "tidily", "elegant*", "clean", "cleanly", "glid*",
               "nothing wasted", "frugal*", "stingy", "poised", "composed", "deliberate*",
-              "planned", "light touch", "economy of motion", "barely stirred")
+              "planned", "light touch", "economy of motion", "barely stirred", "serene*",
+              "tranquil*", "placid*", "sparing*", "effortless*")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
