@@ -40,6 +40,11 @@ def read(text, task):
     ("halfcheetah", "its legs went haywire", ("control effort", "negative", "high")),
     ("social_nav", "it barged past a man", ("distance to human", "negative", "low")),
     ("social_nav", "it lumbered along", ("speed", "positive", "low")),
+    ("social_nav", "it bonked a woman on the hip", ("distance to human", "negative", "low")),
+    ("halfcheetah", "legs going like an eggbeater", ("control effort", "negative", "high")),
+    ("halfcheetah", "it paces itself", ("control effort", "positive", "low")),
+    ("walker2d", "it ended up face down", ("torso height", "negative", "low")),
+    ("walker2d", "it stayed on its pins", ("torso height", "positive", "high")),
 ])
 def test_everyday_words_name_the_feature_and_its_value(task, text, triple):
     assert triple in read(text, task)
@@ -116,3 +121,16 @@ def test_spelling_correction_leaves_real_words_alone():
     # misspellings still mapped: "fel down" is a fall, "quik" quick
     assert read("fel down", "walker2d") == {("torso height", "negative", "low")}
     assert read("realy quik", "halfcheetah") == {("speed", "positive", "high")}
+
+
+def test_baseline_and_candidate_name_the_videos():
+    text = ("the baseline rushed through the crowd, the candidate kept clear of everyone, so "
+            "my vote goes to the candidate")
+    assert ("distance to human", "positive", "high") in read(text, "social_nav")
+    text = "the candidate flailed, the baseline moved smoothly; siding with the baseline"
+    assert read(text, "reacher") == {("control effort", "positive", "low")}
+
+
+def test_a_label_after_on_balance_is_the_choice():
+    text = "A was calm, B thrashed about but reached the dot; on balance, B."
+    assert ("distance to target", "positive", "low") in read(text, "reacher")

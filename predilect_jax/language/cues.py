@@ -19,7 +19,9 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "push* on", "hauled", "got there first", "in a flash", "decent clip",
               "good clip", "brisk clip", "quick clip", "fast clip", "at a clip", "nippy",
               "snappy", "spry", "hustl*", "scamper*", "breakneck", "warp speed", "lickety split",
-              "like a bullet", "like the wind")
+              "like a bullet", "like the wind", "whoosh*",
+              "like the clappers", "zipped", "zip along", "zipping", "greyhound", "in the dust",
+              "lot of zip", "much zip")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -35,7 +37,8 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crep
              "trundl*", "chugg*", "tortoise", "turtle", "slowpoke", "glacial*", "coast*",
              "low gear", "brak*", "eas* off", "eased up", "hung back", "hang* back",
              "took longer", "takes longer", "poky", "pokey",
-             "lumber*", "slog*", "inched", "inching", "waddl*", "at a crawl", "snail pace")
+             "lumber*", "slog*", "inched", "inching", "waddl*", "at a crawl", "snail pace",
+             "nowhere to be")
 
 # progress of a forward-moving body (cheetah, walker), added to its speed cues
 FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "farther",
@@ -99,7 +102,9 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "max torque", "maximum torque", "full torque", "fidget*", "squirm*", "writh*",
                "jolt*", "shudder*", "quiver*", "tryhard", "sweaty", "going ham", "redlin*",
                "frenz*", "manic*", "berserk", "haywire", "agitat*", "overwork*", "overdrive",
-               "furious*", "strenuous*", "labored", "laboured", "huff*", "exhaust*")
+               "furious*", "strenuous*", "labored", "laboured", "huff*", "exhaust*",
+               "eggbeater*", "egg beater*", "sewing machine", "flapping", "dancing",
+               "waste of batter*", "worn out", "all elbows", "fuss")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
@@ -108,7 +113,8 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "gently", "peaceful*", "tidy", "tidily", "elegant*", "clean", "cleanly", "glid*",
               "nothing wasted", "frugal*", "stingy", "poised", "composed", "deliberate*",
               "planned", "light touch", "economy of motion", "barely stirred", "serene*",
-              "tranquil*", "placid*", "sparing*", "effortless*")
+              "tranquil*", "placid*", "sparing*", "effortless*",
+              "thrifty", "paces itself", "pace* itself", "one easy go", "easy go")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",

@@ -31,12 +31,13 @@ _GROUP_A = re.compile(
     r"^(?:a|1)\b(?= " + _VERB + r"| its\b)|\b(?:a|1)$|"
     r"\b(?:the|that) first\b" + _NOT_LABEL + r"|\bfirst " + _NOUNS + r"\b|"
     r"\b(?:the|that) left(?: hand)?\b|\bon the left\b|\bleft hand\b|^left " + _NOUNS + r"\b|"
-    r"\b(?<!only )(?<!one )left " + _NOUNS + r"\b(?! (?:to|over|behind|standing)\b)")
+    r"\b(?<!only )(?<!one )left " + _NOUNS + r"\b(?! (?:to|over|behind|standing)\b)|"
+    r"\b(?:the|that) baseline\b")
 _GROUP_B = re.compile(
     r"\b" + _BEFORE + r" (?:b|2|two)\b|\bb\b|^2\b(?= " + _VERB + r"| its\b)|\b2$|"
     r"\b(?:the|that) second\b" + _NOT_LABEL + r"|\bsecond " + _NOUNS + r"\b|"
     r"\bthe right(?: hand)? " + _NOUNS + r"|\bon the right\b|\bright hand\b|^right " + _NOUNS
-    + r"\b|\b(?<!the )right (?!one\b)" + _NOUNS + r"\b")
+    + r"\b|\b(?<!the )right (?!one\b)" + _NOUNS + r"\b|\b(?:the|that) candidate\b")
 _ORDINAL = re.compile(r"\b(?:the|that) (?:first|second)\b" + _NOT_LABEL + r"|\b(?:first|second) "
                       + _NOUNS + r"\b|\bthe (?:left|right)(?: hand)? " + _NOUNS + r"|\bthe left\b"
                       r"|\bon the (?:left|right)\b|\b(?:left|right) hand\b")
@@ -48,23 +49,26 @@ _COMPARED = re.compile(r"\b(?:than|unlike|compared to|compared with|vs|versus|li
 _OTHER = re.compile(r"\b(?:the|that) other\b|\b(?:other|another) " + _NOUNS + r"\b")
 _CHOICE = re.compile(r"\b(?:chose|choose|chosen|choosing|picked|pick|picking|preferred|prefer|"
                      r"went with|went for|go with|going with|take|voted for|selected|select|"
-                     r"opted for|opting for|deploy)\b"
+                     r"opted for|opting for|deploy|vote goes to|votes go to|siding with|"
+                     r"side with|i would say|in favou?r of)\b"
                      r"(?P<gap>[^.;!?]{0,40}?)(?P<label>\b(?:" + _BEFORE + r" )?(?:a|b|1|2)$|"
                      r"(?:" + _BEFORE + r" )?\b(?:a|b|1|2)\b(?= because| since| as | for |"
                      r" over| to | even| although| with|\s*[,.;]|$)|"
                      r"\b(?:the|that) (?:first|second)\b"
                      + _NOT_LABEL + r"|\bthe (?:left|right)(?: hand)?(?: " + _NOUNS + r")?\b"
-                     r"|\bon the (?:left|right)|\b(?:first|second) " + _NOUNS + r")")
+                     r"|\bon the (?:left|right)|\b(?:first|second) " + _NOUNS + r"|"
+                     r"\bthe (?:baseline|candidate)\b)")
 _LABEL = (r"(?:" + _BEFORE + r" )?(?:a|b|1|2)|(?:the )?(?:left|right|first|second)(?: hand)?"
-          r"(?: " + _NOUNS + r")?")
+          r"(?: " + _NOUNS + r")?|the (?:baseline|candidate)")
 _WINS = re.compile(r"(?P<label>\b(?:" + _BEFORE + r" )?\b(?:a|b|1|2)|\b(?:the )?(?:first|second)"
                    r"(?: " + _NOUNS + r")?|\bthe (?:left|right)(?: hand)? " + _NOUNS + r")"
                    r" (?:wins|won|is the winner|was the winner|takes it|is my pick|"
                    r"was my pick|gets my vote|is my choice|is preferred|preferred|"
                    r"is the one i would)\b")
 # a label alone as a sentence ("Video 2. Brisk pace ...", "B, although it was slow") or closing
-# one after "so" ("B kept stalling, so A.")
-_BARE = re.compile(r"(?:(?:^|[.!?] )(?:so |then )?|, so )(?P<label>" + _LABEL + r")"
+# one after "so" or "on balance" ("B kept stalling, so A.", "..., on balance, second.")
+_BARE = re.compile(r"(?:(?:^|[.!?] )(?:so |then )?|, so |\b(?:on balance|overall|all in all|in "
+                   r"the end) , )(?P<label>" + _LABEL + r")"
                    r"(?= ?[.!?]| , (?:although|though|even|but|despite|since|because)\b|$)")
 
 
