@@ -12,6 +12,14 @@ import re
 
 from predilect_jax.language import cues
 
+# a wish for what the video did not show ("could have been quicker", "I would have liked it
+# to open up", "I wish it were smoother")
+COUNTERFACTUAL = re.compile(r"\b(?:could|should|might) have been\b|\bwish (?:it|they) "
+                            r"(?:was|were|had been|would)\b|\bwould have (?:liked|preferred|"
+                            r"wanted) (?:it|them) to\b|\bwould like it to\b")
+# doubt about what one saw, not a negated statement ("it got closer but I am not sure")
+HEDGE = re.compile(r"\bnot (really )?(sure|certain|positive)\b|\bno idea\b|\bnot know\b")
+
 
 @dataclasses.dataclass
 class Statement:

@@ -44,8 +44,8 @@ import dataclasses
 import re
 
 from predilect_jax.language import cues, referents
-from predilect_jax.language.mentions import (Statement, _name_mentions, _negations, bare_name,
-                                             not_a_cue, priority)
+from predilect_jax.language.mentions import (COUNTERFACTUAL, HEDGE, Statement, _name_mentions,
+                                             _negations, bare_name, not_a_cue, priority)
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.registry import TaskLanguage
 from predilect_jax.language.text import _clauses, _compiled, _targets, normalise
@@ -134,13 +134,6 @@ def _pronoun_subject(clause: str) -> bool:
     return bool(re.match(r"\s*(\w+ ){0,1}(it|its)\b", clause)) and not _STRONG_SELF.search(clause)
 
 
-# a wish for what the video did not show ("could have been quicker", "I would have liked it
-# to open up", "I wish it were smoother")
-_COUNTERFACTUAL = re.compile(r"\b(?:could|should|might) have been\b|\bwish (?:it|they) "
-                             r"(?:was|were|had been|would)\b|\bwould have (?:liked|preferred|"
-                             r"wanted) (?:it|them) to\b|\bwould like it to\b")
-# doubt about what one saw, not a negated statement ("it got closer but I am not sure")
-_HEDGE = re.compile(r"\bnot (really )?(sure|certain|positive)\b|\bno idea\b|\bnot know\b")
 # a choice and its reason in one clause
 _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|prefer|"
                      r"selected)\b.*\b(because|cause|since)\b")
@@ -226,7 +219,7 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
                 # "could have been quicker", "I wish it was smoother": it was not
-                flips += bool(_COUNTERFACTUAL.search(clause[: m.start()]))
+                flips += bool(COUNTERFACTUAL.search(clause[: m.start()]))
                 v = ("low" if value == "high" else "high") if flips % 2 else value
                 out.append(Statement(name, v, about, explicit, ci, m.start(), length, group))
         found = {st.feature for st in out if st.clause == ci}
@@ -267,7 +260,7 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
             out = [dataclasses.replace(st, explicit=explicit)
                    if st.clause == ci - 1 and not st.explicit else st for st in out]
         if not any(st.clause == ci for st in out) and len(clause.split()) <= 5 and \
-                not explicit and not _HEDGE.search(clause) and re.search(
+                not explicit and not HEDGE.search(clause) and re.search(
                 r"\b(not|never|no)\b", clause):
             # "the other hit people, this one did not": the previous clause, negated
             prev = [st for st in out if st.clause == ci - 1]
