@@ -113,7 +113,7 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "gently", "peaceful*", "tidy", "tidily", "elegant*", "clean", "cleanly", "glid*",
               "nothing wasted", "frugal*", "stingy", "poised", "composed", "deliberate*",
               "planned", "light touch", "economy of motion", "barely stirred", "serene*",
-              "tranquil*", "placid*", "sparing*", "effortless*",
+              "tranquil*", "placid*", "sparing*",
               "thrifty", "paces itself", "pace* itself", "one easy go", "easy go")
 
 # words that invert the value of a cue that follows them in the same clause
@@ -149,8 +149,8 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
             "awesome", "cool", "happy", "glad", "appreciate", "appreciated", "reasonable",
-            "appropriate", "appropriately", "sensible", "paid off", "worth it", "thankfully", "luckily",
-            "properly",
+            "appropriate", "appropriately", "sensible", "paid off", "worth it", "thankfully",
+            "luckily", "properly",
             "correctly", "decent", "solid", "ok", "okay", "fantastic", "amazing", "brilliant",
             "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully")
 

@@ -30,7 +30,8 @@ _CONTRACTIONS = [
     (r"\b(?:not once|never once|at no point|at no time) (?:did|was|has|had|does|is|were) "
      r"(it|they|this one|the \w+)\b", r"\1 never"), (r"\bnever once\b", "never"),
     (r"\bthru\b", "through"), (r"\blil\b", "little"),
-    (r"\bw\b(?= that| the| a| his| her)", "with"), (r"\bvid\b", "video"), (r"\bsmth\b", "something"),
+    (r"\bw\b(?= that| the| a| his| her)", "with"), (r"\bvid\b", "video"),
+    (r"\bsmth\b", "something"),
 ]
 _SENTENCE = re.compile(r"[.!?;\n]+")
 _SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
