@@ -67,6 +67,13 @@ _NO_GAP = r"(?:" + "|".join(sorted(set(cues.NEGATORS) | {
     "halfway", "partway", "almost", "nearly"}, key=len, reverse=True)) + r")\b"
 
 
+@lru_cache(maxsize=None)
+def _phrase_compiled(phrase: str) -> re.Pattern:
+    """A cue phrase's regex, compiled once: tasks that differ only in their feature names (one
+    per labelled line) share their cues' regexes."""
+    return re.compile(_phrase_regex(phrase))
+
+
 @lru_cache(maxsize=64)
 def _compiled(task: TaskLanguage):
     """Cue regexes per feature (longest first) and the task's vocabulary for spelling."""
@@ -79,8 +86,7 @@ def _compiled(task: TaskLanguage):
     for f in task.features:
         for value, phrases in (("high", f.high), ("low", f.low)):
             for p in phrases:
-                table.append((len(p.replace("*", "")), f.name, value,
-                              re.compile(_phrase_regex(p))))
+                table.append((len(p.replace("*", "")), f.name, value, _phrase_compiled(p)))
                 vocab.update(w.rstrip("*") for w in p.split() if len(w.rstrip("*")) > 2)
         # a mention of the feature by name says nothing about its value; names still count as
         # vocabulary for spelling correction
