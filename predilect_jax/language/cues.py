@@ -21,7 +21,7 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "snappy", "spry", "hustl*", "scamper*", "breakneck", "warp speed", "lickety split",
               "like a bullet", "like the wind", "whoosh*",
               "like the clappers", "zipped", "zip along", "zipping", "greyhound", "in the dust",
-              "lot of zip", "much zip")
+              "lot of zip", "much zip", "formula one", "f1 pace")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -38,7 +38,8 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crep
              "low gear", "brak*", "eas* off", "eased up", "hung back", "hang* back",
              "took longer", "takes longer", "poky", "pokey",
              "lumber*", "slog*", "inched", "inching", "waddl*", "at a crawl", "snail pace",
-             "nowhere to be")
+             "nowhere to be", "hang about", "hung about", "hanging about",
+             "hangs about")
 
 # progress of a forward-moving body (cheetah, walker), added to its speed cues
 FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "farther",
@@ -53,13 +54,16 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "eat* up the ground", "ate up the ground", "headway", "gain* ground",
                 "ground gained", "slid forward", "slide* forward", "as much distance",
                 "as much ground", "much distance",
-                "way ahead", "covered twice", "lop*")
+                "way ahead", "covered twice", "lop*", "won the race", "win* the race", "yards covered", "metres covered", "meters covered", "eat* up", "ate up",
+                "advanc*", "go* forward", "right way", "right direction", "correct direction",
+                "forwards")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
                "stood in place", "standing in place",
                "stand* there", "gave up", "little gain", "no gain", "nothing to show",
-               "little to show")
+               "little to show", "on place", "not moved", "never moved", "not move",
+               "on the spot")
 
 # control effort (sum of squared actions) of the MuJoCo bodies (reacher, cheetah, walker).
 # "calm*" is effort here and speed in SPEED_LOW: a body with both features drops it from its
@@ -104,7 +108,9 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "frenz*", "manic*", "berserk", "haywire", "agitat*", "overwork*", "overdrive",
                "furious*", "strenuous*", "labored", "laboured", "huff*", "exhaust*",
                "eggbeater*", "egg beater*", "sewing machine", "flapping", "dancing",
-               "waste of batter*", "worn out", "all elbows", "fuss")
+               "waste of batter*", "worn out", "all elbows", "fuss",
+               "heave*", "overcook*", "panick*", "flapped", "flaps", "abrupt*",
+               "too much power", "so much power")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
@@ -114,7 +120,9 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "nothing wasted", "frugal*", "stingy", "poised", "composed", "deliberate*",
               "planned", "light touch", "economy of motion", "barely stirred", "serene*",
               "tranquil*", "placid*", "sparing*",
-              "thrifty", "paces itself", "pace* itself", "one easy go", "easy go")
+              "thrifty", "paces itself", "pace* itself", "one easy go", "easy go",
+              "economy of movement", "minimal movement*", "minimal motion",
+              "little movement", "minimal")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
@@ -144,7 +152,7 @@ NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible
             "than i would like", "than i would have liked", "than i like", "than i wanted",
             "than i want", "than i would want", "than i hoped", "than i expected",
             "for my taste", "for my liking", "creepy", "lost time", "lost some time",
-            "a cost")
+            "a cost", "dawdled", "dawdling", "dawdles", "sluggish", "dithered", "dithering")
 POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excellent", "liked",
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
@@ -156,7 +164,7 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
 
 # words that, next to a feature's name, say its value ("higher velocity", "less speed")
 HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "bigger", "large",
-          "larger", "wide", "wider", "lots of", "a lot of", "a ton of", "tons of", "plenty of",
+          "larger", "wide", "wider", "lots of", "a lot of", "lot of", "a ton of", "tons of", "plenty of",
           "too much", "so much", "way more", "much", "excessive", "max", "maximum", "twice",
           "double",
           "good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",

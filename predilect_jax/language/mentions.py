@@ -15,7 +15,8 @@ from predilect_jax.language import cues
 # a wish for what the video did not show ("could have been quicker", "I would have liked it
 # to open up", "I wish it were smoother")
 COUNTERFACTUAL = re.compile(r"\b(?:could|should|might) have been\b|\bwish (?:it|they) "
-                            r"(?:was|were|had been|would)\b|\bwould have (?:liked|preferred|"
+                            r"(?:was|were|had|would)\b|\b(?:i d|id|would) (?:still |rather |"
+                            r"really )?(?:want|like|prefer) it\b|\bwould have (?:liked|preferred|"
                             r"wanted) (?:it|them) to\b|\bwould like it to\b")
 # doubt about what one saw, not a negated statement ("it got closer but I am not sure")
 HEDGE = re.compile(r"\bnot (really )?(sure|certain|positive)\b|\bno idea\b|\bnot know\b")
@@ -170,7 +171,8 @@ def priority(clause: str, task, found: set, ci: int) -> list[Statement]:
     return out
 
 
-_MOTION = r"(?:pace|clip|progress|gallop|speed|velocity|rhythm|rate|advance|cadence)"
+_MOTION = (r"(?:pace|clip|progress|gallop|speed|velocity|rhythm|rate|advance|cadence|walk|"
+           r"forward|gait|stride|run|trot)")
 # "its progress was steadier": the steadiness of another feature's quantity
 _MOTION_WAS = re.compile(r"\b" + _MOTION + r" (?:was|is|looked|looks|seemed|stayed|remained) "
                          r"(?:\w+ )?$|\b(?:moved|moves|walked|walks|ran|runs|advanced|advances|"
@@ -180,9 +182,14 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
                         r"arbitrary|random|identical|equal|even|same|impossible|perfect|nothing|"
                         r"zero|none)\b|stead\w* " + _MOTION + r"\b|"
                         r"far (?:too|more|less|much|\w+er)\b|lost (?:some |a little |a bit of |"
-                        r"more |much )?time\b")
+                        r"more |much )?time\b|ran out\b|runs out\b|run out\b|flip\w* (?:a )?coin\b|"
+                        r"exactly (?:a|an)\b")
 # "stopped right on the mark": where it ended, not how fast it went
-_WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |a \w+ |\w+ly )?"
+# words before "race" / "running" that make it a noun or a manner ("the whole race", "clean
+# running")
+_MANNER = {"the", "a", "whole", "this", "that", "smooth", "clean", "tidy", "efficient", "fluid",
+           "steady", "nice", "good", "calm", "relaxed", "easy", "graceful", "elegant"}
+_WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |very |a \w+ |\w+ly )?"
                             r"(?:on|at|short|near|before|beside|next|partway|halfway)\b")
 
 
@@ -196,5 +203,8 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
     if " " in m.group(0):
         return False
     before = clause[: m.start()]
+    prev = before.split()[-1:]
+    if m.group(0) in ("race", "run", "running") and prev and prev[0] in _MANNER:
+        return True  # "the whole race", "smooth running": a noun, no speed
     return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))

@@ -56,6 +56,10 @@ _LIKERS = {"i", "we", "you", "they", "really", "also", "do", "did", "would", "no
            "personally", "actually", "definitely", "totally", "especially", "still"}
 # words after "well" that leave it praise ("did well and", "well done")
 _AFTER_WELL = {"and", "but", "too", "done", "overall", "though", "i", "enough", "so", "then"}
+# words after "a good" that make it a measure ("a good inch short of the target")
+_MEASURES = {"inch", "inches", "few", "yard", "yards", "foot", "feet", "metre", "meter", "metres",
+             "meters", "way", "distance", "deal", "bit", "while", "second", "seconds", "step",
+             "steps", "half", "length", "mile", "miles", "centimetre", "centimetres", "cm"}
 # negators that turn an evaluation round ("did not waste", "not bad", "barely any wasted")
 _EVAL_NEGATORS = {"not", "never", "no", "nor", "without", "hardly", "barely", "less", "fewer"}
 
@@ -76,6 +80,8 @@ def _evaluation(clause: str) -> int:
                 if p == "like" and (not before or before[-1] not in _LIKERS):
                     continue
                 after = clause[m.end():].split()[:1]
+                if p == "good" and before[-1:] == ["a"] and after and after[0] in _MEASURES:
+                    continue  # "a good inch short", "a good few yards": a measure, no praise
                 if p == "well" and after and after[0] not in _AFTER_WELL:
                     continue  # "well short of the star", "well ahead": a degree, no praise
                 pol = polarity
@@ -96,8 +102,8 @@ _VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit
           "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
 _COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|"
                        r"outpaced|outpaces|out paces|out paced|outperformed|overtook|beat) "
-                       r"(in |with |for |on )?(the|that) "
-                       r"(other|second|rejected|first)( one| video| robot| option| clip)?\b|"
+                       r"(in |with |for |on )?((the|that) (second|rejected|first)|"
+                       r"((the|that) )?other)( one| video| robot| option| clip)?\b|"
                        r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b|"
                        r"\b(half|twice|double|fraction|third|quarter)( that)? of (the|that) "
                        r"(other|second|rejected|first)( one| video| robot| option| clip)?\b")
@@ -111,7 +117,8 @@ def _about_other(clause: str) -> bool | None:
         return False
     if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b|"
                  r"\b(other|another) "
-                 r"(one|video|robot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
+                 r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
+                 r"^\s*(?:because |since |cause |and |but )?other\b|"
                  r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b", clause):
         return True
     if re.search(r"\b(it|this one|this robot|this video|mine|option a|video a|the chosen|"
@@ -139,7 +146,7 @@ _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|
                      r"selected)\b.*\b(because|cause|since)\b")
 # a clause about how the video was shot, not how the robot behaved
 _PRESENTATION = re.compile(r"\b(?:camera|lighting|background|colou?rs?|framing|angle|"
-                           r"resolution|graphics|rendering)\b")
+                           r"resolution|graphics|rendering|buffer\w*|playback|my screen|on my end)\b")
 # a choice and then the other option in one clause
 _CHOICE_THEN_OTHER = re.compile(r"\b(?:take|took|chose|choose|picked|pick|went with|went for|"
                                 r"prefer|preferred)\b.*?(?P<other>\b(?:the|that) other\b)")
@@ -216,6 +223,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 flips = _negations(before + m.group(0).split()[:1], m.group(0).split()[1:2],
                                    value == "low")
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
+                # "the least jittery of the two" (but "at least it moved")
+                flips += before[-1:] == ["least"] and before[-2:-1] != ["at"]
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
                 # "could have been quicker", "I wish it was smoother": it was not
