@@ -21,7 +21,8 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "snappy", "spry", "hustl*", "scamper*", "breakneck", "warp speed", "lickety split",
               "like a bullet", "like the wind", "whoosh*",
               "like the clappers", "zipped", "zip along", "zipping", "greyhound", "in the dust",
-              "lot of zip", "much zip", "formula one", "f1 pace")
+              "lot of zip", "much zip", "formula one", "f1 pace", "win* a race",
+              "win* any race*")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -121,8 +122,7 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "planned", "light touch", "economy of motion", "barely stirred", "serene*",
               "tranquil*", "placid*", "sparing*",
               "thrifty", "paces itself", "pace* itself", "one easy go", "easy go",
-              "economy of movement", "minimal movement*", "minimal motion",
-              "little movement", "minimal")
+              "economy of movement", "minimal movement*", "minimal motion", "minimal")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",

@@ -171,8 +171,7 @@ def priority(clause: str, task, found: set, ci: int) -> list[Statement]:
     return out
 
 
-_MOTION = (r"(?:pace|clip|progress|gallop|speed|velocity|rhythm|rate|advance|cadence|walk|"
-           r"forward|gait|stride|run|trot)")
+_MOTION = r"(?:pace|clip|progress|gallop|speed|velocity|rhythm|rate|advance|cadence|forward)"
 # "its progress was steadier": the steadiness of another feature's quantity
 _MOTION_WAS = re.compile(r"\b" + _MOTION + r" (?:was|is|looked|looks|seemed|stayed|remained) "
                          r"(?:\w+ )?$|\b(?:moved|moves|walked|walks|ran|runs|advanced|advances|"
@@ -204,7 +203,7 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
         return False
     before = clause[: m.start()]
     prev = before.split()[-1:]
-    if m.group(0) in ("race", "run", "running") and prev and prev[0] in _MANNER:
+    if m.group(0) in ("race", "run", "running", "stalls", "stall") and prev and prev[0] in _MANNER:
         return True  # "the whole race", "smooth running": a noun, no speed
     return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))

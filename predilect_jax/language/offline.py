@@ -43,7 +43,7 @@ from __future__ import annotations
 import dataclasses
 import re
 
-from predilect_jax.language import cues, referents
+from predilect_jax.language import cues, referents, subjects
 from predilect_jax.language.mentions import (COUNTERFACTUAL, HEDGE, Statement, _name_mentions,
                                              _negations, bare_name, not_a_cue, priority)
 from predilect_jax.language.parse import Triple
@@ -97,50 +97,6 @@ def _evaluation(clause: str) -> int:
     return 1 if pos >= 0 else 0
 
 
-_VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit|reached|"
-          "not|never|seemed|looked|made|just|also|then|only|managed|could|would|walked|"
-          "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
-_COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|"
-                       r"outpaced|outpaces|out paces|out paced|outperformed|overtook|beat) "
-                       r"(in |with |for |on )?((the|that) (second|rejected|first)|"
-                       r"((the|that) )?other)( one| video| robot| option| clip)?\b|"
-                       r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b|"
-                       r"\b(half|twice|double|fraction|third|quarter)( that)? of (the|that) "
-                       r"(other|second|rejected|first)( one| video| robot| option| clip)?\b")
-
-
-def _about_other(clause: str) -> bool | None:
-    clause = _COMPARED.sub(" ", clause)  # "faster than the other one" is about the chosen one
-    if re.match(r"\s*(option |video |robot )?b\b", clause):
-        return True
-    if re.match(r"\s*(option |video |robot )a\b|\s*a\s*$|\s*a (" + _VERBS + r")\b", clause):
-        return False
-    if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b|"
-                 r"\b(other|another) "
-                 r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
-                 r"^\s*(?:because |since |cause |and |but )?other\b|"
-                 r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b", clause):
-        return True
-    if re.search(r"\b(it|this one|this robot|this video|mine|option a|video a|the chosen|"
-                 r"the one i (chose|picked|preferred)|the selected)\b", _head(clause)):
-        return False
-    return None
-
-
-def _head(clause: str) -> str:
-    """The clause up to its first subordinate part: "it" in "further than where it started",
-    "never found it" or "spun like it had lost its mind" is not the clause's subject."""
-    head = re.split(r"\b(than|where|when|until|unless|whereas|so that|like|as if|as though)\b",
-                    clause)[0]
-    return re.sub(r"\b(found|reach\w*|hit|touch\w*|made|make|get|got|did|do) it\b", " ", head)
-
-
-def _pronoun_subject(clause: str) -> bool:
-    """Whether the clause's subject is a bare "it" ("it hit people"), which names whichever
-    option the sentence was about."""
-    return bool(re.match(r"\s*(\w+ ){0,1}(it|its)\b", clause)) and not _STRONG_SELF.search(clause)
-
-
 # a choice and its reason in one clause
 _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|prefer|"
                      r"selected)\b.*\b(because|cause|since)\b")
@@ -157,8 +113,7 @@ _GENERAL = re.compile(r"(?:a|an) (?!its\b)(?:\w+ ){0,3}?(?:robot|agent|speed|pac
                       r"robots (?:that|which|who)\b")
 _PICKS_IT = re.compile(r"\b(?:pick|picked|chose|choose|went with|go with|prefer|preferred|"
                        r"selected|take|took) (?:it|this one|that one)\b")
-_STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|the selected|"
-                          r"the one i (chose|picked|preferred))\b")
+
 
 
 def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tuple[str, str]]]:
@@ -176,23 +131,26 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
     subject_other = False
     group = None
     for ci, (kind, clause) in enumerate(clauses):
-        about = _about_other(clause)
+        about = subjects.about_other(clause)
         if about is False and subject_other and kind not in ("sentence", "start") and \
-                _pronoun_subject(clause):
+                subjects.pronoun_subject(clause):
             about = True  # "the other one was faster but it hit people"
         if labelled:
             # videos named by label: the clause's group, inherited through pronouns
             before_group = group
-            group = None if _STRONG_SELF.search(clause) else referents.clause_group(
+            group = None if subjects.STRONG_SELF.search(clause) else referents.clause_group(
                 clause, group, clauses[ci - 1][1] if ci else "")
             if group:
                 about = group == "b"
-        named = referents.BY_PROPERTY.search(_head(clause)) if desc else None
+        named = referents.BY_PROPERTY.search(subjects.head(clause)) if desc else None
         if named and named.group(1) not in referents.NOT_PROPERTY and \
                 not referents.CHOSEN_BY_PROPERTY.search(clause):
             about = named.group(1) != desc  # "... because the fast one was lurching"
         if about is None:
             about = subject_other if kind != "contrast" else False
+        if ci and not labelled and re.match(r"(which|who)\b", clause) and \
+                subjects.ENDS_WITH_OTHER.search(clauses[ci - 1][1]):
+            about = True  # "better than the other, which did not finish"
         subject_other = about
         groups.append(group)
         if group and picked is None and _PICKS_IT.search(clause):
@@ -239,6 +197,10 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
             # a remark on robots in general: the writer's preference, about neither video
             out = [dataclasses.replace(st, general=True, explicit=st.explicit or 1)
                    if st.clause == ci else st for st in out]
+        which = subjects.OTHER_WHICH.search(clause) if not about and not labelled else None
+        if which:
+            out = [dataclasses.replace(st, about_other=True, explicit=0)
+                   if st.clause == ci and st.position >= which.end() else st for st in out]
         turn = _CHOICE_THEN_OTHER.search(clause) if about and not labelled else None
         if turn:
             # "I'll take the slower one since the other was shaking": the choice's own words
@@ -260,8 +222,11 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
             out = [_regroup(st, referents.label_at(clause, st.position) or group, group,
                             reason) if st.clause == ci else st for st in out]
             group = referents.label_at(clause, len(clause))
+        # "boring but correct": a sentence that is a verdict of its own, then weighed
+        weighed = kind == "sentence" and ci + 1 < len(clauses) and \
+            clauses[ci + 1][0] == "contrast"
         if explicit and (clause.startswith("which ") or len(clause.split()) <= 3
-                         and kind not in ("contrast", "concede")
+                         and kind not in ("contrast", "concede") and not weighed
                          and not re.search(r"\b(not|never|no)\b", clause)) and \
                 not any(st.clause == ci for st in out):
             # "it was slow, which I did not like", "slowed down, liked that": the judgement is

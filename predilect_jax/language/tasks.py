@@ -45,7 +45,8 @@ def _social_nav() -> TaskLanguage:
                      "closer to where", "close to where", "ended closer", "ended up closer",
                      "destination", "finish line", "end point", "endpoint", "reach* the end",
                      "did finish", "finish first", "reach*", "got to it", "got to the star*",
-                     "get to the star*", "gets to the star*", "straight to"),
+                     "get to the star*", "gets to the star*", "straight to", "all the way to the star*",
+                     "all the way to the goal", "all the way there", "all the way to the end"),
                 high=("missed the star*", "miss* the goal", "miss* the star*", "far from the goal",
                       "far from the star*", "further from the goal", "further from the star*",
                       "farther from the goal", "farther from the star*", "away from the goal", "away from the star*",
@@ -139,7 +140,7 @@ def _social_nav() -> TaskLanguage:
                 high=SPEED_HIGH + ("quick route", "redlin*", "throttle"),
                 low=SPEED_LOW + ("took a while", "took long", "waited too long", "stood still",
                                  "standing still", "stand still", "kept still", "unhurried",
-                                 "in no hurry", "measured pace", "measured")),
+                                 "in no hurry", "measured pace")),
         ),
     )
 
@@ -182,7 +183,7 @@ def _reacher() -> TaskLanguage:
                  "pinpoint*", "parked on", "ended on", "ends on",
                  "ended up on", "ends up on", "finish* on", "finish* the job", "hit it",
                  "got within", "on the spot", "sat there on it", "onto the dot",
-                 "down onto", "near enough", "finger* width", "landed it", "land* it")),
+                 "down onto", "near enough", "finger* width", "hit the spot", "landed it", "land* it")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,

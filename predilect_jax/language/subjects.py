@@ -1,0 +1,63 @@
+"""Whom a clause is about: the chosen option, the other one, or (``None``) whichever the clause
+before was about (step 2 of ``language.offline``). Clauses naming the videos by label are
+``referents``' concern.
+"""
+
+from __future__ import annotations
+
+import re
+
+_VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit|reached|"
+          "not|never|seemed|looked|made|just|also|then|only|managed|could|would|walked|"
+          "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
+_COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|"
+                       r"outpaced|outpaces|out paces|out paced|outperformed|overtook|beat) "
+                       r"(in |with |for |on )?((the|that) (second|rejected|first)|"
+                       r"((the|that) )?other)( one| video| robot| option| clip)?\b|"
+                       r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b|"
+                       r"\b(half|twice|double|fraction|third|quarter)( that)? of (the|that) "
+                       r"(other|second|rejected|first)( one| video| robot| option| clip)?\b")
+
+
+def about_other(clause: str) -> bool | None:
+    """True for a clause about the other option ("the other one hit people", "because other
+    was flailing"), False for one about the chosen option ("it was faster than the other
+    one"), None where the clause does not say."""
+    clause = _COMPARED.sub(" ", clause)  # "faster than the other one" is about the chosen one
+    if re.match(r"\s*(option |video |robot )?b\b", clause):
+        return True
+    if re.match(r"\s*(option |video |robot )a\b|\s*a\s*$|\s*a (" + _VERBS + r")\b", clause):
+        return False
+    if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b|"
+                 r"\b(other|another) "
+                 r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
+                 r"^\s*(?:because |since |cause |and |but )?other\b|"
+                 r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b", clause):
+        return True
+    if re.search(r"\b(it|this one|this robot|this video|mine|option a|video a|the chosen|"
+                 r"the one i (chose|picked|preferred)|the selected)\b", head(clause)):
+        return False
+    return None
+
+
+def head(clause: str) -> str:
+    """The clause up to its first subordinate part: "it" in "further than where it started",
+    "never found it" or "spun like it had lost its mind" is not the clause's subject."""
+    part = re.split(r"\b(than|where|when|until|unless|whereas|so that|like|as if|as though)\b",
+                    clause)[0]
+    return re.sub(r"\b(found|reach\w*|hit|touch\w*|made|make|get|got|did|do) it\b", " ", part)
+
+
+def pronoun_subject(clause: str) -> bool:
+    """Whether the clause's subject is a bare "it" ("it hit people"), which names whichever
+    option the sentence was about."""
+    return bool(re.match(r"\s*(\w+ ){0,1}(it|its)\b", clause)) and not STRONG_SELF.search(clause)
+
+
+# a clause that ends naming the other option, so that a "which" after it is about that option
+ENDS_WITH_OTHER = re.compile(r"\b(?:the|that) other(?: one| video| robot| clip)?\s*$|"
+                             r"\bthan other(?: one)?\s*$")
+# "... than other which not moved at all": what follows the "which" is about the other option
+OTHER_WHICH = re.compile(r"\bother(?: one| video| robot| clip)? (?:which|who)\b")
+STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|the selected|"
+                         r"the one i (chose|picked|preferred))\b")
