@@ -188,8 +188,9 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
 # running")
 _MANNER = {"the", "a", "whole", "this", "that", "smooth", "clean", "tidy", "efficient", "fluid",
            "steady", "nice", "good", "calm", "relaxed", "easy", "graceful", "elegant"}
-_WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |very |a \w+ |\w+ly )?"
-                            r"(?:on|at|short|near|before|beside|next|partway|halfway)\b")
+_WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |very |"
+                            r"a (?:\w+ ){1,3}?|\w+ly )?"
+                            r"(?:on|at|short|shy|near|before|beside|next|partway|halfway)\b")
 
 
 def not_a_cue(clause: str, m: re.Match) -> bool:

@@ -100,6 +100,9 @@ def _evaluation(clause: str) -> int:
 # a choice and its reason in one clause
 _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|prefer|"
                      r"selected)\b.*\b(because|cause|since)\b")
+# a clause that only names the other option, as the subject of the one before
+_JUST_OTHER = re.compile(r"(?:that (?:is |was )?|this (?:is |was )?|it (?:is |was )?|was )?"
+                         r"(?:the|that) other(?: one| video| robot| clip)?")
 # a clause about how the video was shot, not how the robot behaved
 _PRESENTATION = re.compile(r"\b(?:camera|lighting|background|colou?rs?|framing|angle|"
                            r"resolution|graphics|rendering|buffer\w*|playback|my screen|on my end)\b")
@@ -155,6 +158,13 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         groups.append(group)
         if group and picked is None and _PICKS_IT.search(clause):
             picked = group
+        if _JUST_OTHER.fullmatch(clause):
+            # "spinning like a fairground ride, the other one": what came before was the
+            # other one's
+            out = [dataclasses.replace(st, about_other=True) if st.clause == ci - 1 else st
+                   for st in out]
+            subject_other = True
+            continue
         explicit = _evaluation(clause)
         reason = not explicit and not about and bool(_REASON.search(clause))
         if reason:

@@ -32,6 +32,7 @@ _CONTRACTIONS = [
     (r"\bthru\b", "through"), (r"\blil\b", "little"),
     (r"\bw\b(?= that| the| a| his| her)", "with"), (r"\bvid\b", "video"),
     (r"\bsmth\b", "something"),
+    (r"\bid (?=still|rather|want|like|prefer|have|say|never|pick|take|choose)\b", "i would "),
 ]
 _SENTENCE = re.compile(r"[.!?;\n]+")
 _SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
@@ -145,9 +146,10 @@ def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = (),
     return " ".join(_correct(w, vocab_t, prefixes, targets) if w.isalpha() else w for w in words)
 
 
-# after these words "still" means motionless ("stood still"), not "nevertheless"
+# after these words "still" means motionless ("stood still") or is an adverb of the verb after
+# it ("I would still want it slower"), not a connector
 _STILL_ADJ = re.compile(r"\b(stood|stand\w*|sat|sit\w*|stay\w*|kept|keep\w*|held|hold\w*|"
-                        r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead)\s*$")
+                        r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead|would)\s*$")
 
 
 # contrast words that may close the clause they contrast
