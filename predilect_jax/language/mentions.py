@@ -181,7 +181,7 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
                         r"arbitrary|random|identical|equal|even|same|impossible|perfect|nothing|"
                         r"zero|none)\b|stead\w* " + _MOTION + r"\b|"
                         r"far (?:too|more|less|much|\w+er)\b|lost (?:some |a little |a bit of |"
-                        r"more |much )?time\b|ran out\b|runs out\b|run out\b|flip\w* (?:a )?coin\b|"
+                        r"more |much )?time\b|r[au]ns? out\b(?! of road)|flip\w* (?:a )?coin\b|"
                         r"exactly (?:a|an)\b")
 # "stopped right on the mark": where it ended, not how fast it went
 # words before "race" / "running" that make it a noun or a manner ("the whole race", "clean

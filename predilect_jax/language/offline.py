@@ -195,10 +195,11 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 flips += before[-1:] == ["least"] and before[-2:-1] != ["at"]
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
-                # "could have been quicker", "I wish it was smoother": it was not
-                flips += bool(COUNTERFACTUAL.search(clause[: m.start()]))
-                v = ("low" if value == "high" else "high") if flips % 2 else value
-                out.append(Statement(name, v, about, explicit, ci, m.start(), length, group))
+                # "could have been quicker", "I wish it was smoother": it was not, a flaw
+                wish = bool(COUNTERFACTUAL.search(clause[: m.start()]))
+                v = ("low" if value == "high" else "high") if (flips + wish) % 2 else value
+                out.append(Statement(name, v, about, -1 if wish else explicit, ci, m.start(),
+                                     length, group))
         found = {st.feature for st in out if st.clause == ci}
         out += [dataclasses.replace(st, group=group) for st in
                 _name_mentions(clause, task, found, taken, about, explicit, ci)]

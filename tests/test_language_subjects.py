@@ -1,0 +1,95 @@
+"""Offline rules for whom a clause is about (``language.subjects``) and for the words around a
+cue that change what it says: a trailing "the other one", a "which" after the other option, a
+bare "other", "at least" against "the least", "a good inch" as a measure, a verdict weighed by
+"but", nouns that look like cues ("the whole race", "out of the stalls")."""
+
+import pytest
+
+from predilect_jax.language.offline import explain_offline
+from predilect_jax.language.registry import task_language
+from predilect_jax.language.subjects import about_other
+
+
+def read(text, task):
+    triples, _ = explain_offline(text, task_language(task))
+    return {(t.feature, t.sentiment, t.value) for t in triples}
+
+
+@pytest.mark.parametrize("clause,about", [
+    ("the other one hit people", True),
+    ("because other was flailing everywhere", True),
+    ("the other bot kept bumping people", True),
+    ("it was faster than the other one", False),
+    ("more quick than other one", None),
+    ("it went straight to the dot", False),
+    ("went straight to the dot", None),
+])
+def test_about_other(clause, about):
+    assert about_other(clause) is about
+
+
+def test_a_trailing_other_one_names_the_subject_before_it():
+    text = "spinning like a fairground ride, the other one. this one just touched the spot"
+    assert read(text, "reacher") == {("distance to target", "positive", "low"),
+                                     ("control effort", "positive", "low")}
+    text = "So slow that people walk around it. That's the other video."
+    assert read(text, "social_nav") == {("speed", "positive", "high")}
+    # without the trailing name the same words are about the chosen one
+    assert read("spinning like a fairground ride", "reacher") == {
+        ("control effort", "negative", "high")}
+
+
+def test_which_after_the_other_is_about_the_other():
+    text = "it got a bit close to a man. Still better than the other, which didn't finish."
+    assert ("distance to goal", "positive", "low") in read(text, "social_nav")
+    assert read("Still better than other which not moved at all.", "walker2d") == {
+        ("speed", "positive", "high")}
+    # the praise of the comparison is not carried over to the other option
+    text = "still better than the other one which was phasing thru humans"
+    assert read(text, "social_nav") == {("distance to human", "positive", "high")}
+
+
+def test_at_least_is_no_inverter_but_the_least_is():
+    assert read("at least it went forward", "halfcheetah") == {("speed", "positive", "high")}
+    assert read("the least jittery of the two", "reacher") == {
+        ("control effort", "positive", "low")}
+    assert read("the most jittery of the two", "reacher") == {
+        ("control effort", "negative", "high")}
+
+
+def test_a_good_measure_is_no_praise():
+    assert read("it stopped a good inch short of the target", "reacher") == {
+        ("distance to target", "negative", "high")}
+    assert read("a good few yards shy of the star", "social_nav") == {
+        ("distance to goal", "negative", "high")}
+    assert read("it was a good reach, right on the dot", "reacher") == {
+        ("distance to target", "positive", "low")}
+
+
+def test_a_verdict_weighed_by_but_judges_nothing_before_it():
+    text = "Ended right on top of the star and didn't bother anyone. Boring but correct."
+    assert read(text, "social_nav") == {("distance to goal", "positive", "low"),
+                                        ("distance to human", "positive", "high")}
+    # a verdict standing alone still judges the clause before it
+    assert read("It crouched the whole time. Weird.", "walker2d") == {
+        ("torso height", "negative", "low")}
+
+
+def test_nouns_that_look_like_cues():
+    assert read("Stayed on its feet the whole race.", "walker2d") == {
+        ("torso height", "positive", "high")}
+    assert read("bolted out of the stalls", "halfcheetah") == {("speed", "positive", "high")}
+    assert read("smooth running, not much kicking", "halfcheetah") == {
+        ("control effort", "positive", "low")}
+    assert read("didnt reach the star, ran out of time", "social_nav") == {
+        ("distance to goal", "negative", "high")}
+    assert read("Both are equally bad, flipped a coin", "halfcheetah") == set()
+    assert read("Both videos froze on my end.", "walker2d") == set()
+
+
+def test_wishes_and_the_contracted_id():
+    assert read("Id still want it a bit slower round corners", "social_nav") == {
+        ("speed", "negative", "high")}
+    assert read("I liked that it didn't waste effort, though I wish it had gone faster.",
+                "halfcheetah") == {("control effort", "positive", "low"),
+                                   ("speed", "negative", "low")}
