@@ -80,6 +80,8 @@ def _evaluation(clause: str) -> int:
                 if p == "like" and (not before or before[-1] not in _LIKERS):
                     continue
                 after = clause[m.end():].split()[:1]
+                if p == "too" and not after:
+                    continue  # "it was quicker too": also, not overly
                 if p == "good" and before[-1:] == ["a"] and after and after[0] in _MEASURES:
                     continue  # "a good inch short", "a good few yards": a measure, no praise
                 if p == "well" and after and after[0] not in _AFTER_WELL:
