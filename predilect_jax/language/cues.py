@@ -22,7 +22,7 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "like a bullet", "like the wind", "whoosh*",
               "like the clappers", "zipped", "zip along", "zipping", "greyhound", "in the dust",
               "lot of zip", "much zip", "formula one", "f1 pace", "win* a race",
-              "win* any race*")
+              "win* any race*", "momentum")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -55,14 +55,14 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "eat* up the ground", "ate up the ground", "headway", "gain* ground",
                 "ground gained", "slid forward", "slide* forward", "as much distance",
                 "as much ground", "much distance",
-                "way ahead", "covered twice", "lop*", "won the race", "win* the race", "yards covered", "metres covered", "meters covered", "eat* up", "ate up",
+                "way ahead", "covered twice", "lop*", "won the race", "win* the race", "yards covered", "cover* ground", "good way along", "long way along", "metres covered", "meters covered", "eat* up", "ate up",
                 "advanc*", "go* forward", "right way", "right direction", "correct direction",
                 "forwards")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
                "stood in place", "standing in place",
-               "stand* there", "gave up", "little gain", "no gain", "nothing to show",
+               "stand* there", "sat there", "gave up", "give* up", "little gain", "no gain", "nothing to show",
                "little to show", "on place", "not moved", "never moved", "not move",
                "on the spot")
 
@@ -111,7 +111,8 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "eggbeater*", "egg beater*", "sewing machine", "flapping", "dancing",
                "waste of batter*", "worn out", "all elbows", "fuss",
                "heave*", "overcook*", "panick*", "flapped", "flaps", "abrupt*",
-               "too much power", "so much power")
+               "too much power", "so much power", "max power", "full power",
+               "wear* itself out", "wore itself out", "going nuts", "went nuts", "busy")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
@@ -122,7 +123,7 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "planned", "light touch", "economy of motion", "barely stirred", "serene*",
               "tranquil*", "placid*", "sparing*",
               "thrifty", "paces itself", "pace* itself", "one easy go", "easy go",
-              "economy of movement", "minimal movement*", "minimal motion", "minimal")
+              "economy of movement", "nothing forced", "restful", "minimal movement*", "minimal motion", "minimal")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
@@ -169,7 +170,7 @@ HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "b
           "double",
           "good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
           "comfortable", "generous", "healthy", "respectable", "solid", "heavy", "heavier",
-          "hefty", "huge", "massive", "sensible", "acceptable", "fine")
+          "hefty", "huge", "massive", "enormous", "immense", "tremendous", "sensible", "acceptable", "fine")
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
          "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
@@ -178,7 +179,7 @@ LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "littl
 # common words the spelling correction must leave alone (it only maps unknown words)
 COMMON = tuple("""
 super very really extremely totally so pretty kinda sorta quite lot lots little bit
-grace place face space case pace base
+grace place face space case pace base pin
 always often sometimes usually rarely constantly whole entire time times start end
 first second last next before after during until while when where what why how who
 went came made took gave found left right straight through across along around over

@@ -182,12 +182,13 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
                         r"zero|none)\b|stead\w* " + _MOTION + r"\b|"
                         r"far (?:too|more|less|much|\w+er)\b|lost (?:some |a little |a bit of |"
                         r"more |much )?time\b|r[au]ns? out\b(?! of road)|flip\w* (?:a )?coin\b|"
-                        r"exactly (?:a|an)\b")
+                        r"exactly (?:a|an)\b|lost (?:my |all |his |her )?patience\b")
 # "stopped right on the mark": where it ended, not how fast it went
 # words before "race" / "running" that make it a noun or a manner ("the whole race", "clean
 # running")
 _MANNER = {"the", "a", "whole", "this", "that", "smooth", "clean", "tidy", "efficient", "fluid",
-           "steady", "nice", "good", "calm", "relaxed", "easy", "graceful", "elegant"}
+           "steady", "nice", "good", "calm", "relaxed", "easy", "graceful", "elegant",
+           "smoother", "cleaner", "steadier", "calmer"}
 _WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |very |"
                             r"a (?:\w+ ){1,3}?|\w+ly )?"
                             r"(?:on|at|short|shy|near|before|beside|next|partway|halfway)\b")

@@ -153,7 +153,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
             about = named.group(1) != desc  # "... because the fast one was lurching"
         if about is None:
             about = subject_other if kind != "contrast" else False
-        if ci and not labelled and re.match(r"(which|who)\b", clause) and \
+        if ci and not labelled and re.match(r"(which|who)\b(?! i\b| we\b| you\b| made\b| makes\b)",
+                                            clause) and \
                 subjects.ENDS_WITH_OTHER.search(clauses[ci - 1][1]):
             about = True  # "better than the other, which did not finish"
         subject_other = about
@@ -218,8 +219,12 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         if turn:
             # "I'll take the slower one since the other was shaking": the choice's own words
             # are about the chosen one
+            # ("I will take that over the collision the other one had": after "over", the
+            # other's)
+            over = re.search(r"\bover\b", clause[: turn.start("other")])
+            end = over.start() if over else turn.start("other")
             out = [dataclasses.replace(st, about_other=False, explicit=0)
-                   if st.clause == ci and st.position < turn.start("other") else st for st in out]
+                   if st.clause == ci and st.position < end else st for st in out]
         named = referents.labels(clause) if labelled else []
         early = [st for st in out if st.clause == ci and named and st.position < named[0][0]]
         if early and before_group and not clause.startswith("which") and \

@@ -28,6 +28,9 @@ def about_other(clause: str) -> bool | None:
         return True
     if re.match(r"\s*(option |video |robot )a\b|\s*a\s*$|\s*a (" + _VERBS + r")\b", clause):
         return False
+    # "it got to the target, which the other one never managed": the relative clause does
+    # not name the subject
+    clause = re.split(r"(?<=\w) (?:which|that the|who)\b", clause)[0]
     if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b|"
                  r"\b(other|another) "
                  r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah)\b|"

@@ -35,7 +35,8 @@ _CONTRACTIONS = [
     (r"\bid (?=still|rather|want|like|prefer|have|say|never|pick|take|choose)\b", "i would "),
 ]
 _SENTENCE = re.compile(r"[.!?;\n]+")
-_SPLIT = re.compile(r"[.!?;,:\n()\[\]]+|\s+-\s+|\s+—\s+")
+# (emoji end a clause as punctuation does: "it stayed on its feet 🧍 the other one fell")
+_SPLIT = re.compile(r"[.!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|\s+-\s+|\s+—\s+")
 _HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
            "someone", "somebody", "anyone", "anybody", "man", "woman", "men", "women", "guy",
            "guys", "individual", "individuals", "walker", "walkers", "crowd", "folks", "them",
