@@ -93,3 +93,51 @@ def test_wishes_and_the_contracted_id():
     assert read("I liked that it didn't waste effort, though I wish it had gone faster.",
                 "halfcheetah") == {("control effort", "positive", "low"),
                                    ("speed", "negative", "low")}
+
+
+def test_an_emoji_ends_a_clause():
+    text = "it actually stayed on its feet 🧍 the other one faceplanted instantly"
+    assert read(text, "walker2d") == {("torso height", "positive", "high")}
+
+
+def test_a_relative_clause_does_not_name_the_subject():
+    text = "it was rather wild, but it did get its finger to the target which the other one " \
+           "never managed"
+    assert ("distance to target", "positive", "low") in read(text, "reacher")
+    assert about_other("it got to the dot which the other one never managed") is False
+    # "which I did not love" judges the fact before it, not the other option
+    text = "It's slower than the other, which I didn't love, but it never cuts across anyone."
+    assert ("distance to human", "positive", "high") in read(text, "social_nav")
+
+
+def test_what_a_choice_is_preferred_over_is_the_other_options():
+    text = "I'll take that over the near-collision the other one had"
+    assert read(text, "social_nav") == {("distance to human", "positive", "high")}
+
+
+def test_knees_are_body_parts_unless_it_is_on_them():
+    assert read("heavy steps, a lot of wasted effort in the hips and knees", "walker2d") == {
+        ("control effort", "negative", "high")}
+    assert read("it ended on its knees", "walker2d") == {("torso height", "negative", "low")}
+    assert ("torso height", "negative", "low") in read("it did the knee-walk", "walker2d")
+
+
+@pytest.mark.parametrize("task,text,triple", [
+    ("social_nav", "the other ploughed into someone", ("distance to human", "positive", "high")),
+    ("social_nav", "it glides the last few metres onto its mark",
+     ("distance to goal", "positive", "low")),
+    ("social_nav", "no lurches, no sudden sprints", ("speed", "positive", "low")),
+    ("reacher", "it decelerates and comes to rest on the target",
+     ("distance to target", "positive", "low")),
+    ("reacher", "Pin-point.", ("distance to target", "positive", "low")),
+    ("reacher", "neither arm gets there", ("distance to target", "negative", "high")),
+    ("reacher", "it didn't wear itself out", ("control effort", "positive", "low")),
+    ("halfcheetah", "the effort looks enormous", ("control effort", "negative", "high")),
+    ("halfcheetah", "the one that looked less busy with its legs",
+     ("control effort", "positive", "low")),
+    ("walker2d", "the other one kneels down and gives up", ("speed", "positive", "high")),
+    ("walker2d", "it really covers ground", ("speed", "positive", "high")),
+    ("walker2d", "it used like max power the whole time", ("control effort", "negative", "high")),
+])
+def test_movement_and_everyday_words(task, text, triple):
+    assert triple in read(text, task)
