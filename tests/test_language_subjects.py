@@ -141,3 +141,11 @@ def test_knees_are_body_parts_unless_it_is_on_them():
 ])
 def test_movement_and_everyday_words(task, text, triple):
     assert triple in read(text, task)
+
+
+def test_careful_alone_is_a_manner_and_around_people_a_distance():
+    assert read("I like slow and careful.", "social_nav") == {("speed", "positive", "low")}
+    assert read("it was careful around the crowd", "social_nav") == {
+        ("distance to human", "positive", "high")}
+    assert read("cautious near the family", "social_nav") == {
+        ("distance to human", "positive", "high")}

@@ -190,7 +190,7 @@ _MANNER = {"the", "a", "whole", "this", "that", "smooth", "clean", "tidy", "effi
            "steady", "nice", "good", "calm", "relaxed", "easy", "graceful", "elegant",
            "smoother", "cleaner", "steadier", "calmer"}
 _WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |very |"
-                            r"a (?:\w+ ){1,3}?|\w+ly )?"
+                            r"(?:about |around |maybe )?a (?:\w+ ){1,3}?|\w+ly )?"
                             r"(?:on|at|short|shy|near|before|beside|next|partway|halfway)\b")
 
 

@@ -82,7 +82,12 @@ def _social_nav() -> TaskLanguage:
                       "far from", "further from", "farther from", "away from people",
                       "away from humans",
                       "away from them", "respect*", "polite*", "courteous*", "considerate",
-                      "safe*", "careful*", "cautious*", "went around", "walked around",
+                      # "careful" alone is a manner of moving ("slow and careful"); around people
+                      # it is a distance kept
+                      *(f"{c} {w}" for c in ("careful*", "cautious*")
+                        for w in ("around", "near", "with", "of", "round", "past", "between",
+                                  "not to", "among")),
+                      "safe*", "went around", "walked around",
                       "moved around", "around them", "around people", "around the human*",
                       "dodg*", "evad*", "yield*", "waited", "let them pass", "let them go", "let through", "let pass",
                       "let people pass", "no collision*", "collision free", "collision-free",
