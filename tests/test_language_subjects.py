@@ -23,6 +23,8 @@ def read(text, task):
     ("more quick than other one", None),
     ("it went straight to the dot", False),
     ("went straight to the dot", None),
+    ("it was wobbling like it was on skates for the first time", False),
+    ("the first one fell over", True),
 ])
 def test_about_other(clause, about):
     assert about_other(clause) is about
@@ -62,6 +64,8 @@ def test_a_good_measure_is_no_praise():
         ("distance to target", "negative", "high")}
     assert read("a good few yards shy of the star", "social_nav") == {
         ("distance to goal", "negative", "high")}
+    assert read("it got there though it thrashed about a great deal", "reacher") == {
+        ("distance to target", "positive", "low"), ("control effort", "negative", "high")}
     assert read("it was a good reach, right on the dot", "reacher") == {
         ("distance to target", "positive", "low")}
 

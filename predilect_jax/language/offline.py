@@ -82,8 +82,9 @@ def _evaluation(clause: str) -> int:
                 after = clause[m.end():].split()[:1]
                 if p == "too" and not after:
                     continue  # "it was quicker too": also, not overly
-                if p == "good" and before[-1:] == ["a"] and after and after[0] in _MEASURES:
-                    continue  # "a good inch short", "a good few yards": a measure, no praise
+                if p in ("good", "great") and before[-1:] == ["a"] and after and \
+                        after[0] in _MEASURES:
+                    continue  # "a good inch short", "a great deal": a measure, no praise
                 if p == "well" and after and after[0] not in _AFTER_WELL:
                     continue  # "well short of the star", "well ahead": a degree, no praise
                 pol = polarity

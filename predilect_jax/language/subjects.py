@@ -31,7 +31,9 @@ def about_other(clause: str) -> bool | None:
     # "it got to the target, which the other one never managed": the relative clause does
     # not name the subject
     clause = re.split(r"(?<=\w) (?:which|that the|who)\b", clause)[0]
-    if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b|"
+    if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b"
+                 r"(?! (?:time|few|half|couple|place|try|attempt|steps?|seconds?|minutes?|"
+                 r"moments?|bit|part|lap|hurdle|corner|bend|stretch|metres?|meters?))|"
                  r"\b(other|another) "
                  r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
                  r"^\s*(?:because |since |cause |and |but )?other\b|"
