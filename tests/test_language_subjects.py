@@ -25,6 +25,8 @@ def read(text, task):
     ("went straight to the dot", None),
     ("it was wobbling like it was on skates for the first time", False),
     ("the first one fell over", True),
+    ("the one i did not pick was wiggling its legs", True),
+    ("it moved briskly without all the kicking the other one did", False),
 ])
 def test_about_other(clause, about):
     assert about_other(clause) is about
@@ -153,3 +155,26 @@ def test_careful_alone_is_a_manner_and_around_people_a_distance():
         ("distance to human", "positive", "high")}
     assert read("cautious near the family", "social_nav") == {
         ("distance to human", "positive", "high")}
+
+
+def test_what_is_compared_with_the_one_that_did_something_is_the_others():
+    text = "it dragged itself along, but it got further than the one that stood still"
+    assert ("speed", "positive", "high") in read(text, "walker2d")
+    text = "covered more ground than the one that just stood there"
+    assert read(text, "walker2d") == {("speed", "positive", "high")}
+
+
+def test_what_is_denied_of_the_other_is_said_of_this_one():
+    text = "It moved at a brisk pace without all the kicking the other one did."
+    assert read(text, "walker2d") == {("speed", "positive", "high"),
+                                      ("control effort", "positive", "low")}
+
+
+def test_a_trailing_unlike_the_other_is_a_comparison():
+    assert ("torso height", "positive", "high") in read(
+        "flapped about a bit, but it stayed upright unlike the other.", "walker2d")
+
+
+def test_rather_this_than_that_negates_that():
+    text = "A little slow, but I'd rather that than it falling over like the other."
+    assert ("torso height", "positive", "high") in read(text, "walker2d")

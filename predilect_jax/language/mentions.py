@@ -52,8 +52,8 @@ def _negations(words: list[str], rest: list[str] = (), low: bool = False) -> int
         elif w in cues.NEGATORS and not (w in ("barely", "hardly") and (
                 low or words[i + 1] == "managed" or words[i + 1: i + 3] == ["made", "it"])):
             n += 1
-        elif w == "than" and i and words[i - 1] == "rather":
-            n += 1  # "a calm hand rather than a flailing one"
+        elif w == "than" and "rather" in words[max(0, i - 3): i]:
+            n += 1  # "a calm hand rather than a flailing one", "I'd rather that than it fall"
         elif w == "before" and i and words[i - 1] in ("ended", "finished", "over", "out"):
             n += 1  # "the clip ended before it reached the dot"
     return n

@@ -162,7 +162,7 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         groups.append(group)
         if group and picked is None and _PICKS_IT.search(clause):
             picked = group
-        if _JUST_OTHER.fullmatch(clause):
+        if _JUST_OTHER.fullmatch(clause) and not with_conn[ci][2]:
             # "spinning like a fairground ride, the other one": what came before was the
             # other one's
             out = [dataclasses.replace(st, about_other=True) if st.clause == ci - 1 else st

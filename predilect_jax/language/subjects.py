@@ -19,11 +19,18 @@ _COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|ver
                        r"(other|second|rejected|first)( one| video| robot| option| clip)?\b")
 
 
+_DENIED_OTHERS = re.compile(r"(\b(?:without|none of|no|not|never|less|fewer)\b.*?)"
+                            r"\b(?:that |which )?the other(?: one| robot| video)? "
+                            r"(?:did|had|does|has|showed|made)\b")
+
+
 def about_other(clause: str) -> bool | None:
     """True for a clause about the other option ("the other one hit people", "because other
     was flailing"), False for one about the chosen option ("it was faster than the other
     one"), None where the clause does not say."""
     clause = _COMPARED.sub(" ", clause)  # "faster than the other one" is about the chosen one
+    # "without all the kicking the other one did": the other's doing, denied of this one
+    clause = _DENIED_OTHERS.sub(r"\1", clause)
     if re.match(r"\s*(option |video |robot )?b\b", clause):
         return True
     if re.match(r"\s*(option |video |robot )a\b|\s*a\s*$|\s*a (" + _VERBS + r")\b", clause):
@@ -37,7 +44,9 @@ def about_other(clause: str) -> bool | None:
                  r"\b(other|another) "
                  r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
                  r"^\s*(?:because |since |cause |and |but )?other\b|"
-                 r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b", clause):
+                 r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b|"
+                 r"\bthe one (?:i|we) (?:did not|never|would not) (?:pick|choose|chose|prefer|"
+                 r"select|go with|like)\b|\bthe one i rejected\b", clause):
         return True
     if re.search(r"\b(it|this one|this robot|this video|mine|option a|video a|the chosen|"
                  r"the one i (chose|picked|preferred)|the selected)\b", head(clause)):
@@ -63,6 +72,8 @@ def pronoun_subject(clause: str) -> bool:
 ENDS_WITH_OTHER = re.compile(r"\b(?:the|that) other(?: one| video| robot| clip)?\s*$|"
                              r"\bthan other(?: one)?\s*$")
 # "... than other which not moved at all": what follows the "which" is about the other option
-OTHER_WHICH = re.compile(r"\bother(?: one| video| robot| clip)? (?:which|who)\b")
+# and "... further than the one that stood still": what follows "the one" is the other's
+OTHER_WHICH = re.compile(r"\bother(?: one| video| robot| clip)? (?:which|who)\b|"
+                         r"\b(?:than|unlike) the one\b(?! i (?:chose|picked))")
 STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|the selected|"
                          r"the one i (chose|picked|preferred))\b")
