@@ -153,7 +153,8 @@ NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible
             "than i would like", "than i would have liked", "than i like", "than i wanted",
             "than i want", "than i would want", "than i hoped", "than i expected",
             "for my taste", "for my liking", "creepy", "lost time", "lost some time",
-            "a cost", "dawdled", "dawdling", "dawdles", "sluggish", "dithered", "dithering")
+            "a cost", "dawdled", "dawdling", "dawdles", "sluggish", "dithered", "dithering",
+            "nervous", "uneasy", "worrying", "alarming")
 POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excellent", "liked",
             "like", "love", "loved", "prefer", "preferred", "fine", "perfect", "perfectly",
             "smooth", "smoothly", "safe", "safely", "efficient", "efficiently", "impressive",
@@ -161,7 +162,8 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
             "appropriate", "appropriately", "sensible", "paid off", "worth it", "thankfully",
             "luckily", "properly",
             "correctly", "decent", "solid", "ok", "okay", "fantastic", "amazing", "brilliant",
-            "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully")
+            "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully", "give it that",
+            "credit where")
 
 # words that, next to a feature's name, say its value ("higher velocity", "less speed")
 HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "bigger", "large",
