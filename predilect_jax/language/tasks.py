@@ -172,7 +172,7 @@ def _reacher() -> TaskLanguage:
                   "beside the dot", "beside the target", "to the side of", "off the spot",
                   "off the dot", "off the mark", "off the point", "just short",
                   "undershoot*", "undershot", "fell short", "missed the mark", "wide of",
-                  "outside the", "just outside", "hover*"),
+                  "outside the", "just outside", "hover*", "stop* before the"),
             low=("close", "closer", "closest", "near", "nearer", "nearby", "reach*", "touch*",
                  "got to", "got there", "made it", "arrived", "on target", "on the target",
                  "onto the", "on the dot", "on the point", "on the mark", "settl*", "find* the",
@@ -190,7 +190,8 @@ def _reacher() -> TaskLanguage:
                  "ended up on", "ends up on", "finish* on", "finish* the job", "hit it",
                  "got within", "on the spot", "sat there on it", "onto the dot",
                  "down onto", "near enough", "finger* width", "hit the spot", "come* to rest on",
-                 "came to rest on", "gets there", "get there", "pin point", "landed it", "land* it")),
+                 "came to rest on", "gets there", "get there", "pin point", "hit the thing",
+                 "got the dot", "got the target", "got the point", "get the dot", "landed it", "land* it")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,

@@ -34,7 +34,7 @@ _CONTRACTIONS = [
     (r"\bsmth\b", "something"),
     (r"\bid (?=still|rather|want|like|prefer|have|say|never|pick|take|choose)\b", "i would "),
 ]
-_SENTENCE = re.compile(r"[.!?;\n]+")
+_SENTENCE = re.compile(r"[.!?\n]+")
 # (emoji end a clause as punctuation does: "it stayed on its feet 🧍 the other one fell")
 _SPLIT = re.compile(r"[.!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|\s+-\s+|\s+—\s+")
 _HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
