@@ -57,7 +57,7 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "as much ground", "much distance",
                 "way ahead", "covered twice", "lop*", "won the race", "win* the race", "yards covered", "cover* ground", "good way along", "long way along", "metres covered", "meters covered", "eat* up", "ate up",
                 "advanc*", "go* forward", "right way", "right direction", "correct direction",
-                "forwards")
+                "forwards", "all the way across")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
@@ -111,7 +111,8 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "eggbeater*", "egg beater*", "sewing machine", "flapping", "dancing",
                "waste of batter*", "worn out", "all elbows", "fuss",
                "heave*", "overcook*", "panick*", "flapped", "flaps", "abrupt*",
-               "too much power", "so much power", "max power", "full power",
+               "too much power", "so much power", "max power", "full power", "going mental", "went mental", "work* harder",
+               "shook", "wast* moves", "too much work", "so much work",
                "wear* itself out", "wore itself out", "going nuts", "went nuts", "busy")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",

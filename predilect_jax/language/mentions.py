@@ -93,9 +93,9 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
                         if w == "much" and re.match(r" \w+er\b", clause[q.end():]):
                             continue  # "much lower": a degree of the comparative
                         if q.end() <= m.start() and q.start() >= lo_at:
-                            hits.append((m.start() - q.end(), higher, w))
+                            hits.append((m.start() - q.end(), higher, w, q.start()))
                         elif q.start() >= m.end() and q.end() <= hi_at:
-                            hits.append((q.start() - m.end(), higher, w))
+                            hits.append((q.start() - m.end(), higher, w, q.start()))
             if not hits:
                 break
             hits.sort()
@@ -115,6 +115,11 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
             before = clause[: m.start()].split()[-6:]
             if _negations(before + [alias.split()[0]]) % 2:
                 value = "low" if value == "high" else "high"
+            if hits[0][3] > m.end() and re.search(r"\b(?:not|never|hardly|barely)\b",
+                                                  clause[m.end(): hits[0][3]]):
+                # "speed was not great": the judgement and the value both turn
+                value = "low" if value == "high" else "high"
+                expl = -expl if word in good or word in bad else expl
             out.append(Statement(f.name, value, about, expl, ci, m.start(), len(alias)))
             taken.append((m.start(), m.end()))
             break

@@ -73,7 +73,7 @@ ENDS_WITH_OTHER = re.compile(r"\b(?:the|that) other(?: one| video| robot| clip)?
                              r"\bthan other(?: one)?\s*$")
 # "... than other which not moved at all": what follows the "which" is about the other option
 # and "... further than the one that stood still": what follows "the one" is the other's
-OTHER_WHICH = re.compile(r"\bother(?: one| video| robot| clip)? (?:which|who)\b|"
+OTHER_WHICH = re.compile(r"\bother(?: one| video| robot| clip)? (?:which|who|that)\b|"
                          r"\b(?:than|unlike) the one\b(?! i (?:chose|picked))")
 STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|the selected|"
                          r"the one i (chose|picked|preferred))\b")

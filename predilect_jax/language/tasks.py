@@ -47,7 +47,8 @@ def _social_nav() -> TaskLanguage:
                      "did finish", "finish first", "reach*", "got to it", "got to the star*",
                      "get to the star*", "gets to the star*", "straight to", "onto its mark",
                      "on its mark", "all the way to the star*",
-                     "all the way to the goal", "all the way there", "all the way to the end"),
+                     "all the way to the goal", "all the way there", "all the way to the end", "got closer", "gets closer",
+                     "came closer", "got nearer"),
                 high=("missed the star*", "miss* the goal", "miss* the star*", "far from the goal",
                       "far from the star*", "further from the goal", "further from the star*",
                       "farther from the goal", "farther from the star*", "away from the goal", "away from the star*",
@@ -97,7 +98,7 @@ def _social_nav() -> TaskLanguage:
                       "of space",
                       "out of everyone", "out of people", "out of everybody", "bubble*",
                       "hung back", "hang* back", "went round", "go round", "goes round",
-                      "excuse me", "without ever tripping", "mak* way", "keep* its distance",
+                      "excuse me", "without ever tripping", "mak* way", "buffer", "keep* its distance",
                       "keep* distance"),
                 low=("hit*", "bump*", "collid*", "collision*", "crash*", "ran into", "run into",
                      "runs into", "running into", "walked into", "went into", "drove into",
@@ -109,6 +110,9 @@ def _social_nav() -> TaskLanguage:
                        for h in ("a man", "a woman", "a pedestrian", "a person", "a kid",
                                  "a child", "anyone", "anybody", "everyone", "pedestrians",
                                  "the gentleman", "the lady", "a lady", "the girl", "the boy",
+                                 "that lady", "that man", "that woman", "that guy", "the man",
+                                 "the woman", "any of the pedestrians", "any of the people",
+                                 "any pedestrian*",
                                  "student*", "folk*", "a group", "the group", "a family",
                                  "shopper*", "a guy", "the guy", "dude*", "grandm*", "granny",
                                  "a couple", "patient*", "visitor*", "nurse*", "walker*",
@@ -130,7 +134,7 @@ def _social_nav() -> TaskLanguage:
                      "crowded someone", "crowding people", "crowding them", "mow*", "through humans",
                      "through pedestrians",
                      "through folk*", "through everyone", "arm* reach", "inches",
-                     "contact", "menace", "bother* anyone", "bother* anybody",
+                     "contact", "menace", "arm* length", "bother* anyone", "bother* anybody",
                      "bother* people", "bother* someone", "lung* at", "heels", "near miss*",
                      "skimm*", "barg*", "jostl*", "nudg*", "clips a", "clipping a", "clips someone",
                      "clipping someone", "clips them", "clipping them", "nearly clipping",
@@ -146,7 +150,7 @@ def _social_nav() -> TaskLanguage:
                 high=SPEED_HIGH + ("quick route", "redlin*", "throttle", "sprint*"),
                 low=SPEED_LOW + ("took a while", "took long", "waited too long", "stood still",
                                  "standing still", "stand still", "kept still", "unhurried",
-                                 "in no hurry", "measured pace")),
+                                 "in no hurry", "measured pace", "steady pace", "nice and steady")),
         ),
     )
 
@@ -223,6 +227,7 @@ def _halfcheetah() -> TaskLanguage:
             # the adjective "twitchy" (jittery motion) the control effort's
             low=tuple(p for p in SPEED_LOW if p not in EFFORT_LOW) + FORWARD_LOW + (
                 "moved back", "in reverse", "reverse*", "flip*", "upside down", "on its back",
+                "shuffl*",
                 "fell over", "flop*", "wiggl*", "twitch")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
