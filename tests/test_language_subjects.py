@@ -178,3 +178,23 @@ def test_a_trailing_unlike_the_other_is_a_comparison():
 def test_rather_this_than_that_negates_that():
     text = "A little slow, but I'd rather that than it falling over like the other."
     assert ("torso height", "positive", "high") in read(text, "walker2d")
+
+
+def test_a_contrast_without_a_subject_keeps_the_one_before():
+    text = "the other one was faster but kept falling over, so we chose this one"
+    assert ("torso height", "positive", "high") in read(text, "walker2d")
+    # with a subject of its own it is about the chosen one
+    assert ("torso height", "negative", "low") in read(
+        "the other one was faster but this one fell over", "walker2d")
+
+
+def test_negated_judgement_of_a_named_feature():
+    assert ("speed", "negative", "low") in read(
+        "I preferred how calm the stride was. Speed wasn't great tbh.", "halfcheetah")
+    assert read("low drama, low battery drain, stays upright", "walker2d") >= {
+        ("control effort", "positive", "low")}
+
+
+def test_neither_reached_it_but_this_one_got_closer():
+    assert read("Neither got to the star but this one got closer.", "social_nav") == {
+        ("distance to goal", "positive", "low")}

@@ -103,6 +103,10 @@ def _evaluation(clause: str) -> int:
 # a choice and its reason in one clause
 _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|prefer|"
                      r"selected)\b.*\b(because|cause|since)\b")
+# a clause that opens with its verb: it has no subject of its own
+_NO_SUBJECT = re.compile(r"(?:kept|keeps|kept on|went|fell|falls|crashed|crashes|hit|hits|ran|runs|"
+                         r"stumbled|tripped|bumped|missed|flailed|wobbled|spun|got|gets|ended|"
+                         r"ends|then|also|nearly|almost|barely|still)\b")
 # a clause that only names the other option, as the subject of the one before
 _JUST_OTHER = re.compile(r"(?:that (?:is |was )?|this (?:is |was )?|it (?:is |was )?|was )?"
                          r"(?:the|that) other(?: one| video| robot| clip)?")
@@ -153,7 +157,9 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 not referents.CHOSEN_BY_PROPERTY.search(clause):
             about = named.group(1) != desc  # "... because the fast one was lurching"
         if about is None:
-            about = subject_other if kind != "contrast" else False
+            # a contrast with no subject of its own keeps the one before ("the other one was
+            # faster but kept falling over"); one with a subject that names neither is this one
+            about = subject_other if kind != "contrast" or _NO_SUBJECT.match(clause) else False
         if ci and not labelled and re.match(r"(which|who)\b(?! i\b| we\b| you\b| made\b| makes\b)",
                                             clause) and \
                 subjects.ENDS_WITH_OTHER.search(clauses[ci - 1][1]):
