@@ -198,3 +198,10 @@ def test_negated_judgement_of_a_named_feature():
 def test_neither_reached_it_but_this_one_got_closer():
     assert read("Neither got to the star but this one got closer.", "social_nav") == {
         ("distance to goal", "positive", "low")}
+
+
+def test_straight_away_is_no_posture():
+    assert read("The other one fell flat on its face straight away", "walker2d") == {
+        ("torso height", "positive", "high")}
+    assert read("it walked tall and straight", "walker2d") == {
+        ("torso height", "positive", "high")}

@@ -189,6 +189,7 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
                         r"more |much )?time\b|r[au]ns? out\b(?! of road)|flip\w* (?:a )?coin\b|"
                         r"exactly (?:a|an)\b|lost (?:my |all |his |her )?patience\b")
 # "stopped right on the mark": where it ended, not how fast it went
+_STRAIGHT_WAY = re.compile(r" (?:away|off|to|ahead|for|into|at|down|across|there|line|back)\b")
 # words before "race" / "running" that make it a noun or a manner ("the whole race", "clean
 # running")
 _MANNER = {"the", "a", "whole", "this", "that", "smooth", "clean", "tidy", "efficient", "fluid",
@@ -212,5 +213,7 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
     prev = before.split()[-1:]
     if m.group(0) in ("race", "run", "running", "stalls", "stall") and prev and prev[0] in _MANNER:
         return True  # "the whole race", "smooth running": a noun, no speed
+    if m.group(0) == "straight" and _STRAIGHT_WAY.match(clause, m.end()):
+        return True  # "fell flat straight away", "went straight to": no posture
     return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))

@@ -106,7 +106,7 @@ _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|
 # a clause that opens with its verb: it has no subject of its own
 _NO_SUBJECT = re.compile(r"(?:kept|keeps|kept on|went|fell|falls|crashed|crashes|hit|hits|ran|runs|"
                          r"stumbled|tripped|bumped|missed|flailed|wobbled|spun|got|gets|ended|"
-                         r"ends|then|also|nearly|almost|barely|still)\b")
+                         r"ends|then|also|nearly|almost|barely|still|did|does|never|was|is)\b")
 # a clause that only names the other option, as the subject of the one before
 _JUST_OTHER = re.compile(r"(?:that (?:is |was )?|this (?:is |was )?|it (?:is |was )?|was )?"
                          r"(?:the|that) other(?: one| video| robot| clip)?")
