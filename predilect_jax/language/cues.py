@@ -22,7 +22,7 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "like a bullet", "like the wind", "whoosh*",
               "like the clappers", "zipped", "zip along", "zipping", "greyhound", "in the dust",
               "lot of zip", "much zip", "formula one", "f1 pace", "win* a race",
-              "win* any race*", "momentum")
+              "win* any race*", "win* the race", "won the race", "momentum")
 # ("creepy" is no speed: "creep*" is spelt out)
 SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crept", "creeping",
              "creep along", "creeps along",
@@ -55,7 +55,7 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "eat* up the ground", "ate up the ground", "headway", "gain* ground",
                 "ground gained", "slid forward", "slide* forward", "as much distance",
                 "as much ground", "much distance",
-                "way ahead", "covered twice", "lop*", "won the race", "win* the race", "yards covered", "cover* ground", "good way along", "long way along", "metres covered", "meters covered", "eat* up", "ate up",
+                "way ahead", "covered twice", "lop*", "won the race", "yards covered", "cover* ground", "good way along", "long way along", "metres covered", "meters covered", "eat* up", "ate up",
                 "advanc*", "go* forward", "right way", "right direction", "correct direction",
                 "forwards", "all the way across")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",

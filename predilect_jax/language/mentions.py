@@ -184,7 +184,7 @@ _MOTION_WAS = re.compile(r"\b" + _MOTION + r" (?:was|is|looked|looks|seemed|stay
 # a cue word that here judges the choice or qualifies another feature's noun
 _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|tie|draw|call|"
                         r"arbitrary|random|identical|equal|even|same|impossible|perfect|nothing|"
-                        r"zero|none)\b|stead\w* " + _MOTION + r"\b|"
+                        r"zero|none)\b|"
                         r"far (?:too|more|less|much|\w+er)\b|lost (?:some |a little |a bit of |"
                         r"more |much )?time\b|r[au]ns? out\b(?! of road)|flip\w* (?:a )?coin\b|"
                         r"exactly (?:a|an)\b|lost (?:my |all |his |her )?patience\b")
@@ -215,5 +215,7 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
         return True  # "the whole race", "smooth running": a noun, no speed
     if m.group(0) == "straight" and _STRAIGHT_WAY.match(clause, m.end()):
         return True  # "fell flat straight away", "went straight to": no posture
+    if m.group(0).startswith("stead") and re.match(r"\w* " + _MOTION + r"\b", clause[m.start():]):
+        return True  # "a steady pace": the manner of the pace (a cue "steady pace" still counts)
     return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))

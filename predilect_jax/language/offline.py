@@ -112,7 +112,7 @@ _JUST_OTHER = re.compile(r"(?:that (?:is |was )?|this (?:is |was )?|it (?:is |wa
                          r"(?:the|that) other(?: one| video| robot| clip)?")
 # a clause about how the video was shot, not how the robot behaved
 _PRESENTATION = re.compile(r"\b(?:camera|lighting|background|colou?rs?|framing|angle|"
-                           r"resolution|graphics|rendering|buffer\w*|playback|my screen|on my end)\b")
+                           r"resolution|graphics|rendering|buffering|playback|my screen|on my end)\b")
 # a choice and then the other option in one clause
 _CHOICE_THEN_OTHER = re.compile(r"\b(?:take|took|chose|choose|picked|pick|went with|went for|"
                                 r"prefer|preferred)\b.*?(?P<other>\b(?:the|that) other\b)")

@@ -202,9 +202,11 @@ def _reacher() -> TaskLanguage:
                 # an arm flailing or spinning around spends effort; one that holds still
                 # spends none
                 high=EFFORT_HIGH + ("spun", "spin*", "span round", "wiggl*", "round and round",
+                                    "round in circles", "around in circles", "crazy", "whiz*",
+                                    "whizz*",
                                         "flopping around", "flopped around", "flops around",
                                         "around and around"),
-                low=EFFORT_LOW + ("held still", "stayed still", "kept still",
+                low=EFFORT_LOW + ("held still", "stayed still", "kept still", "careful*",
                                   "stopped moving", "motionless", "lazy",
                                   "lazily", "barely moved", "hardly moved")),
         ),
