@@ -205,3 +205,18 @@ def test_straight_away_is_no_posture():
         ("torso height", "positive", "high")}
     assert read("it walked tall and straight", "walker2d") == {
         ("torso height", "positive", "high")}
+
+
+def test_a_doubt_whether_it_happened_is_no_statement():
+    assert read("I think this one used less energy, though I'm not sure either of them hit "
+                "the dot.", "reacher") == {("control effort", "positive", "low")}
+    # a hedged judgement is still read as a statement of its feature
+    assert "control effort" in {f for f, _, _ in read(
+        "Galloped along. I'm not sure it needed to kick quite that hard, though.", "halfcheetah")}
+
+
+def test_a_steady_pace_and_a_buffer():
+    assert read("Nice and steady pace, kept its distance from the people.", "social_nav") == {
+        ("speed", "positive", "low"), ("distance to human", "positive", "high")}
+    assert ("distance to human", "positive", "high") in read(
+        "this one kept a proper buffer around pedestrians", "social_nav")

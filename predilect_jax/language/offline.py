@@ -103,6 +103,10 @@ def _evaluation(clause: str) -> int:
 # a choice and its reason in one clause
 _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|prefer|"
                      r"selected)\b.*\b(because|cause|since)\b")
+# doubt whether a thing happened ("not sure either of them hit the dot"); "not sure it needed
+# to kick that hard" is a judgement, not a doubt
+_DOUBT = re.compile(r"\bnot (?:really )?(?:sure|certain) (?:either|whether|if|which|any)\b|"
+                    r"\bno idea (?:whether|if)\b|\bcan not tell (?:whether|if)\b")
 # a clause that opens with its verb: it has no subject of its own
 _NO_SUBJECT = re.compile(r"(?:kept|keeps|kept on|went|fell|falls|crashed|crashes|hit|hits|ran|runs|"
                          r"stumbled|tripped|bumped|missed|flailed|wobbled|spun|got|gets|ended|"
@@ -191,7 +195,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 if any(m.start() < b and a < m.end() for a, b in taken) or any(
                         a <= m.start() and m.end() <= b for a, b in named):
                     continue
-                if not_a_cue(clause, m):
+                if not_a_cue(clause, m) or _DOUBT.search(clause[: m.start()]):
+                    # (also "I'm not sure either of them hit the dot": a doubt, no statement)
                     continue  # "close to a coin flip", "a steady pace": no closeness, no effort
                 if m.group(0).split()[0] in ("to", "from", "toward", "towards") and \
                         _after_name(clause[: m.start()], task.feature(name)):
