@@ -55,14 +55,17 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "eat* up the ground", "ate up the ground", "headway", "gain* ground",
                 "ground gained", "slid forward", "slide* forward", "as much distance",
                 "as much ground", "much distance",
-                "way ahead", "covered twice", "lop*", "won the race", "yards covered", "cover* ground", "good way along", "long way along", "metres covered", "meters covered", "eat* up", "ate up",
+                "way ahead", "covered twice", "lop*", "won the race", "yards covered",
+                "cover* ground", "good way along", "long way along", "metres covered",
+                "meters covered", "eat* up", "ate up",
                 "advanc*", "go* forward", "right way", "right direction", "correct direction",
                 "forwards", "all the way across")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
                "stood in place", "standing in place",
-               "stand* there", "sat there", "gave up", "give* up", "little gain", "no gain", "nothing to show",
+               "stand* there", "sat there", "gave up", "give* up", "little gain", "no gain",
+               "nothing to show",
                "little to show", "on place", "not moved", "never moved", "not move",
                "on the spot")
 
@@ -111,7 +114,8 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "eggbeater*", "egg beater*", "sewing machine", "flapping", "dancing",
                "waste of batter*", "worn out", "all elbows", "fuss",
                "heave*", "overcook*", "panick*", "flapped", "flaps", "abrupt*",
-               "too much power", "so much power", "max power", "full power", "going mental", "went mental", "work* harder",
+               "too much power", "so much power", "max power", "full power", "going mental",
+               "went mental", "work* harder",
                "shook", "wast* moves", "too much work", "so much work",
                "wear* itself out", "wore itself out", "going nuts", "went nuts", "busy")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
@@ -124,7 +128,8 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "planned", "light touch", "economy of motion", "barely stirred", "serene*",
               "tranquil*", "placid*", "sparing*",
               "thrifty", "paces itself", "pace* itself", "one easy go", "easy go",
-              "economy of movement", "nothing forced", "restful", "minimal movement*", "minimal motion", "minimal")
+              "economy of movement", "nothing forced", "restful", "minimal movement*",
+              "minimal motion", "minimal" )
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
@@ -133,7 +138,8 @@ NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely
             "refused", "failed", "fail", "fails", "failing", "zero", "nothing",
             "none", "nobody", "lack", "lacked", "lacking", "instead")
 # comparative words that invert ("less close" = farther) or keep ("more careful") a cue
-INVERTERS = ("less", "fewer", "low", "lower", "smaller", "narrower", "reduced", "tighter", "shorter")
+INVERTERS = ("less", "fewer", "low", "lower", "smaller", "narrower", "reduced", "tighter", "shorter"
+             )
 # words that mark a clause about the option that was not chosen
 OTHER = ("other", "another", "rejected", "second", "alternative", "worse", "loser", "b")
 # clause connectors that contrast (sentiment flips across them) and ones that join
@@ -146,7 +152,8 @@ NEGATIVE = ("too", "bad", "badly", "poor", "poorly", "worse", "worst", "terrible
             "unfortunately", "sadly", "annoying", "annoyingly", "problem", "issue", "wish",
             "should have", "could have", "would have", "dislike", "disliked", "hate", "hated",
             "horrible", "dangerous", "dangerously", "unsafe", "scary", "risky", "reckless",
-            "recklessly", "overly", "excessive", "excessively", "way too", "meh", "weird", "weirdly", "odd", "oddly",
+            "recklessly", "overly", "excessive", "excessively", "way too", "meh", "weird",
+            "weirdly", "odd", "oddly",
             "awkward", "awkwardly", "clumsy", "clumsily", "sloppy", "pointless", "useless",
             "wasted", "waste", "downside", "drawback", "only problem", "not great", "not good",
             "could be", "needs to", "need to", "lacks", "flaw", "forever", "ages", "painfully",
@@ -168,12 +175,14 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
 
 # words that, next to a feature's name, say its value ("higher velocity", "less speed")
 HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "bigger", "large",
-          "larger", "wide", "wider", "lots of", "a lot of", "lot of", "a ton of", "tons of", "plenty of",
+          "larger", "wide", "wider", "lots of", "a lot of", "lot of", "a ton of", "tons of",
+          "plenty of",
           "too much", "so much", "way more", "much", "excessive", "max", "maximum", "twice",
           "double",
           "good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
           "comfortable", "generous", "healthy", "respectable", "solid", "heavy", "heavier",
-          "hefty", "huge", "massive", "enormous", "immense", "tremendous", "sensible", "acceptable", "fine")
+          "hefty", "huge", "massive", "enormous", "immense", "tremendous", "sensible", "acceptable",
+          "fine" )
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
          "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",

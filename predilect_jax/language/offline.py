@@ -107,16 +107,10 @@ _REASON = re.compile(r"\b(picked|chose|choose|pick|went with|went for|preferred|
 # to kick that hard" is a judgement, not a doubt
 _DOUBT = re.compile(r"\bnot (?:really )?(?:sure|certain) (?:either|whether|if|which|any)\b|"
                     r"\bno idea (?:whether|if)\b|\bcan not tell (?:whether|if)\b")
-# a clause that opens with its verb: it has no subject of its own
-_NO_SUBJECT = re.compile(r"(?:kept|keeps|kept on|went|fell|falls|crashed|crashes|hit|hits|ran|runs|"
-                         r"stumbled|tripped|bumped|missed|flailed|wobbled|spun|got|gets|ended|"
-                         r"ends|then|also|nearly|almost|barely|still|did|does|never|was|is)\b")
-# a clause that only names the other option, as the subject of the one before
-_JUST_OTHER = re.compile(r"(?:that (?:is |was )?|this (?:is |was )?|it (?:is |was )?|was )?"
-                         r"(?:the|that) other(?: one| video| robot| clip)?")
 # a clause about how the video was shot, not how the robot behaved
 _PRESENTATION = re.compile(r"\b(?:camera|lighting|background|colou?rs?|framing|angle|"
-                           r"resolution|graphics|rendering|buffering|playback|my screen|on my end)\b")
+                           r"resolution|graphics|rendering|buffering|playback|my screen|"
+                           r"on my end)\b")
 # a choice and then the other option in one clause
 _CHOICE_THEN_OTHER = re.compile(r"\b(?:take|took|chose|choose|picked|pick|went with|went for|"
                                 r"prefer|preferred)\b.*?(?P<other>\b(?:the|that) other\b)")
@@ -163,7 +157,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         if about is None:
             # a contrast with no subject of its own keeps the one before ("the other one was
             # faster but kept falling over"); one with a subject that names neither is this one
-            about = subject_other if kind != "contrast" or _NO_SUBJECT.match(clause) else False
+            about = subject_other if kind != "contrast" or subjects.NO_SUBJECT.match(
+                clause) else False
         if ci and not labelled and re.match(r"(which|who)\b(?! i\b| we\b| you\b| made\b| makes\b)",
                                             clause) and \
                 subjects.ENDS_WITH_OTHER.search(clauses[ci - 1][1]):
@@ -172,7 +167,7 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         groups.append(group)
         if group and picked is None and _PICKS_IT.search(clause):
             picked = group
-        if _JUST_OTHER.fullmatch(clause) and not with_conn[ci][2]:
+        if subjects.JUST_OTHER.fullmatch(clause) and not with_conn[ci][2]:
             # "spinning like a fairground ride, the other one": what came before was the
             # other one's
             out = [dataclasses.replace(st, about_other=True) if st.clause == ci - 1 else st

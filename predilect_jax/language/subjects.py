@@ -77,3 +77,10 @@ OTHER_WHICH = re.compile(r"\bother(?: one| video| robot| clip)? (?:which|who|tha
                          r"\b(?:than|unlike) the one\b(?! i (?:chose|picked))")
 STRONG_SELF = re.compile(r"\b(this one|this robot|this video|mine|the chosen|the selected|"
                          r"the one i (chose|picked|preferred))\b")
+# a clause that opens with its verb: it has no subject of its own
+NO_SUBJECT = re.compile(r"(?:kept|keeps|kept on|went|fell|falls|crashed|crashes|hit|hits|ran|runs|"
+                        r"stumbled|tripped|bumped|missed|flailed|wobbled|spun|got|gets|ended|"
+                        r"ends|then|also|nearly|almost|barely|still|did|does|never|was|is)\b")
+# a clause that only names the other option, as the subject of the one before
+JUST_OTHER = re.compile(r"(?:that (?:is |was )?|this (?:is |was )?|it (?:is |was )?|was )?"
+                        r"(?:the|that) other(?: one| video| robot| clip)?")
