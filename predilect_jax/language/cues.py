@@ -186,7 +186,7 @@ HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "b
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
          "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
-         "lacking", "modest", "under", "below", "light", "lighter")
+         "lacking", "modest", "under", "below", "light", "lighter", "zero", "tiny")
 
 # common words the spelling correction must leave alone (it only maps unknown words)
 COMMON = tuple("""

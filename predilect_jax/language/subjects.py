@@ -15,6 +15,7 @@ _COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|ver
                        r"(in |with |for |on )?((the|that) (second|rejected|first)|"
                        r"((the|that) )?other)( one| video| robot| option| clip)?\b|"
                        r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b|"
+                       r"\b(versus|vs|against) [\w. ]{0,20}?for (the|that) other( one| video| robot)?\b|"
                        r"\b(half|twice|double|fraction|third|quarter)( that)? of (the|that) "
                        r"(other|second|rejected|first)( one| video| robot| option| clip)?\b")
 
