@@ -66,7 +66,7 @@ FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing st
                "stood in place", "standing in place",
                "stand* there", "sat there", "gave up", "give* up", "little gain", "no gain",
                "nothing to show",
-               "little to show", "on place", "not moved", "never moved", "not move",
+               "little to show", "advanc* slowly", "advanc* little", "on place", "not moved", "never moved", "not move",
                "on the spot")
 
 # control effort (sum of squared actions) of the MuJoCo bodies (reacher, cheetah, walker).
@@ -76,7 +76,7 @@ FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing st
 # twitched": no progress; "twitchy" stays effort).
 EFFORT_SYNONYMS = ("effort", "energy", "control cost", "energy use", "exertion", "torque",
                    "force", "action magnitude", "action norm", "actions", "actuation", "actuator",
-                   "control signal")
+                   "control signal", "power consumption", "power draw")
 # names of the same quantity in feature lists (resolving names only; ``LanguageFeature.aliases``)
 EFFORT_ALIASES = ("action magnitude", "action norm", "l2 norm of the action",
                   "squared action", "action cost", "ctrl cost", "control penalty",
@@ -117,7 +117,8 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "too much power", "so much power", "max power", "full power", "going mental",
                "went mental", "work* harder",
                "shook", "wast* moves", "too much work", "so much work",
-               "wear* itself out", "wore itself out", "going nuts", "went nuts", "busy")
+               "wear* itself out", "wore itself out", "going nuts", "went nuts", "busy", "vigorous*",
+               "overheat*")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
@@ -181,12 +182,14 @@ HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "b
           "double",
           "good", "great", "nice", "better", "excellent", "decent", "impressive", "reasonable",
           "comfortable", "generous", "healthy", "respectable", "solid", "heavy", "heavier",
-          "hefty", "huge", "massive", "enormous", "immense", "tremendous", "sensible", "acceptable",
+          "hefty", "huge", "massive", "enormous", "immense", "tremendous", "significant",
+          "considerable", "substantial", "sensible", "acceptable",
           "fine" )
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
          "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
-         "lacking", "modest", "under", "below", "light", "lighter", "zero", "tiny")
+         "lacking", "modest", "under", "below", "light", "lighter", "zero", "tiny",
+         "marginal", "negligible")
 
 # common words the spelling correction must leave alone (it only maps unknown words)
 COMMON = tuple("""

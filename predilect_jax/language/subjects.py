@@ -12,8 +12,8 @@ _VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit
           "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
 _COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|"
                        r"outpaced|outpaces|out paces|out paced|outperformed|overtook|beat) "
-                       r"(in |with |for |on )?((the|that) (second|rejected|first)|"
-                       r"((the|that) )?other)( one| video| robot| option| clip)?\b|"
+                       r"(in |with |for |on )?((the|that) (second|rejected|first|alternative)|"
+                       r"((the|that) )?other)( one| video| robot| option| clip| run| rollout)?\b|"
                        r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b|"
                        r"\b(versus|vs|against) [\w. ]{0,20}?for (the|that) other( one| video| robot)?\b|"
                        r"\b(half|twice|double|fraction|third|quarter)( that)? of (the|that) "
@@ -21,8 +21,10 @@ _COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|ver
 
 
 _DENIED_OTHERS = re.compile(r"(\b(?:without|none of|no|not|never|less|fewer)\b.*?)"
-                            r"\b(?:that |which )?the other(?: one| robot| video)? "
-                            r"(?:did|had|does|has|showed|made)\b")
+                            r"(?:\b(?:that |which )?the other(?: one| robot| video)? "
+                            r"(?:did|had|does|has|showed|made)\b|\b(?:of|in|from|seen in|shown by) "
+                            r"(?:the|that) (?:other|rejected|alternative)(?: one| robot| video| clip|"
+                            r" run)?\b)")
 
 
 def about_other(clause: str) -> bool | None:
@@ -43,7 +45,8 @@ def about_other(clause: str) -> bool | None:
                  r"(?! (?:time|few|half|couple|place|try|attempt|steps?|seconds?|minutes?|"
                  r"moments?|bit|part|lap|hurdle|corner|bend|stretch|metres?|meters?))|"
                  r"\b(other|another) "
-                 r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah)\b|"
+                 r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah|run|"
+                 r"rollout|trial)\b|"
                  r"^\s*(?:because |since |cause |and |but )?other\b|"
                  r"\b(option|video|clip) (b)\b|\bthe (left|right) one\b|\bthe others\b|"
                  r"\bthe one (?:i|we) (?:did not|never|would not) (?:pick|choose|chose|prefer|"

@@ -170,7 +170,8 @@ def _reacher() -> TaskLanguage:
         features=(LanguageFeature(
             "distance to target", "fingertip_distance", -1,
             synonyms=("target distance", "distance to goal", "distance from target",
-                      "fingertip distance", "distance"),
+                      "fingertip distance", "distance", "error", "final error", "tip error",
+                      "position error", "steady state error"),
             aliases=("distance to the target", "fingertip to target distance", "reach error",
                      "distance error", "finger distance", "tip distance", "goal error",
                      "error to target", "end effector distance"),
@@ -229,6 +230,7 @@ def _halfcheetah() -> TaskLanguage:
         features=(LanguageFeature(
             "speed", "x_velocity", +1,
             synonyms=("forward velocity", "velocity", "forward speed", "x velocity", "pace",
+                      "displacement", "forward displacement", "horizontal displacement",
                       "forward motion", "forward movement"),
             aliases=FORWARD_SPEED_ALIASES + ("running speed",),
             high=SPEED_HIGH + FORWARD_HIGH + ("ran forward", "gallop*", "bound*", "leap*"),
@@ -257,6 +259,7 @@ def _walker2d() -> TaskLanguage:
             LanguageFeature(
                 "speed", "x_velocity", +1,
                 synonyms=("forward velocity", "velocity", "forward speed", "pace",
+                          "displacement", "forward displacement", "horizontal displacement",
                           "forward motion", "forward movement"),
                 aliases=FORWARD_SPEED_ALIASES + ("walking speed", "x velocity"),
                 high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strode", "striding",
@@ -278,7 +281,7 @@ def _walker2d() -> TaskLanguage:
                       "off the ground", "held itself up", "holds itself up",
                       "head up", "stayed standing", "stay* standing", "erect",
                       "head held high", "straight back", "bolt upright", "on its pins",
-                      "stay standing", "keep* balance", "keep* its balance", "stay* up"),
+                      "stay standing", "remain* standing", "remain* upright", "keep* balance", "keep* its balance", "stay* up"),
                 low=("fell", "fall*", "collaps*", "crouch*", "squat*", "on the ground",
                      "on the floor",
                      "hit the ground", "knelt", "kneel*", "on its knee*", "to its knee*",
@@ -298,7 +301,8 @@ def _walker2d() -> TaskLanguage:
                      "bent in half", "was bent",
                      "is bent", "bit bent", "sitting",
                      "on floor", "doing the worm", "like a worm", "on its butt", "on its behind",
-                     "on its bum", "on its backside", "stayed down", "stay* down")),
+                     "on its bum", "on its backside", "stayed down", "stay* down",
+                     "dropped to", "knee level")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,
