@@ -220,3 +220,20 @@ def test_a_steady_pace_and_a_buffer():
         ("speed", "positive", "low"), ("distance to human", "positive", "high")}
     assert ("distance to human", "positive", "high") in read(
         "this one kept a proper buffer around pedestrians", "social_nav")
+
+
+def test_technical_prose():
+    text = "Quicker to the goal than the alternative, though it passed closer to the " \
+           "pedestrians than I'd like."
+    assert read(text, "social_nav") >= {("distance to human", "negative", "low")}
+    assert ("distance to human", "negative", "low") in read(
+        "Goal attained. Clearance to people was marginal.", "social_nav")
+    assert read("Greater horizontal displacement per stride.", "halfcheetah") == {
+        ("speed", "positive", "high")}
+    assert read("Final error is worse than I'd accept.", "reacher") == {
+        ("distance to target", "negative", "high")}
+    text = "It made good forward progress without the frantic pedalling of the rejected clip."
+    assert read(text, "halfcheetah") == {("speed", "positive", "high"),
+                                         ("control effort", "positive", "low")}
+    assert ("control effort", "negative", "high") in read(
+        "I would not call its motion efficient either", "halfcheetah")

@@ -88,7 +88,11 @@ def _evaluation(clause: str) -> int:
                 if p == "well" and after and after[0] not in _AFTER_WELL:
                     continue  # "well short of the star", "well ahead": a degree, no praise
                 pol = polarity
-                if not p.startswith(("not ", "no ")) and _EVAL_NEGATORS & set(before[-3:]):
+                # ("would not call its motion efficient"; "less" only close: "way less
+                # thrashing so more efficient" is praise)
+                if not p.startswith(("not ", "no ")) and (
+                        (_EVAL_NEGATORS - {"less", "fewer"}) & set(before[-4:])
+                        or {"less", "fewer"} & set(before[-3:])):
                     pol = -pol
                 if p in ("too", "way too") and pol == polarity:
                     too = True
