@@ -237,3 +237,11 @@ def test_technical_prose():
                                          ("control effort", "positive", "low")}
     assert ("control effort", "negative", "high") in read(
         "I would not call its motion efficient either", "halfcheetah")
+
+
+def test_what_it_did_before_settling_gives_way_to_where_it_settled():
+    assert read("Overshot the target a couple of times before settling on it.", "reacher") == {
+        ("distance to target", "positive", "low")}
+    # "before the goal" is a place, not a later state
+    assert ("distance to goal", "negative", "high") in read(
+        "rushed it and ran out of road before the goal", "social_nav")

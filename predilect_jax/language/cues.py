@@ -174,6 +174,11 @@ POSITIVE = ("good", "great", "nice", "nicely", "well", "better", "best", "excell
             "wonderful", "superb", "neat", "pleasant", "graceful", "gracefully", "give it that",
             "credit where")
 
+# words after "a good" that make it a measure ("a good inch short of the target")
+MEASURES = {"inch", "inches", "few", "yard", "yards", "foot", "feet", "metre", "meter", "metres",
+            "meters", "way", "distance", "deal", "bit", "while", "second", "seconds", "step",
+            "steps", "half", "length", "mile", "miles", "centimetre", "centimetres", "cm"}
+
 # words that, next to a feature's name, say its value ("higher velocity", "less speed")
 HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "bigger", "large",
           "larger", "wide", "wider", "lots of", "a lot of", "lot of", "a ton of", "tons of",

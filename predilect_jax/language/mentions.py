@@ -219,3 +219,14 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
         return True  # "a steady pace": the manner of the pace (a cue "steady pace" still counts)
     return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))
+
+
+def end_state(out: list[Statement], clause: str, ci: int) -> list[Statement]:
+    """``out`` less the statements of clause ``ci`` that a later one of the same feature after
+    "before" / "until" / "eventually" overrides: "overshot the target a couple of times before
+    settling on it" ends on the target."""
+    for st in [s for s in out if s.clause == ci]:
+        if re.search(r"\b(?:before|until|eventually|finally)(?: \w+ly)? $", clause[: st.position]):
+            out = [o for o in out if not (o.clause == ci and o.feature == st.feature
+                                          and o.position < st.position and o.value != st.value)]
+    return out

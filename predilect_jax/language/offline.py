@@ -45,7 +45,8 @@ import re
 
 from predilect_jax.language import cues, referents, subjects
 from predilect_jax.language.mentions import (COUNTERFACTUAL, HEDGE, Statement, _name_mentions,
-                                             _negations, bare_name, not_a_cue, priority)
+                                             _negations, bare_name, end_state, not_a_cue,
+                                             priority)
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.registry import TaskLanguage
 from predilect_jax.language.text import _clauses, _compiled, _targets, normalise
@@ -56,10 +57,6 @@ _LIKERS = {"i", "we", "you", "they", "really", "also", "do", "did", "would", "no
            "personally", "actually", "definitely", "totally", "especially", "still"}
 # words after "well" that leave it praise ("did well and", "well done")
 _AFTER_WELL = {"and", "but", "too", "done", "overall", "though", "i", "enough", "so", "then"}
-# words after "a good" that make it a measure ("a good inch short of the target")
-_MEASURES = {"inch", "inches", "few", "yard", "yards", "foot", "feet", "metre", "meter", "metres",
-             "meters", "way", "distance", "deal", "bit", "while", "second", "seconds", "step",
-             "steps", "half", "length", "mile", "miles", "centimetre", "centimetres", "cm"}
 # negators that turn an evaluation round ("did not waste", "not bad", "barely any wasted")
 _EVAL_NEGATORS = {"not", "never", "no", "nor", "without", "hardly", "barely", "less", "fewer"}
 
@@ -83,7 +80,7 @@ def _evaluation(clause: str) -> int:
                 if p == "too" and not after:
                     continue  # "it was quicker too": also, not overly
                 if p in ("good", "great") and before[-1:] == ["a"] and after and \
-                        after[0] in _MEASURES:
+                        after[0] in cues.MEASURES:
                     continue  # "a good inch short", "a great deal": a measure, no praise
                 if p == "well" and after and after[0] not in _AFTER_WELL:
                     continue  # "well short of the star", "well ahead": a degree, no praise
@@ -214,6 +211,7 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 v = ("low" if value == "high" else "high") if (flips + wish) % 2 else value
                 out.append(Statement(name, v, about, -1 if wish else explicit, ci, m.start(),
                                      length, group))
+        out = end_state(out, clause, ci)
         found = {st.feature for st in out if st.clause == ci}
         out += [dataclasses.replace(st, group=group) for st in
                 _name_mentions(clause, task, found, taken, about, explicit, ci)]

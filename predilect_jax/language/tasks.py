@@ -262,7 +262,7 @@ def _walker2d() -> TaskLanguage:
                           "displacement", "forward displacement", "horizontal displacement",
                           "forward motion", "forward movement"),
                 aliases=FORWARD_SPEED_ALIASES + ("walking speed", "x velocity"),
-                high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "strode", "striding",
+                high=SPEED_HIGH + FORWARD_HIGH + ("walked forward", "walking forward", "kept walking", "strode", "striding",
                                                   "long stride", "long strides"),
                 # "calm*" is the control effort's (calm steps)
                 # "crawl*" is the torso height's (crawling on its knees)
