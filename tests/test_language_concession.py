@@ -2,14 +2,10 @@
 they put a point on, labels by number or noun, a label alone as the choice, and statements of
 both videos in one clause."""
 
-from predilect_jax.language.offline import explain_offline
+from offline_reading import read
+
 from predilect_jax.language.registry import task_language
 from predilect_jax.language.text import _clauses, _compiled, normalise
-
-
-def read(text, task):
-    triples, _ = explain_offline(text, task_language(task))
-    return {(t.feature, t.sentiment, t.value) for t in triples}
 
 
 # --- concessions ----------------------------------------------------------------------------

@@ -2,14 +2,9 @@
 clause endings, spelling, bare names and the reason for a choice."""
 
 import pytest
+from offline_reading import read
 
-from predilect_jax.language.offline import explain_offline
 from predilect_jax.language.registry import task_language
-
-
-def read(text, task):
-    triples, _ = explain_offline(text, task_language(task))
-    return {(t.feature, t.sentiment, t.value) for t in triples}
 
 
 # --- videos named by label ------------------------------------------------------------------

@@ -4,15 +4,9 @@ bare "other", "at least" against "the least", "a good inch" as a measure, a verd
 "but", nouns that look like cues ("the whole race", "out of the stalls")."""
 
 import pytest
+from offline_reading import read
 
-from predilect_jax.language.offline import explain_offline
-from predilect_jax.language.registry import task_language
 from predilect_jax.language.subjects import about_other
-
-
-def read(text, task):
-    triples, _ = explain_offline(text, task_language(task))
-    return {(t.feature, t.sentiment, t.value) for t in triples}
 
 
 @pytest.mark.parametrize("clause,about", [
