@@ -21,6 +21,7 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "snappy", "spry", "hustl*", "scamper*", "breakneck", "warp speed", "lickety split",
               "like a bullet", "like the wind", "whoosh*",
               "like the clappers", "zipped", "zip along", "zipping", "greyhound", "in the dust",
+              "got going", "getting going", "get going", "gets going", "got moving",
               "lot of zip", "much zip", "formula one", "f1 pace", "win* a race",
               "win* any race*", "win* the race", "won the race", "momentum")
 # ("creepy" is no speed: "creep*" is spelt out)
@@ -59,7 +60,8 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "cover* ground", "good way along", "long way along", "metres covered",
                 "meters covered", "eat* up", "ate up",
                 "advanc*", "go* forward", "right way", "right direction", "correct direction",
-                "forwards", "all the way across")
+                "forwards", "all the way across", "well ahead", "far ahead", "miles ahead",
+                "ended up ahead", "ahead of the other", "ahead of it")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
@@ -118,7 +120,12 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "went mental", "work* harder",
                "shook", "wast* moves", "too much work", "so much work",
                "wear* itself out", "wore itself out", "going nuts", "went nuts", "busy", "vigorous*",
-               "overheat*")
+               "overheat*",
+               # actuators driven to their bounds, in an engineer's words
+               "slam*", "saturat*", "to its limit*", "to the limit*", "at the limit*",
+               "at its limit*", "pinned", "maxed out", "maxing out", "bang bang", "tremor*",
+               "energy hog", "power hog", "ton of power", "lot of power", "lots of power",
+               "more motion", "more movement", "so much motion", "so much movement")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
@@ -130,7 +137,7 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "tranquil*", "placid*", "sparing*",
               "thrifty", "paces itself", "pace* itself", "one easy go", "easy go",
               "economy of movement", "nothing forced", "restful", "minimal movement*",
-              "minimal motion", "minimal" )
+              "minimal motion", "minimal", "less motion", "less movement", "fewer movements")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",

@@ -195,9 +195,22 @@ _STRAIGHT_WAY = re.compile(r" (?:away|off|to|ahead|for|into|at|down|across|there
 _MANNER = {"the", "a", "whole", "this", "that", "smooth", "clean", "tidy", "efficient", "fluid",
            "steady", "nice", "good", "calm", "relaxed", "easy", "graceful", "elegant",
            "smoother", "cleaner", "steadier", "calmer"}
+# words before "run" / "runs" that make it one of the videos
+_VIDEO_RUN = {"chosen", "other", "rejected", "both", "either", "neither", "each", "first",
+              "second", "winning", "losing", "selected", "preferred", "my", "two", "last",
+              "these", "those", "left", "right", "better", "worse", "previous", "earlier",
+              "later", "test", "training", "evaluation", "every", "single", "whole"}
 _WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |very |"
                             r"(?:about |around |maybe )?a (?:\w+ ){1,3}?|\w+ly )?"
-                            r"(?:on|at|short|shy|near|before|beside|next|partway|halfway)\b")
+                            r"(?:on|at|short|shy|near|before|beside|next|partway|halfway)\b|"
+                            # "stalls a couple of metres short" (but "stalled halfway": slow)
+                            r"stall\w* (?:right |just |well |(?:about |around |maybe )?"
+                            r"a (?:\w+ ){1,3}?)?(?:short|shy|near|before)\b")
+
+
+def before_word(clause: str, m: re.Match) -> str:
+    """The word before the match ``m`` in ``clause`` ("" for none)."""
+    return (clause[: m.start()].split()[-1:] or [""])[0]
 
 
 def not_a_cue(clause: str, m: re.Match) -> bool:
@@ -207,18 +220,39 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
     the robot stopped ("stopped right on the mark")."""
     if _NOT_A_CUE.match(clause, m.start()):
         return True
+    if m.group(0).endswith(" going") and (len(m.group(0).split()) > 2 or before_word(
+            clause, m) == "before"):
+        return True  # "gets where it is going"; "scrabbles in place before getting going": slow
     if " " in m.group(0):
         return False
     before = clause[: m.start()]
     prev = before.split()[-1:]
     if m.group(0) in ("race", "run", "running", "stalls", "stall") and prev and prev[0] in _MANNER:
         return True  # "the whole race", "smooth running": a noun, no speed
+    if m.group(0) in ("run", "runs") and prev and prev[0] in _VIDEO_RUN:
+        return True  # "the chosen run", "both runs look identical": the videos
     if m.group(0) == "straight" and _STRAIGHT_WAY.match(clause, m.end()):
         return True  # "fell flat straight away", "went straight to": no posture
     if m.group(0).startswith("stead") and re.match(r"\w* " + _MOTION + r"\b", clause[m.start():]):
         return True  # "a steady pace": the manner of the pace (a cue "steady pace" still counts)
     return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))
+
+
+_AT_FIRST = re.compile(r"\b(?:at first|initially|to begin with|early on|at the start|in the "
+                       r"beginning|for the first (?:\w+ )?(?:second|seconds|few|couple|moment|"
+                       r"moments|bit|part|stretch|steps?))\b")
+
+
+def passing_states(out: list[Statement], clauses: list[tuple[str, str]]) -> list[Statement]:
+    """``out`` less what a clause says held "at first" ("for the first second") where a later
+    clause says the other of the same feature of the same video: "it went backwards at first.
+    Ended up well ahead anyway" ends ahead."""
+    def held(st):  # the value, as said of the chosen video
+        return st.value if not st.about_other else "low" if st.value == "high" else "high"
+    early = {i for i, (_, c) in enumerate(clauses) if _AT_FIRST.search(c)}
+    return [st for st in out if st.clause not in early or not any(
+        o.clause > st.clause and o.feature == st.feature and held(o) != held(st) for o in out)]
 
 
 def end_state(out: list[Statement], clause: str, ci: int) -> list[Statement]:
@@ -230,3 +264,11 @@ def end_state(out: list[Statement], clause: str, ci: int) -> list[Statement]:
             out = [o for o in out if not (o.clause == ci and o.feature == st.feature
                                           and o.position < st.position and o.value != st.value)]
     return out
+
+
+def sentiment_sign(value: str, direction: int) -> int:
+    """+1 where ``value`` of a feature with ``direction`` is the good one, -1 where it is the
+    bad one, 0 for a feature without a direction."""
+    if direction == 0:
+        return 0
+    return 1 if (value == "high") == (direction > 0) else -1

@@ -46,7 +46,7 @@ import re
 from predilect_jax.language import cues, referents, subjects
 from predilect_jax.language.mentions import (COUNTERFACTUAL, HEDGE, Statement, _name_mentions,
                                              _negations, bare_name, end_state, not_a_cue,
-                                             priority)
+                                             passing_states, priority, sentiment_sign)
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.registry import TaskLanguage
 from predilect_jax.language.text import _clauses, _compiled, _targets, normalise
@@ -204,6 +204,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
                 # "the least jittery of the two" (but "at least it moved")
                 flips += before[-1:] == ["least"] and before[-2:-1] != ["at"]
+                # "almost as quick with a fraction of the effort": not as quick
+                flips += before[-2:] in (["almost", "as"], ["nearly", "as"])
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
                 # "could have been quicker", "I wish it was smoother": it was not, a flaw
@@ -246,8 +248,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         elif group and referents.label_at(clause, len(clause)) not in (None, group):
             # both videos in one clause ("I chose 1 because 2 went backwards"): each statement
             # is about the label before it, and the clause after about the last one
-            out = [_regroup(st, referents.label_at(clause, st.position) or group, group,
-                            reason) if st.clause == ci else st for st in out]
+            out = [referents.regroup(st, referents.label_at(clause, st.position) or group,
+                                     group, reason) if st.clause == ci else st for st in out]
             group = referents.label_at(clause, len(clause))
         # "boring but correct": a sentence that is a verdict of its own, then weighed
         weighed = kind == "sentence" and ci + 1 < len(clauses) and \
@@ -274,38 +276,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
     conceding = referents.conceded(with_conn, groups)
     out = [dataclasses.replace(st, conceded=conceding.get(st.clause, "")) for st in out]
     if any(st.group for st in out):
-        out = _resolve_groups(out, norm, task, picked)
-    return out, clauses
-
-
-def _regroup(st: Statement, group: str, clause_group: str, reason: bool) -> Statement:
-    """``st`` moved to the label before it; the praise of a reason for the choice stays with
-    the clause's own label ("I chose 1 because 2 went backwards")."""
-    explicit = 0 if reason and group != clause_group else st.explicit
-    return dataclasses.replace(st, group=group, explicit=explicit)
-
-
-def _resolve_groups(st: list[Statement], norm: str, task: TaskLanguage,
-                    picked: str | None = None) -> list[Statement]:
-    """Statements about labelled videos, with ``about_other`` set by the chosen group: the one
-    a choice names ("I went with B"), else ``picked`` (the group of a clause picking "it"),
-    else the one the text speaks better of (its statements' explicit or preferred-direction
-    sentiment; a conceded point counts half), else group "a"."""
-    chosen = referents.named_choice(norm) or picked
-    if chosen is None and referents.named_groups(norm) == {"a"} and referents.by_letter(norm):
-        chosen = "a"
-    if chosen is None:
-        vote = 0
-        for s in st:
-            if s.group:
-                d = task.feature(s.feature).direction
-                sign = (s.explicit or _sentiment(s.value, d)) * (0.5 if s.conceded else 1)
-                vote += sign if s.group == "a" else -sign
-        groups = {s.group for s in st} - {None}
-        # one video named by place or order: a tie leaves it the chosen one ("the right arm
-        # wasted motion, but it was the only one touching the target")
-        chosen = "b" if vote < 0 or (vote == 0 and groups == {"b"}) else "a"
-    return [dataclasses.replace(s, about_other=s.group != chosen) if s.group else s for s in st]
+        out = referents.resolve_groups(out, norm, task, picked)
+    return passing_states(out, clauses), clauses
 
 
 def _after_name(before: str, feature) -> bool:
@@ -313,12 +285,6 @@ def _after_name(before: str, feature) -> bool:
     before = before.rstrip()
     return any(re.search(r"\b" + re.escape(a) + r"s?$", before)
                for a in (feature.name, *feature.synonyms))
-
-
-def _sentiment(value: str, direction: int) -> int:
-    if direction == 0:
-        return 0
-    return 1 if (value == "high") == (direction > 0) else -1
 
 
 def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
@@ -337,7 +303,7 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
             # against the choice, a flaw of the chosen video or a merit of the other
             sent.append(1 if s.about_other else -1)
         elif d:
-            sent.append(_sentiment(s.value, d))
+            sent.append(sentiment_sign(s.value, d))
         else:
             sent.append(0)
     # features without a direction: an explicit judgement of the same feature decides ("it

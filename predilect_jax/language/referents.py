@@ -12,7 +12,10 @@ text speaks better of.
 
 from __future__ import annotations
 
+import dataclasses
 import re
+
+from predilect_jax.language.mentions import sentiment_sign
 
 _NOUNS = (r"(?:one|video|clip|robot|bot|arm|walker|cheetah|agent|option|policy|side|version|run|"
           r"rollout|trial|episode|controller)")
@@ -26,18 +29,31 @@ _VERB = (r"(?:\w+ed|was|is|did|does|had|has|got|ran|moved|kept|stayed|went|just|
          r"never|not|fell|stood|hit|made|took|came|seemed|looked|would|could|simply|clearly|"
          r"actually|barely|spent|stopped|walked|reached|missed|managed|wins|won|"
          r"\w+[^s\W]s|is|has|does|goes|at least|still|really|always|eventually|finally)\b")
+# the verbs after which a clause-opening "left" / "right" / "l" / "r" is a video's label
+# ("Left makes more progress", "R converges"), not a verb or a direction ("left plenty of room")
+_BARE_VERB = (r"(?:makes|made|stands|stood|stalls|stalled|is|was|does|did|gets|got|goes|went|"
+              r"moves|moved|reaches|reached|never|just|also|kept|keeps|spins|spun|falls|fell|"
+              r"has|had|seems|seemed|looks|looked|overshoots|overshot|terminates|ends|ended|"
+              r"stops|stopped|walks|walked|runs|ran|hits|clips|clipped|barely|basically|"
+              r"actually|really|plows|cuts|converges|converged|orbits|drifts|sprints|takes|"
+              r"took|keeps|wobbles|shakes|crashes|crashed|bumps|bumped|collides|collided|"
+              r"covers|covered|uses|used|wastes|wasted|flails|flailed|is|at least|clearly)\b")
+# a bare side right after a choice verb ("I went with right since ...")
+_CHOSEN_SIDE = r"(?:(?<=\bwith )|(?<=\bpref )|(?<=\bprefer )|(?<=\bpreferred )|(?<=\bpicked )|" \
+               r"(?<=\bchose ))"
 _GROUP_A = re.compile(
     r"\b" + _BEFORE + r" (?:a|1|one)\b|"
     r"^(?:a|1)\b(?= " + _VERB + r"| its\b)|\b(?:a|1)$|"
     r"\b(?:the|that) first\b" + _NOT_LABEL + r"|\bfirst " + _NOUNS + r"\b|"
     r"\b(?:the|that) left(?: hand)?\b|\bon the left\b|\bleft hand\b|^left " + _NOUNS + r"\b|"
     r"\b(?<!only )(?<!one )left " + _NOUNS + r"\b(?! (?:to|over|behind|standing)\b)|"
-    r"\b(?:the|that) baseline\b")
+    r"\b(?:the|that) baseline\b|^(?:left|l)\b(?= " + _BARE_VERB + r")|" + _CHOSEN_SIDE + r"(?:left|l)\b")
 _GROUP_B = re.compile(
     r"\b" + _BEFORE + r" (?:b|2|two)\b|\bb\b|^2\b(?= " + _VERB + r"| its\b)|\b2$|"
     r"\b(?:the|that) second\b" + _NOT_LABEL + r"|\bsecond " + _NOUNS + r"\b|"
     r"\bthe right(?: hand)? " + _NOUNS + r"|\bon the right\b|\bright hand\b|^right " + _NOUNS
-    + r"\b|\b(?<!the )right (?!one\b)" + _NOUNS + r"\b|\b(?:the|that) candidate\b")
+    + r"\b|\b(?<!the )right (?!one\b)" + _NOUNS + r"\b|\b(?:the|that) candidate\b|"
+    r"^(?:right|r)\b(?= " + _BARE_VERB + r")|" + _CHOSEN_SIDE + r"(?:right|r)\b")
 _ORDINAL = re.compile(r"\b(?:the|that) (?:first|second)\b" + _NOT_LABEL + r"|\b(?:first|second) "
                       + _NOUNS + r"\b|\bthe (?:left|right)(?: hand)? " + _NOUNS + r"|\bthe left\b"
                       r"|\bon the (?:left|right)\b|\b(?:left|right) hand\b")
@@ -53,7 +69,7 @@ _CHOICE = re.compile(r"\b(?:chose|choose|chosen|choosing|picked|pick|picking|pre
                      r"side with|i would say|in favou?r of)\b"
                      r"(?P<gap>[^.;!?]{0,40}?)(?P<label>\b(?:" + _BEFORE + r" )?(?:a|b|1|2)$|"
                      r"(?:" + _BEFORE + r" )?\b(?:a|b|1|2)\b(?= because| since| as | for |"
-                     r" over| to | even| although| with|\s*[,.;]|$)|"
+                     r" over| to | even| although| with| despite| though|\s*[,.;]|$)|"
                      r"\b(?:the|that) (?:first|second)\b"
                      + _NOT_LABEL + r"|\bthe (?:left|right)(?: hand)?(?: " + _NOUNS + r")?\b"
                      r"|\bon the (?:left|right)|\b(?:first|second) " + _NOUNS + r"|"
@@ -138,12 +154,23 @@ def by_letter(text: str) -> bool:
     return not _ORDINAL.search(_COMPARED.sub(" ", text))
 
 
+# a choice of a side by its bare name, right after the verb ("Prefer right.", "pref L", "Left it
+# is."): "went left" or "moved right" name a direction, so only choice verbs count
+_BARE_CHOICE = re.compile(r"\b(?:prefer|preferred|pref|picked|pick|chose|choose|going with|"
+                          r"went with|go with|voted|vote|choice|choosing|picking) (left|right|l|r)"
+                          r"(?=\s*(?:[,.;!?]|$)| (?:because|since|as|for|it is|is better|"
+                          r"then|this time)\b)|(?:^|[.!?;] )(left|right|l|r) it is\b")
+
+
 def named_choice(text: str) -> str | None:
     """The group a choice verb, "wins" or "team ..." names in the (normalised) text, None for
     none."""
     team = re.search(r"\bteam (left|right|a|b|1|2)\b", text)
     if team:
         return label_group(team.group(1) if team.group(1) in "ab12" else f"the {team.group(1)}")
+    side = _BARE_CHOICE.search(text)
+    if side:
+        return "a" if (side.group(1) or side.group(2)) in ("left", "l") else "b"
     for m in _CHOICE.finditer(text):
         group = label_group(m.group("label").strip())
         if group is None:
@@ -209,3 +236,33 @@ CHOSEN_BY_PROPERTY = re.compile(r"\b(?:take|took|chose|choose|picked|pick|went w
                                 r"video|run|rollout)\b")
 NOT_PROPERTY = {"other", "first", "second", "left", "right", "chosen", "same", "last", "one",
                 "selected", "rejected", "better", "worse", "best", "only", "former", "latter"}
+
+
+def regroup(st, group: str, clause_group: str, reason: bool):
+    """``st`` moved to the label before it; the praise of a reason for the choice stays with
+    the clause's own label ("I chose 1 because 2 went backwards")."""
+    explicit = 0 if reason and group != clause_group else st.explicit
+    return dataclasses.replace(st, group=group, explicit=explicit)
+
+
+def resolve_groups(st: list, norm: str, task,
+                    picked: str | None = None) -> list:
+    """Statements about labelled videos, with ``about_other`` set by the chosen group: the one
+    a choice names ("I went with B"), else ``picked`` (the group of a clause picking "it"),
+    else the one the text speaks better of (its statements' explicit or preferred-direction
+    sentiment; a conceded point counts half), else group "a"."""
+    chosen = named_choice(norm) or picked
+    if chosen is None and named_groups(norm) == {"a"} and by_letter(norm):
+        chosen = "a"
+    if chosen is None:
+        vote = 0
+        for s in st:
+            if s.group:
+                d = task.feature(s.feature).direction
+                sign = (s.explicit or sentiment_sign(s.value, d)) * (0.5 if s.conceded else 1)
+                vote += sign if s.group == "a" else -sign
+        groups = {s.group for s in st} - {None}
+        # one video named by place or order: a tie leaves it the chosen one ("the right arm
+        # wasted motion, but it was the only one touching the target")
+        chosen = "b" if vote < 0 or (vote == 0 and groups == {"b"}) else "a"
+    return [dataclasses.replace(s, about_other=s.group != chosen) if s.group else s for s in st]

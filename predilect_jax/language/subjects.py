@@ -10,14 +10,18 @@ import re
 _VERBS = ("was|is|did|does|do|had|has|went|got|ran|moved|kept|stayed|avoided|hit|reached|"
           "not|never|seemed|looked|made|just|also|then|only|managed|could|would|walked|"
           "collected|picked|stopped|waited|gave|took|came|fell|stood|crashed|bumped|missed")
-_COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|"
+_COMPARED = re.compile(r"\b(than|like|unlike|as|compared to|compared with|vs|versus|outran|before|"
+                       r"ahead of|"
                        r"outpaced|outpaces|out paces|out paced|outperformed|overtook|beat) "
                        r"(in |with |for |on )?((the|that) (second|rejected|first|alternative)|"
                        r"((the|that) )?other)( one| video| robot| option| clip| run| rollout)?\b|"
                        r"\b(than|like|unlike|as|compared to|vs|versus) (b|option b|video b)\b|"
                        r"\b(versus|vs|against) [\w. ]{0,20}?for (the|that) other( one| video| robot)?\b|"
-                       r"\b(half|twice|double|fraction|third|quarter)( that)? of (the|that) "
-                       r"(other|second|rejected|first)( one| video| robot| option| clip)?\b")
+                       r"\b(half|twice|double|triple|fraction|third|quarter|times)( that| the "
+                       r"\w+(?: \w+)?)? of (the|that) "
+                       r"(other|second|rejected|first)( one| video| robot| option| clip| run)?\b|"
+                       r"\bout (?:ran|run|runs|running|paced|paces|walked|distanced|performed) "
+                       r"(?:the|that) other( one| video| robot| option| clip| run)?\b")
 
 
 _DENIED_OTHERS = re.compile(r"(\b(?:without|none of|no|not|never|less|fewer)\b.*?)"

@@ -36,7 +36,8 @@ _CONTRACTIONS = [
 ]
 _SENTENCE = re.compile(r"[.!?\n]+")
 # (emoji end a clause as punctuation does: "it stayed on its feet 🧍 the other one fell")
-_SPLIT = re.compile(r"[.!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|\s+-\s+|\s+—\s+")
+_SPLIT = re.compile(r"[.!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|\s+-\s+|\s+—\s+|"
+                    r"\s+(?:lol|lmao|lmfao|haha+|hehe+|rofl|tbh|ngl|smh|imo|imho)(?=\s|$)")
 _HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
            "someone", "somebody", "anyone", "anybody", "man", "woman", "men", "women", "guy",
            "guys", "individual", "individuals", "walker", "walkers", "crowd", "folks", "them",
@@ -153,6 +154,40 @@ _STILL_ADJ = re.compile(r"\b(stood|stand\w*|sat|sit\w*|stay\w*|kept|keep\w*|held
                         r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead|would)\s*$")
 
 
+# a run-on sentence's second subject: "it ran forward the other one barely moved" is two clauses,
+# unless a word before "the other" ties it to the first ("faster than the other one")
+_OTHER_SUBJECT = re.compile(r" (?=(?:the|that) other (?:one|robot|video|bot|guy|cheetah|walker|"
+                            r"arm|agent|run|clip|option)\b \w)")
+_TIES = {"than", "like", "unlike", "as", "to", "from", "with", "over", "of", "vs", "versus",
+         "against", "beat", "beats", "outran", "outpaced", "and", "but", "because", "cause",
+         "since", "while", "whereas", "when", "behind", "past", "beside", "chose", "picked",
+         "prefer", "preferred", "where", "about", "at", "for", "by", "into", "if", "though",
+         "although", "then", "or", "nor", "pick", "choose", "select", "selected", "hit", "passed",
+         "overtook", "beyond", "toward", "towards", "near", "around", "what", "how", "i", "is",
+         "was", "unlike", "whether", "in", "on", "so", "also", "even", "that", "which", "who",
+         "only", "just", "not", "were", "are", "be", "been", "beating", "watched", "saw", "see",
+         "both", "all", "under", "after", "before", "until", "do", "did", "does", "whilst"}
+
+
+# "none of that leg mashing the other one did", "the near-collision the other one had": what
+# the other did, named as a thing, not a new subject
+_DENIAL = re.compile(r"\b(?:without|none of|no|not|never|less|fewer|over|unlike)\b")
+
+
+def _new_subject(piece: str) -> list[str]:
+    """``piece`` split where a run-on sentence starts a new subject naming the other video."""
+    out = []
+    for m in _OTHER_SUBJECT.finditer(piece):
+        before, after = piece[:m.start()].split(), piece[m.end():].split()
+        if len(before) >= 2 and before[-1] not in _TIES and not (
+                len(after) <= 4 and after[3:4] in ([], ["did"], ["had"], ["does"], ["has"])
+                and after[2] in ("did", "had", "does", "has", "was", "showed", "made")) and \
+                not _DENIAL.search(piece[:m.start()]):
+            out.append(piece[:m.start()])
+            return out + _new_subject(piece[m.end():])
+    return out + [piece]
+
+
 # contrast words that may close the clause they contrast
 _TRAILING = ("though", "however")
 
@@ -168,7 +203,8 @@ def _clauses(text: str, connectors: bool = False) -> list[tuple[str, ...]]:
     (a "but" before "still" does not make it a contrast)."""
     out, conns = [], []
     # (piece, whether it opens a sentence): pieces end at any punctuation, sentences at . ! ? ;
-    parts = [(p, i == 0) for s in _SENTENCE.split(text) for i, p in enumerate(_SPLIT.split(s))]
+    parts = [(p, i == 0) for s in _SENTENCE.split(text)
+             for i, p in enumerate(q for piece in _SPLIT.split(s) for q in _new_subject(piece))]
     for sent_i, (sentence, opens) in enumerate(parts):
         pieces = re.split(r"\b(" + "|".join(cues.CONTRAST + ("and", "also", "plus", "then"))
                           + r")\b", sentence)

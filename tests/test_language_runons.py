@@ -1,0 +1,105 @@
+"""Offline rules for plain and hurried writing: a run-on sentence's second subject ("it ran
+forward lol the other one barely moved"), videos named by a bare side ("Left makes more
+progress", "Pref R."), "run" as one of the videos, comparisons with the other's quantity
+("twice the ground of the other"), and the words of the ninth round (crowding, actuators at
+their limits, "got going", proxemic distance)."""
+
+import pytest
+from offline_reading import read
+
+from predilect_jax.language.text import _clauses
+
+
+def test_an_interjection_ends_a_clause():
+    assert [c for _, c in _clauses("it ran forward lol the other one barely moved")] == [
+        "it ran forward", "the other one barely moved"]
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("it actually ran forward lol the other one barely moved", "halfcheetah",
+     {("speed", "positive", "high")}),
+    ("it got to the star the other one never did", "social_nav",
+     {("distance to goal", "positive", "low")}),
+    # tied to the first subject: a comparison, or what the other did named as a thing
+    ("it was faster than the other one and smoother", "halfcheetah",
+     {("speed", "positive", "high"), ("control effort", "positive", "low")}),
+    ("every stride looks planned, none of that leg mashing the other one did, and it's quicker "
+     "too", "halfcheetah", {("speed", "positive", "high"), ("control effort", "positive", "low")}),
+])
+def test_a_run_on_sentence_starts_a_new_subject_at_the_other_one(text, task, expected):
+    assert read(text, task) == expected
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("Left makes more forward progress, although it's hunched over the whole time. Right stands "
+     "but basically doesn't go anywhere.", "walker2d",
+     {("speed", "positive", "high"), ("torso height", "negative", "low")}),
+    ("Pref R. L doesn't really go anywhere; it rocks back and forth in place.", "halfcheetah",
+     {("speed", "positive", "high")}),
+    ("Right is jerky as hell, chatter at both joints. Left is smooth. Left it is.", "reacher",
+     {("control effort", "positive", "low")}),
+    ("Right converges, but the approach is jittery. Left is smoother but its tip hovers just off "
+     "the target. Meh, going with right.", "reacher",
+     {("distance to target", "positive", "low"), ("control effort", "negative", "high")}),
+    # a side that is a direction or a verb is no label
+    ("left plenty of room for people", "social_nav", {("distance to human", "positive", "high")}),
+])
+def test_a_bare_side_names_a_video(text, task, expected):
+    assert read(text, task) == expected
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("Both runs look identical to me.", "halfcheetah", set()),
+    ("Chosen run reached the star.", "social_nav", {("distance to goal", "positive", "low")}),
+    ("the runs were fast", "halfcheetah", {("speed", "positive", "high")}),
+    ("it can run", "halfcheetah", {("speed", "positive", "high")}),
+])
+def test_run_after_a_determiner_is_a_video(text, task, expected):
+    assert read(text, task) == expected
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("Covered roughly twice the ground of the other in the same interval.", "halfcheetah",
+     {("speed", "positive", "high")}),
+    ("Frantic. Still out-ran the other.", "halfcheetah",
+     {("speed", "positive", "high"), ("control effort", "negative", "high")}),
+])
+def test_a_comparison_with_the_others_quantity_is_about_this_one(text, task, expected):
+    assert read(text, task) == expected
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("Didn't rush. Didn't crowd anyone. Got there.", "social_nav",
+     {("speed", "positive", "low"), ("distance to human", "positive", "high"),
+      ("distance to goal", "positive", "low")}),
+    ("it crowded one pedestrian a bit", "social_nav", {("distance to human", "negative", "low")}),
+    ("The other robot shouldered past that woman.", "social_nav",
+     {("distance to human", "positive", "high")}),
+    ("it zoomed thru the hallway and got there first", "social_nav",
+     {("speed", "positive", "high"), ("distance to goal", "positive", "low")}),
+    ("it hit the goal way before the other did", "social_nav",
+     {("distance to goal", "positive", "low")}),
+    ("Prefer right. It terminates at the star, whereas left stalls a couple of metres short.",
+     "social_nav", {("distance to goal", "positive", "low")}),
+    ("it stalled halfway", "halfcheetah", {("speed", "negative", "low")}),
+    ("It went backwards at first. Ended up well ahead anyway.", "halfcheetah",
+     {("speed", "positive", "high")}),
+    ("It scrabbles in place for a while before getting going.", "halfcheetah",
+     {("speed", "negative", "low"), ("control effort", "negative", "high")}),
+    ("I went with right since it's almost as quick with a fraction of the effort; left gets "
+     "there by slamming every actuator to its limits.", "halfcheetah",
+     {("speed", "negative", "low"), ("control effort", "positive", "low")}),
+    ("I'd estimate maybe 30% less motion for the same end result.", "reacher",
+     {("control effort", "positive", "low")}),
+])
+def test_words_of_the_ninth_round(text, task, expected):
+    assert read(text, task) == expected
+
+
+def test_proxemic_distance_and_standoff_are_names_of_the_distance_to_people():
+    from predilect_jax.language.registry import task_language
+    task = task_language("social_nav")
+    feature = task.feature("distance to human")
+    assert {"proxemic distance", "standoff", "separation"} <= set(feature.synonyms)
+    assert read("Kept a larger standoff from people than the other one.", "social_nav") == {
+        ("distance to human", "positive", "high")}
