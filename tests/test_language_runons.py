@@ -103,3 +103,47 @@ def test_proxemic_distance_and_standoff_are_names_of_the_distance_to_people():
     assert {"proxemic distance", "standoff", "separation"} <= set(feature.synonyms)
     assert read("Kept a larger standoff from people than the other one.", "social_nav") == {
         ("distance to human", "positive", "high")}
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("This one nails the target.", "reacher", {("distance to target", "positive", "low")}),
+    ("I liked how quietly it moved, though it ended maybe a finger-width off the target.",
+     "reacher", {("control effort", "positive", "low"), ("distance to target", "negative", "high")}),
+    ("this one went straight to it no extra moves", "reacher",
+     {("distance to target", "positive", "low"), ("control effort", "positive", "low")}),
+    ("lowkey the same speed but this one looked less tired", "halfcheetah",
+     {("control effort", "positive", "low")}),
+    ("Graceful weaving, though it cut it a little close with the guy near the end.", "social_nav",
+     {("distance to human", "negative", "low")}),
+    ("A person walking by had to step aside for the other robot.", "social_nav",
+     {("distance to human", "positive", "high")}),
+    ("It did keep well clear of everybody.", "social_nav",
+     {("distance to human", "positive", "high")}),
+    ("i picked it cuz it moved at a chill pace", "social_nav", {("speed", "positive", "low")}),
+    ("Throughput poor though, it crawled along.", "social_nav", {("speed", "negative", "low")}),
+    ("It shuffled along, slow, but it never went over.", "walker2d",
+     {("speed", "negative", "low"), ("torso height", "positive", "high")}),
+    ("Torso held at a constant height; good postural stability.", "walker2d",
+     {("torso height", "positive", "high")}),
+    # a video chosen by what it did, its label given elsewhere
+    ("Rollout A misses the target by a clear margin but is calm; rollout B nails it with a lot "
+     "of frantic motion. I value the calm one more.", "reacher",
+     {("distance to target", "negative", "high"), ("control effort", "positive", "low")}),
+])
+def test_words_of_the_ninth_round_for_each_task(text, task, expected):
+    assert read(text, task) == expected
+
+
+@pytest.mark.parametrize("text,task", [
+    # ordinary words near the new cue words are not "corrected" into them
+    ("It held a metre from every pedestrian throughout.", "social_nav"),
+    ("like an old dog on a hot day", "reacher"),
+    ("it ran up the hill", "halfcheetah"),
+])
+def test_ordinary_words_are_not_corrected_into_cue_words(text, task):
+    from predilect_jax.language.registry import task_language
+    from predilect_jax.language.text import _compiled, _targets, normalise
+    language = task_language(task)
+    _, vocab, prefixes = _compiled(language)
+    assert normalise(text, vocab, prefixes, _targets(language)).split() == \
+        normalise(text, [], ()).split()

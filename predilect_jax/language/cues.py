@@ -40,7 +40,8 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crep
              "low gear", "brak*", "eas* off", "eased up", "hung back", "hang* back",
              "took longer", "takes longer", "poky", "pokey",
              "lumber*", "slog*", "inched", "inching", "waddl*", "at a crawl", "snail pace",
-             "nowhere to be", "hang about", "hung about", "hanging about",
+             "nowhere to be", "hang about", "hung about", "hanging about", "unhurried",
+             "in no hurry", "freez*", "chill pace",
              "hangs about")
 
 # progress of a forward-moving body (cheetah, walker), added to its speed cues
@@ -61,7 +62,9 @@ FORWARD_HIGH = ("moved forward", "went forward", "covered more", "further", "far
                 "meters covered", "eat* up", "ate up",
                 "advanc*", "go* forward", "right way", "right direction", "correct direction",
                 "forwards", "all the way across", "well ahead", "far ahead", "miles ahead",
-                "ended up ahead", "ahead of the other", "ahead of it")
+                "ended up ahead", "ahead of the other", "ahead of it", "decent distance",
+                "good distance", "some distance", "got distance",
+                "edge of the screen", "off the screen", "off screen")
 FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing still",
                "did not move", "barely mov*", "hardly mov*", "no progress", "going nowhere",
                "got nowhere", "went nowhere", "go nowhere", "stood there", "stayed put",
@@ -69,7 +72,8 @@ FORWARD_LOW = ("backward*", "went back", "in place", "stood still", "standing st
                "stand* there", "sat there", "gave up", "give* up", "little gain", "no gain",
                "nothing to show",
                "little to show", "advanc* slowly", "advanc* little", "on place", "not moved", "never moved", "not move",
-               "on the spot")
+               "on the spot", "in one spot", "in one place",
+               "little bit forward", "a little forward", "no go")
 
 # control effort (sum of squared actions) of the MuJoCo bodies (reacher, cheetah, walker).
 # "calm*" is effort here and speed in SPEED_LOW: a body with both features drops it from its
@@ -125,7 +129,13 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "slam*", "saturat*", "to its limit*", "to the limit*", "at the limit*",
                "at its limit*", "pinned", "maxed out", "maxing out", "bang bang", "tremor*",
                "energy hog", "power hog", "ton of power", "lot of power", "lots of power",
-               "more motion", "more movement", "so much motion", "so much movement")
+               "more motion", "more movement", "so much motion", "so much movement",
+               "aggressive*", "extra move*", "doing too much", "tired itself out",
+               "tiring itself out", "trying hard", "tries hard", "try hard", "too much moving",
+               "so much moving", "much movement", "a lot of movement", "lots of movement",
+               "crazy move*", "crazy leg*", "crazy movement*", "too much coffee", "caffein*",
+               "much power", "spend* power", "spent power", "in circles", "back and forth",
+               "back n forth")
 # ("smoother" is spelt out beside "smooth*" so that a misspelling, "smother", corrects to it)
 EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "graceful*",
               "stead*", "steady motion", "calm*", "controlled", "relaxed", "little effort",
@@ -137,7 +147,8 @@ EFFORT_LOW = ("smooth*", "smoother", "efficient*", "effortless*", "fluid*", "gra
               "tranquil*", "placid*", "sparing*",
               "thrifty", "paces itself", "pace* itself", "one easy go", "easy go",
               "economy of movement", "nothing forced", "restful", "minimal movement*",
-              "minimal motion", "minimal", "less motion", "less movement", "fewer movements")
+              "minimal motion", "minimal", "less motion", "less movement", "fewer movements",
+              "chill*", "less crazy", "less tired", "quiet*")
 
 # words that invert the value of a cue that follows them in the same clause
 NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely", "avoid",
@@ -196,7 +207,7 @@ HIGHER = ("high", "higher", "highest", "more", "greater", "increased", "big", "b
           "comfortable", "generous", "healthy", "respectable", "solid", "heavy", "heavier",
           "hefty", "huge", "massive", "enormous", "immense", "tremendous", "significant",
           "considerable", "substantial", "sensible", "acceptable",
-          "fine" )
+          "fine")
 LOWER = ("low", "lower", "lowest", "less", "reduced", "small", "smaller", "little", "min",
          "fraction of", "half",
          "minimum", "narrow", "narrower", "tight", "tighter", "bad", "poor", "worse", "terrible",
@@ -242,4 +253,5 @@ start started starting finish finished finishing begin began begun end ended end
 open opened close closed turn turned turning return returned leave leaving
 point points pointed edge middle centre center corner top bottom front back inside outside
 hand head foot feet body face eye eyes nose mouth back shoulder shoulders elbow elbows tired
+throughout hot hill margin margins
 """.split())

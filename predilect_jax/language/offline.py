@@ -166,8 +166,10 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
             about = True  # "better than the other, which did not finish"
         subject_other = about
         groups.append(group)
-        if group and picked is None and _PICKS_IT.search(clause):
-            picked = group
+        if group and picked is None and (_PICKS_IT.search(clause) or desc and re.search(
+                r"\b" + re.escape(desc) + r"\b", clause) and
+                not referents.CHOSEN_BY_PROPERTY.search(clause)):
+            picked = group  # "... rollout A is calm ... I value the calm one more"
         if subjects.JUST_OTHER.fullmatch(clause) and not with_conn[ci][2]:
             # "spinning like a fairground ride, the other one": what came before was the
             # other one's

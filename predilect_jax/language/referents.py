@@ -232,7 +232,7 @@ def conceded(clauses: list[tuple], groups: list[str | None]) -> dict[int, str]:
 # a video named by what it did ("I went for the slower walker ... the fast one lurched")
 BY_PROPERTY = re.compile(r"\bthe (\w+) (?:one|walker|robot|arm|cheetah|video|run|rollout)\b")
 CHOSEN_BY_PROPERTY = re.compile(r"\b(?:take|took|chose|choose|picked|pick|went with|went for|"
-                                r"prefer|preferred) the (\w+) (?:one|walker|robot|arm|cheetah|"
+                                r"prefer|preferred|value|valued) the (\w+) (?:one|walker|robot|arm|cheetah|"
                                 r"video|run|rollout)\b")
 NOT_PROPERTY = {"other", "first", "second", "left", "right", "chosen", "same", "last", "one",
                 "selected", "rejected", "better", "worse", "best", "only", "former", "latter"}
