@@ -40,8 +40,8 @@ SPEED_LOW = ("slow", "slower", "slowest", "slowly", "sluggish*", "crawl*", "crep
              "low gear", "brak*", "eas* off", "eased up", "hung back", "hang* back",
              "took longer", "takes longer", "poky", "pokey",
              "lumber*", "slog*", "inched", "inching", "waddl*", "at a crawl", "snail pace",
-             "nowhere to be", "hang about", "hung about", "hanging about", "unhurried",
-             "in no hurry", "freez*", "chill pace",
+             "nowhere to be", "hang about", "hung about", "hanging about", "freez*",
+             "chill pace",
              "hangs about")
 
 # progress of a forward-moving body (cheetah, walker), added to its speed cues
