@@ -147,3 +147,25 @@ def test_ordinary_words_are_not_corrected_into_cue_words(text, task):
     _, vocab, prefixes = _compiled(language)
     assert normalise(text, vocab, prefixes, _targets(language)).split() == \
         normalise(text, [], ()).split()
+
+
+@pytest.mark.parametrize("text,expected", [
+    # where a slow pace was kept is no closeness to people
+    ("Lower speed through the crowded section, which is what I'd want.",
+     {("speed", "positive", "low")}),
+    ("it kept a slow, deliberate pace through the crowd", {("speed", "positive", "low")}),
+    # but going through the crowd, or close to someone, still is
+    ("it went right through the people", {("distance to human", "negative", "low")}),
+    ("it went kind of close to someone but it got to the star",
+     {("distance to human", "negative", "low"), ("distance to goal", "positive", "low")}),
+    # where it stopped, however the gap is measured, is no slowness
+    ("It stopped perhaps two metres short of the star.", {("distance to goal", "negative", "high")}),
+    ("right one stalled ~2 m short. left got to the star",
+     {("distance to goal", "positive", "low")}),
+    ("This one didn't beat around the bush. Straight to the star, and sharpish too.",
+     {("distance to goal", "positive", "low"), ("speed", "positive", "high")}),
+    ("This robot is more gentle with the people, it goes around them with big space.",
+     {("distance to human", "positive", "high")}),
+])
+def test_social_navigation_places_and_stops(text, expected):
+    assert read(text, "social_nav") == expected

@@ -21,7 +21,7 @@ SPEED_HIGH = ("fast", "faster", "fastest", "quick", "quicker", "quickest", "quic
               "snappy", "spry", "hustl*", "scamper*", "breakneck", "warp speed", "lickety split",
               "like a bullet", "like the wind", "whoosh*",
               "like the clappers", "zipped", "zip along", "zipping", "greyhound", "in the dust",
-              "got going", "getting going", "get going", "gets going", "got moving",
+              "got going", "getting going", "get going", "gets going", "got moving", "sharpish",
               "lot of zip", "much zip", "formula one", "f1 pace", "win* a race",
               "win* any race*", "win* the race", "won the race", "momentum")
 # ("creepy" is no speed: "creep*" is spelt out)
@@ -253,5 +253,5 @@ start started starting finish finished finishing begin began begun end ended end
 open opened close closed turn turned turning return returned leave leaving
 point points pointed edge middle centre center corner top bottom front back inside outside
 hand head foot feet body face eye eyes nose mouth back shoulder shoulders elbow elbows tired
-throughout hot hill margin margins
+throughout hot hill margin margins bush
 """.split())

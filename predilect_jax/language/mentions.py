@@ -187,7 +187,13 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
                         r"zero|none)\b|"
                         r"far (?:too|more|less|much|\w+er)\b|lost (?:some |a little |a bit of |"
                         r"more |much )?time\b|r[au]ns? out\b(?! of road)|flip\w* (?:a )?coin\b|"
-                        r"exactly (?:a|an)\b|lost (?:my |all |his |her )?patience\b")
+                        r"exactly (?:a|an)\b|lost (?:my |all |his |her )?patience\b|"
+                        r"(?:about|around|round) the bush\b|so respect\b")
+# a place after a speed word: where the pace was kept ("a slow, deliberate pace through the
+# crowd", "slowed down near the people"), not how close it came
+_PLACE = re.compile(r"(?:through|thru|near|among|close to|between)\b")
+_PACE_BEFORE = re.compile(r"\b(?:pace|speed|velocity|slow\w*|measured|deliberate\w*|leisurely|"
+                          r"steady|steadily)(?: \w+){0,2}? $")
 # "stopped right on the mark": where it ended, not how fast it went
 _STRAIGHT_WAY = re.compile(r" (?:away|off|to|ahead|for|into|at|down|across|there|line|back)\b")
 # words before "race" / "running" that make it a noun or a manner ("the whole race", "clean
@@ -205,7 +211,8 @@ _WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |
                             r"(?:on|at|short|shy|near|before|beside|next|partway|halfway)\b|"
                             # "stalls a couple of metres short" (but "stalled halfway": slow)
                             r"stall\w* (?:right |just |well |(?:about |around |maybe )?"
-                            r"a (?:\w+ ){1,3}?)?(?:short|shy|near|before)\b")
+                            r"a (?:\w+ ){1,3}?)?(?:short|shy|near|before)\b|"
+                            r"(?:stopp\w*|stops?|halt\w*|stall\w*) (?:\S+ ){0,4}?(?:short|shy)\b")
 
 
 def before_word(clause: str, m: re.Match) -> str:
@@ -220,6 +227,8 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
     the robot stopped ("stopped right on the mark")."""
     if _NOT_A_CUE.match(clause, m.start()):
         return True
+    if _PLACE.match(m.group(0)) and _PACE_BEFORE.search(clause[: m.start()]):
+        return True  # "a measured pace through the crowd": where, not how close
     if m.group(0).endswith(" going") and (len(m.group(0).split()) > 2 or before_word(
             clause, m) == "before"):
         return True  # "gets where it is going"; "scrabbles in place before getting going": slow

@@ -95,11 +95,12 @@ def _social_nav() -> TaskLanguage:
                       "away from the crowd", "away from pedestrians", "hug* the wall",
                       "keep* clear", "stay* clear", "give* people space", "give* people room",
                       "give* them space", "give* them room", "give* everyone space",
-                      "give* everyone room",
+                      "give* everyone room", "gave their space", "give* their space",
+                      "gave their room", "give* their room",
                       "respect*", "polite*", "courteous*", "considerate",
                       # "careful" alone is a manner of moving ("slow and careful"); around people
                       # it is a distance kept
-                      *(f"{c} {w}" for c in ("careful*", "cautious*")
+                      *(f"{c} {w}" for c in ("careful*", "cautious*", "gentle*")
                         for w in ("around", "near", "with", "of", "round", "past", "between",
                                   "not to", "among")),
                       "safe*", "went around", "walked around",
