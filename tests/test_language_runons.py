@@ -169,3 +169,34 @@ def test_ordinary_words_are_not_corrected_into_cue_words(text, task):
 ])
 def test_social_navigation_places_and_stops(text, expected):
     assert read(text, "social_nav") == expected
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    # a safe pace is no distance kept
+    ("slower = safer", "social_nav", {("speed", "positive", "low")}),
+    ("Slower, more deliberate velocity profile. I would call it the safer of the two.",
+     "social_nav", {("speed", "positive", "low")}),
+    # but safety across a contrast, or with no slowness before it, still is
+    ("it was slow but it was safe around people", "social_nav",
+     {("speed", "negative", "low"), ("distance to human", "positive", "high")}),
+    ("it felt safe", "social_nav", {("distance to human", "positive", "high")}),
+    # a statement about both videos gives way to one about this one
+    ("Both fell eventually; this one remained standing longer.", "walker2d",
+     {("torso height", "positive", "high")}),
+    # a magnitude that is also a negator is not counted twice
+    ("with essentially zero forward displacement after the first second", "walker2d",
+     {("speed", "negative", "low")}),
+    # "I'll grant it that" has no subject of its own
+    ("The other one was not frantic, I'll grant it that, but it barely moved forward.",
+     "halfcheetah", {("speed", "positive", "high"), ("control effort", "negative", "high")}),
+    ("The chosen one terminates near the star, whereas the alternative stalled about halfway "
+     "down the corridor.", "social_nav", {("distance to goal", "positive", "low")}),
+    ("Stopped about 1.5 m from the target, but the other one ran into someone.", "social_nav",
+     {("distance to goal", "negative", "high"), ("distance to human", "positive", "high")}),
+    ("Tip position error appeared to be within about 1 cm at the end of the clip.", "reacher",
+     {("distance to target", "positive", "low")}),
+    ("its final displacement from the dot was smaller", "reacher",
+     {("distance to target", "positive", "low")}),
+])
+def test_safety_both_and_measures(text, task, expected):
+    assert read(text, task) == expected

@@ -92,6 +92,9 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
                     for q in re.finditer(r"\b" + re.escape(w) + r"\b", clause):
                         if w == "much" and re.match(r" \w+er\b", clause[q.end():]):
                             continue  # "much lower": a degree of the comparative
+                        if w in ("more", "less", "much") and q.end() < m.start() and \
+                                clause[q.end(): m.start()].strip():
+                            continue  # "a more deliberate velocity profile": the adjective's
                         if q.end() <= m.start() and q.start() >= lo_at:
                             hits.append((m.start() - q.end(), higher, w, q.start()))
                         elif q.start() >= m.end() and q.end() <= hi_at:
@@ -113,6 +116,8 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
             else:
                 value, expl = ("high" if hit_hi else "low"), explicit
             before = clause[: m.start()].split()[-6:]
+            if hits[0][3] < m.start() and word in cues.NEGATORS:
+                before = [w for w in before if w != word]  # "zero forward displacement": low
             if _negations(before + [alias.split()[0]]) % 2:
                 value = "low" if value == "high" else "high"
             if hits[0][3] > m.end() and re.search(r"\b(?:not|never|hardly|barely)\b",
@@ -212,7 +217,12 @@ _WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |
                             # "stalls a couple of metres short" (but "stalled halfway": slow)
                             r"stall\w* (?:right |just |well |(?:about |around |maybe )?"
                             r"a (?:\w+ ){1,3}?)?(?:short|shy|near|before)\b|"
-                            r"(?:stopp\w*|stops?|halt\w*|stall\w*) (?:\S+ ){0,4}?(?:short|shy)\b")
+                            r"(?:stopp\w*|stops?|halt\w*|stall\w*) (?:\S+ ){0,4}?(?:short|shy)\b|"
+                            # "stalled about halfway down the corridor", "stopped 1.5 m from it"
+                            r"stall\w* (?:about |around |roughly )?halfway (?:down|along|across|"
+                            r"through|to)\b|(?:stopp\w*|stops?|halt\w*|stall\w*) (?:about |around |"
+                            r"roughly |maybe |perhaps )?[\d.]+ ?(?:m|cm|metres?|meters?|feet|ft)? "
+                            r"(?:from|away)\b")
 
 
 def before_word(clause: str, m: re.Match) -> str:
@@ -246,6 +256,22 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
         return True  # "a steady pace": the manner of the pace (a cue "steady pace" still counts)
     return bool(_WHERE_STOPPED.match(clause, m.start()) or m.group(0).startswith("stead")
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))
+
+
+def safety_of_pace(out: list[Statement], clauses: list[tuple[str, str]], task) -> list[Statement]:
+    """``out`` less a "safe" / "safer" that only says a slow pace was the safe one ("slower =
+    safer", "a slower, more deliberate pace ... the safer of the two"): a statement of slowness
+    earlier in the same clause, or in one of the two before it with no contrast between."""
+    def cue(st):
+        return clauses[st.clause][1][st.position: st.position + st.length]
+    slow = [st for st in out if task.feature(st.feature).direction == 0 and st.value == "low"
+            and not st.about_other]
+    def before(o, st):  # ``o`` said shortly before ``st``, with no contrast between
+        return o.clause == st.clause and o.position < st.position or \
+            st.clause - 2 <= o.clause < st.clause and not any(
+                clauses[c][0] in ("contrast", "concede") for c in range(o.clause + 1, st.clause + 1))
+    return [st for st in out if not (cue(st).startswith("safe")
+                                     and any(before(o, st) for o in slow))]
 
 
 _AT_FIRST = re.compile(r"\b(?:at first|initially|to begin with|early on|at the start|in the "

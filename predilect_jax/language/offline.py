@@ -46,7 +46,8 @@ import re
 from predilect_jax.language import cues, referents, subjects
 from predilect_jax.language.mentions import (COUNTERFACTUAL, HEDGE, Statement, _name_mentions,
                                              _negations, bare_name, end_state, not_a_cue,
-                                             passing_states, priority, sentiment_sign)
+                                             passing_states, priority, safety_of_pace,
+                                             sentiment_sign)
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.registry import TaskLanguage
 from predilect_jax.language.text import _clauses, _compiled, _targets, normalise
@@ -120,6 +121,8 @@ _GENERAL = re.compile(r"(?:a|an) (?!its\b)(?:\w+ ){0,3}?(?:robot|agent|speed|pac
                       r"controller)s? (?:\w+ ){0,3}?(?:is|are|gives|give|makes|make|tends|"
                       r"should|can|will)\b|"
                       r"robots (?:that|which|who)\b")
+# a clause about both videos, which a later word on one of them outweighs
+_BOTH = re.compile(r"(?:both|neither|they both|the two of them|the pair)\b")
 _PICKS_IT = re.compile(r"\b(?:pick|picked|chose|choose|went with|go with|prefer|preferred|"
                        r"selected|take|took) (?:it|this one|that one)\b")
 
@@ -279,7 +282,7 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
     out = [dataclasses.replace(st, conceded=conceding.get(st.clause, "")) for st in out]
     if any(st.group for st in out):
         out = referents.resolve_groups(out, norm, task, picked)
-    return passing_states(out, clauses), clauses
+    return safety_of_pace(passing_states(out, clauses), clauses, task), clauses
 
 
 def _after_name(before: str, feature) -> bool:
@@ -348,6 +351,9 @@ def explain_offline(text: str, task: TaskLanguage) -> tuple[list[Triple], dict]:
             sentiment = -sentiment
         t = Triple(s.feature, "positive" if sentiment > 0 else "negative", value)
         prior = best.get(s.feature)
+        if prior is not None and prior[1].value != value and _BOTH.match(
+                clauses[prior[0].clause][1]) and not _BOTH.match(clauses[s.clause][1]):
+            prior = None  # "both fell eventually; this one remained standing longer"
         if prior is None or (prior[0].about_other == s.about_other and prior[1].value != value
                              and (s.explicit or not prior[0].explicit)
                              and (prior[0].conceded in referents.GRANTING

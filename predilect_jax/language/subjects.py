@@ -67,7 +67,8 @@ def head(clause: str) -> str:
     "never found it" or "spun like it had lost its mind" is not the clause's subject."""
     part = re.split(r"\b(than|where|when|until|unless|whereas|so that|like|as if|as though)\b",
                     clause)[0]
-    return re.sub(r"\b(found|reach\w*|hit|touch\w*|made|make|get|got|did|do) it\b", " ", part)
+    return re.sub(r"\b(found|reach\w*|hit|touch\w*|made|make|get|got|did|do|grant|give|gave) it\b",
+                  " ", part)  # ("I'll grant it that": no subject)
 
 
 def pronoun_subject(clause: str) -> bool:

@@ -70,6 +70,7 @@ def _social_nav() -> TaskLanguage:
                       "only halfway", "halfway there", "halfway down", "halfway across",
                       "halfway to", "partway", "part of the way", "stopped short",
                       "metres from the", "meters from the", "feet from the", "steps from the",
+                      "m from the star*", "m from the goal", "m from the target", "m short of",
                       "stop* short", "short of the", "pulled up short", "pull* up short",
                       "shy of the", "ran out of road", "turn* around", "not finish")),
             LanguageFeature(
@@ -200,7 +201,8 @@ def _reacher() -> TaskLanguage:
             "distance to target", "fingertip_distance", -1,
             synonyms=("target distance", "distance to goal", "distance from target",
                       "fingertip distance", "distance", "error", "final error", "tip error",
-                      "position error", "steady state error"),
+                      "position error", "steady state error", "final displacement",
+                      "displacement from the target", "displacement from the dot"),
             aliases=("distance to the target", "fingertip to target distance", "reach error",
                      "distance error", "finger distance", "tip distance", "goal error",
                      "error to target", "end effector distance"),
@@ -236,7 +238,7 @@ def _reacher() -> TaskLanguage:
                  "down onto", "near enough", "finger* width", "hit the spot", "come* to rest on",
                  "came to rest on", "gets there", "get there", "pin point", "hit the thing",
                  "got the dot", "got the target", "got the point", "get the dot", "landed it",
-                 "land* it" )),
+                 "land* it", "within about", "within roughly", "within a", "within an")),
             LanguageFeature(
                 "control effort", "control_effort", -1, synonyms=EFFORT_SYNONYMS,
                 aliases=EFFORT_ALIASES,

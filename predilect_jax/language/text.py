@@ -34,9 +34,10 @@ _CONTRACTIONS = [
     (r"\bsmth\b", "something"),
     (r"\bid (?=still|rather|want|like|prefer|have|say|never|pick|take|choose)\b", "i would "),
 ]
-_SENTENCE = re.compile(r"[.!?\n]+")
+# (a point between digits is a decimal one: "stopped about 1.5 m from the target")
+_SENTENCE = re.compile(r"[!?\n]+|(?:\.(?!\d)|(?<!\d)\.)+")
 # (emoji end a clause as punctuation does: "it stayed on its feet 🧍 the other one fell")
-_SPLIT = re.compile(r"[.!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|\s+-\s+|\s+—\s+|"
+_SPLIT = re.compile(r"[!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|(?:\.(?!\d)|(?<!\d)\.)+|\s+-\s+|\s+—\s+|"
                     r"\s+(?:lol|lmao|lmfao|haha+|hehe+|rofl|tbh|ngl|smh|imo|imho)(?=\s|$)")
 _HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
            "someone", "somebody", "anyone", "anybody", "man", "woman", "men", "women", "guy",
