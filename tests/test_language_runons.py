@@ -200,3 +200,24 @@ def test_social_navigation_places_and_stops(text, expected):
 ])
 def test_safety_both_and_measures(text, task, expected):
     assert read(text, task) == expected
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("I did not care for either of them really. Both rather clumsy in their different ways.",
+     "social_nav", set()),
+    ("Meh. Nothing stood out.", "walker2d", set()),
+    ("Legs were flailing wildly just to keep balance.", "walker2d",
+     {("control effort", "negative", "high")}),
+    ("it stayed balanced the whole way", "walker2d", {("torso height", "positive", "high")}),
+    ("it was kinda twitchy near the end, shaking", "reacher",
+     {("control effort", "negative", "high")}),
+    ("Economical trajectory, close to minimum-jerk.", "reacher",
+     {("control effort", "positive", "low")}),
+])
+def test_idioms_that_look_like_cues(text, task, expected):
+    assert read(text, task) == expected
+
+
+def test_so_respect_is_no_distance_kept():
+    found = read("this one was laggy slow but it parked right on the star so respect", "social_nav")
+    assert {f for f, _, _ in found} == {"speed", "distance to goal"}

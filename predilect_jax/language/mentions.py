@@ -189,13 +189,20 @@ _MOTION_WAS = re.compile(r"\b" + _MOTION + r" (?:was|is|looked|looks|seemed|stay
 # a cue word that here judges the choice or qualifies another feature's noun
 _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|tie|draw|call|"
                         r"arbitrary|random|identical|equal|even|same|impossible|perfect|nothing|"
-                        r"zero|none)\b|"
+                        r"zero|none|minimum|minimal|optimal|ideal|textbook|natural|normal)\b|"
                         r"far (?:too|more|less|much|\w+er)\b|lost (?:some |a little |a bit of |"
                         r"more |much )?time\b|r[au]ns? out\b(?! of road)|flip\w* (?:a )?coin\b|"
                         r"exactly (?:a|an)\b|lost (?:my |all |his |her )?patience\b|"
-                        r"(?:about|around|round) the bush\b|so respect\b")
+                        r"(?:about|around|round) the bush\b|(?<=\bso )respect\b|"
+                        # "clumsy in their different ways": manners, no obstruction
+                        r"in (?:\w+ ){1,2}ways\b|"
+                        r"(?:stood|stands?|standing) out\b|(?:near|nearer|close to|towards?) the "
+                        r"(?:end|start|beginning|middle)\b(?! of the (?:corridor|hall))")
 # a place after a speed word: where the pace was kept ("a slow, deliberate pace through the
 # crowd", "slowed down near the people"), not how close it came
+# a posture aimed at, not held ("legs flailing wildly just to keep balance")
+_BALANCE = re.compile(r"(?:keep\w* |kept )?(?:its )?balance|balanced|upright|stay\w* up|standing")
+_PURPOSE = re.compile(r"\b(?:just|only|order|\w+ing(?: \w+){0,3}?) to (?:keep |stay |remain )?$")
 _PLACE = re.compile(r"(?:through|thru|near|among|close to|between)\b")
 _PACE_BEFORE = re.compile(r"\b(?:pace|speed|velocity|slow\w*|measured|deliberate\w*|leisurely|"
                           r"steady|steadily)(?: \w+){0,2}? $")
@@ -239,6 +246,8 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
         return True
     if _PLACE.match(m.group(0)) and _PACE_BEFORE.search(clause[: m.start()]):
         return True  # "a measured pace through the crowd": where, not how close
+    if _BALANCE.match(m.group(0)) and _PURPOSE.search(clause[: m.start()]):
+        return True  # "flailing its legs to stay balanced": an aim, not a posture
     if m.group(0).endswith(" going") and (len(m.group(0).split()) > 2 or before_word(
             clause, m) == "before"):
         return True  # "gets where it is going"; "scrabbles in place before getting going": slow
