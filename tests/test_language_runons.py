@@ -221,3 +221,24 @@ def test_idioms_that_look_like_cues(text, task, expected):
 def test_so_respect_is_no_distance_kept():
     found = read("this one was laggy slow but it parked right on the star so respect", "social_nav")
     assert {f for f, _, _ in found} == {"speed", "distance to goal"}
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    # what a choice was taken over, the chosen one was not
+    ("Went slower but seemed less wasteful w/ its movement - I'd take efficient over fast",
+     "halfcheetah", {("speed", "negative", "low"), ("control effort", "positive", "low")}),
+    # an inverter inside a cue phrase
+    ("wasted less energy, not as jittery", "reacher", {("control effort", "positive", "low")}),
+    # a pair of words opening a sentence stays one clause
+    ("Slow and steady is fine by me, it moved its legs calmly.", "halfcheetah",
+     {("speed", "positive", "low"), ("control effort", "positive", "low")}),
+    ("Slow and steady wins the race", "social_nav", {("speed", "positive", "low")}),
+    ("fast and it hit someone", "social_nav",
+     {("speed", "negative", "high"), ("distance to human", "negative", "low")}),
+    # "lean" names the chosen one
+    ("The second is faster but looks really twitchy, high action magnitudes everywhere. I still "
+     "lean second because it actually runs forward.", "halfcheetah",
+     {("speed", "positive", "high"), ("control effort", "negative", "high")}),
+])
+def test_choices_over_and_pairs(text, task, expected):
+    assert read(text, task) == expected

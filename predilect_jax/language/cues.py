@@ -253,5 +253,5 @@ start started starting finish finished finishing begin began begun end ended end
 open opened close closed turn turned turning return returned leave leaving
 point points pointed edge middle centre center corner top bottom front back inside outside
 hand head foot feet body face eye eyes nose mouth back shoulder shoulders elbow elbows tired
-throughout hot hill margin margins bush
+throughout hot hill margin margins bush lean leaning leaned placement
 """.split())

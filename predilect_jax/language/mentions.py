@@ -194,6 +194,7 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
                         r"more |much )?time\b|r[au]ns? out\b(?! of road)|flip\w* (?:a )?coin\b|"
                         r"exactly (?:a|an)\b|lost (?:my |all |his |her )?patience\b|"
                         r"(?:about|around|round) the bush\b|(?<=\bso )respect\b|"
+                        r"(?<=\bsteady )win\w* the race\b|"
                         # "clumsy in their different ways": manners, no obstruction
                         r"in (?:\w+ ){1,2}ways\b|"
                         r"(?:stood|stands?|standing) out\b|(?:near|nearer|close to|towards?) the "

@@ -92,6 +92,8 @@ def _evaluation(clause: str) -> int:
                         (_EVAL_NEGATORS - {"less", "fewer"}) & set(before[-4:])
                         or {"less", "fewer"} & set(before[-3:])):
                     pol = -pol
+                if p in ("wasted", "waste") and after and after[0] in ("less", "fewer", "little"):
+                    pol = -pol  # "wasted less energy"
                 if p in ("too", "way too") and pol == polarity:
                     too = True
                 if first[pol] < 0 or m.start() < first[pol]:
@@ -121,6 +123,9 @@ _GENERAL = re.compile(r"(?:a|an) (?!its\b)(?:\w+ ){0,3}?(?:robot|agent|speed|pac
                       r"controller)s? (?:\w+ ){0,3}?(?:is|are|gives|give|makes|make|tends|"
                       r"should|can|will)\b|"
                       r"robots (?:that|which|who)\b")
+# a quality a choice was made over ("I'd take efficient over fast", "careful over speedy")
+_OVER = re.compile(r"\b(?:take|took|taking|choose|chose|choosing|prefer|preferred|preferring|pick|"
+                   r"picked|value|valued|favou?r\w*|rather have)\b[\w ]{1,30}? over (?:\w+ )?$")
 # a clause about both videos, which a later word on one of them outweighs
 _BOTH = re.compile(r"(?:both|neither|they both|the two of them|the pair)\b")
 _PICKS_IT = re.compile(r"\b(?:pick|picked|chose|choose|went with|go with|prefer|preferred|"
@@ -213,6 +218,10 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 flips += before[-2:] in (["almost", "as"], ["nearly", "as"])
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
+                # "wasted less energy": the inverter inside the phrase
+                flips += any(w in ("less", "fewer") for w in m.group(0).split()[1:-1])
+                # "I'd take efficient over fast": what the choice was taken over, it was not
+                flips += bool(_OVER.search(clause[: m.start()]))
                 # "could have been quicker", "I wish it was smoother": it was not, a flaw
                 wish = bool(COUNTERFACTUAL.search(clause[: m.start()]))
                 v = ("low" if value == "high" else "high") if (flips + wish) % 2 else value

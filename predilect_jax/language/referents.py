@@ -66,14 +66,16 @@ _OTHER = re.compile(r"\b(?:the|that) other\b|\b(?:other|another) " + _NOUNS + r"
 _CHOICE = re.compile(r"\b(?:chose|choose|chosen|choosing|picked|pick|picking|preferred|prefer|"
                      r"went with|went for|go with|going with|take|voted for|selected|select|"
                      r"opted for|opting for|deploy|vote goes to|votes go to|siding with|"
-                     r"side with|i would say|in favou?r of)\b"
+                     r"side with|i would say|in favou?r of|lean|leaning|lean towards|"
+                     r"leaning towards)\b"
                      r"(?P<gap>[^.;!?]{0,40}?)(?P<label>\b(?:" + _BEFORE + r" )?(?:a|b|1|2)$|"
                      r"(?:" + _BEFORE + r" )?\b(?:a|b|1|2)\b(?= because| since| as | for |"
                      r" over| to | even| although| with| despite| though|\s*[,.;]|$)|"
                      r"\b(?:the|that) (?:first|second)\b"
                      + _NOT_LABEL + r"|\bthe (?:left|right)(?: hand)?(?: " + _NOUNS + r")?\b"
                      r"|\bon the (?:left|right)|\b(?:first|second) " + _NOUNS + r"|"
-                     r"\bthe (?:baseline|candidate)\b)")
+                     r"\bthe (?:baseline|candidate)\b|"
+                     r"\b(?:first|second)\b(?= because| since| as | for |\s*[,.;]|$))")
 _LABEL = (r"(?:" + _BEFORE + r" )?(?:a|b|1|2)|(?:the )?(?:left|right|first|second)(?: hand)?"
           r"(?: " + _NOUNS + r")?|the (?:baseline|candidate)")
 _WINS = re.compile(r"(?P<label>\b(?:" + _BEFORE + r" )?\b(?:a|b|1|2)|\b(?:the )?(?:first|second)"

@@ -152,7 +152,8 @@ def normalise(text: str, vocab: list[str], prefixes: tuple[str, ...] = (),
 # after these words "still" means motionless ("stood still") or is an adverb of the verb after
 # it ("I would still want it slower"), not a connector
 _STILL_ADJ = re.compile(r"\b(stood|stand\w*|sat|sit\w*|stay\w*|kept|keep\w*|held|hold\w*|"
-                        r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead|would)\s*$")
+                        r"remain\w*|lay|lying|completely|totally|perfectly|stock|dead|would|"
+                        r"i|we|you|they)\s*$")
 
 
 # a run-on sentence's second subject: "it ran forward the other one barely moved" is two clauses,
@@ -189,6 +190,11 @@ def _new_subject(piece: str) -> list[str]:
     return out + [piece]
 
 
+# words that open a clause of its own after "and"
+_SUBJECTS = {"it", "its", "this", "that", "the", "i", "we", "they", "he", "she", "a", "an", "you",
+             "then", "also", "still", "other", "both", "my", "mine", "there"}
+
+
 # contrast words that may close the clause they contrast
 _TRAILING = ("though", "however")
 
@@ -213,8 +219,11 @@ def _clauses(text: str, connectors: bool = False) -> list[tuple[str, ...]]:
         for j in range(1, len(pieces), 2):
             nxt = pieces[j + 1] if j + 1 < len(pieces) else ""
             if pieces[j] == "still" and _STILL_ADJ.search(merged[-1]) or pieces[j] == "and" \
-                    and merged[-1].split()[-1:] == nxt.split()[:1] != []:
-                # "stood still" is no connector, nor the "and" of "round and round"
+                    and (merged[-1].split()[-1:] == nxt.split()[:1] != [] or len(
+                        merged) == 1 and len(merged[0].split()) == 1 and nxt.split()[:1] and
+                        nxt.split()[0] not in _SUBJECTS):
+                # "stood still" is no connector, nor the "and" of "round and round", nor that
+                # of a pair of words opening the sentence ("slow and steady is fine by me")
                 merged[-1] += pieces[j] + nxt
             else:
                 merged += pieces[j: j + 2]
