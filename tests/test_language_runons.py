@@ -242,3 +242,21 @@ def test_so_respect_is_no_distance_kept():
 ])
 def test_choices_over_and_pairs(text, task, expected):
     assert read(text, task) == expected
+
+
+@pytest.mark.parametrize("text,expected", [
+    # "coming the other way" is a direction, not the other video
+    ("A is quick and decisive but cuts off the pedestrian coming the other way; B is slower and "
+     "gives way. I'd take B. Neither quite reaches the star, but B finishes closer.",
+     {("distance to goal", "positive", "low"), ("distance to human", "positive", "high"),
+      ("speed", "positive", "low")}),
+    # "half a metre" is a measure, not half the clearance
+    ("Chose A. B clipped the shoulder of the pedestrian, whereas A widened its lateral clearance "
+     "to what looked like half a metre before passing.",
+     {("distance to human", "positive", "high")}),
+    # a verdict that names the choice
+    ("The robot on the right plows straight through the group near the doorway. No contest, left.",
+     {("distance to human", "positive", "high")}),
+])
+def test_labelled_social_navigation(text, expected):
+    assert read(text, "social_nav") == expected

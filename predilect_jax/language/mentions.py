@@ -92,6 +92,9 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
                     for q in re.finditer(r"\b" + re.escape(w) + r"\b", clause):
                         if w == "much" and re.match(r" \w+er\b", clause[q.end():]):
                             continue  # "much lower": a degree of the comparative
+                        if w == "half" and re.match(r" (?:a|an) (\w+)", clause[q.end():]) and \
+                                re.match(r" (?:a|an) (\w+)", clause[q.end():]).group(1) in cues.MEASURES:
+                            continue  # "half a metre": a measure, not half the quantity
                         if w in ("more", "less", "much") and q.end() < m.start() and \
                                 clause[q.end(): m.start()].strip():
                             continue  # "a more deliberate velocity profile": the adjective's

@@ -126,6 +126,8 @@ _GENERAL = re.compile(r"(?:a|an) (?!its\b)(?:\w+ ){0,3}?(?:robot|agent|speed|pac
 # a quality a choice was made over ("I'd take efficient over fast", "careful over speedy")
 _OVER = re.compile(r"\b(?:take|took|taking|choose|chose|choosing|prefer|preferred|preferring|pick|"
                    r"picked|value|valued|favou?r\w*|rather have)\b[\w ]{1,30}? over (?:\w+ )?$")
+# a verdict, no negated statement ("No contest, left.")
+_VERDICT = re.compile(r"no (?:contest|question|doubt|brainer|comparison|competition)\b")
 # a clause about both videos, which a later word on one of them outweighs
 _BOTH = re.compile(r"(?:both|neither|they both|the two of them|the pair)\b")
 _PICKS_IT = re.compile(r"\b(?:pick|picked|chose|choose|went with|go with|prefer|preferred|"
@@ -278,7 +280,7 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                    if st.clause == ci - 1 and not st.explicit else st for st in out]
         if not any(st.clause == ci for st in out) and len(clause.split()) <= 5 and \
                 not explicit and not HEDGE.search(clause) and re.search(
-                r"\b(not|never|no)\b", clause):
+                r"\b(not|never|no)\b", clause) and not _VERDICT.match(clause):
             # "the other hit people, this one did not": the previous clause, negated
             prev = [st for st in out if st.clause == ci - 1]
             for st in prev:

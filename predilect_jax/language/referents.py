@@ -62,7 +62,9 @@ _COMPARED = re.compile(r"\b(?:than|unlike|compared to|compared with|vs|versus|li
                        r"(?:half|twice|double|fraction|third|quarter)(?: that)? of) "
                        r"(?:video |option |robot )?(?:the |that )?(?:first|second|left|right"
                        r"|a|b)\b(?: hand)?(?: " + _NOUNS + r")?")
-_OTHER = re.compile(r"\b(?:the|that) other\b|\b(?:other|another) " + _NOUNS + r"\b")
+# ("coming the other way", "on the other side": a direction, not the other video)
+_OTHER = re.compile(r"\b(?:the|that) other\b(?! way| direction| side| end| lane)|"
+                    r"\b(?:other|another) " + _NOUNS + r"\b")
 _CHOICE = re.compile(r"\b(?:chose|choose|chosen|choosing|picked|pick|picking|preferred|prefer|"
                      r"went with|went for|go with|going with|take|voted for|selected|select|"
                      r"opted for|opting for|deploy|vote goes to|votes go to|siding with|"
@@ -86,7 +88,8 @@ _WINS = re.compile(r"(?P<label>\b(?:" + _BEFORE + r" )?\b(?:a|b|1|2)|\b(?:the )?
 # a label alone as a sentence ("Video 2. Brisk pace ...", "B, although it was slow") or closing
 # one after "so" or "on balance" ("B kept stalling, so A.", "..., on balance, second.")
 _BARE = re.compile(r"(?:(?:^|[.!?] )(?:so |then )?|, so |\b(?:on balance|overall|all in all|in "
-                   r"the end) , )(?P<label>" + _LABEL + r")"
+                   r"the end|no contest|no question|easy choice|easy call) , )(?P<label>" + _LABEL +
+                   r")"
                    r"(?= ?[.!?]| , (?:although|though|even|but|despite|since|because)\b|$)")
 
 

@@ -46,7 +46,8 @@ def about_other(clause: str) -> bool | None:
     # not name the subject
     clause = re.split(r"(?<=\w) (?:which|that the|who)\b", clause)[0]
     if re.search(r"\b(the|that) (other|second|rejected|alternative|first|loser|losing)\b"
-                 r"(?! (?:time|few|half|couple|place|try|attempt|steps?|seconds?|minutes?|"
+                 r"(?! (?:time|few|half|couple|place|try|attempt|steps?|seconds?|minutes?|way|"
+                 r"direction|side|end|lane|"
                  r"moments?|bit|part|lap|hurdle|corner|bend|stretch|metres?|meters?))|"
                  r"\b(other|another) "
                  r"(one|video|robot|bot|option|clip|alternative|agent|arm|walker|cheetah|run|"
