@@ -260,3 +260,17 @@ def test_choices_over_and_pairs(text, task, expected):
 ])
 def test_labelled_social_navigation(text, expected):
     assert read(text, "social_nav") == expected
+
+
+@pytest.mark.parametrize("text,expected", [
+    # an overshoot is the way there; where the arm ended decides
+    ("it reached the red thing quicker even tho it overshot a lil",
+     {("distance to target", "positive", "low")}),
+    ("Accurate, but it overshoots and corrects repeatedly; that oscillation is wasted actuator "
+     "work.", {("distance to target", "positive", "low"), ("control effort", "negative", "high")}),
+    ("it overshot the target", {("distance to target", "negative", "high")}),
+    ("The other one overshot and never came back within tolerance.",
+     {("distance to target", "positive", "low")}),
+])
+def test_an_overshoot_gives_way_to_where_the_arm_ended(text, expected):
+    assert read(text, "reacher") == expected

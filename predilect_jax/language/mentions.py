@@ -294,13 +294,18 @@ _AT_FIRST = re.compile(r"\b(?:at first|initially|to begin with|early on|at the s
 
 def passing_states(out: list[Statement], clauses: list[tuple[str, str]]) -> list[Statement]:
     """``out`` less what a clause says held "at first" ("for the first second") where a later
-    clause says the other of the same feature of the same video: "it went backwards at first.
-    Ended up well ahead anyway" ends ahead."""
+    clause says the other of the same feature of the same video ("it went backwards at first.
+    Ended up well ahead anyway" ends ahead), and less an overshoot where another statement says
+    where it ended ("it reached the red thing quicker even tho it overshot a lil")."""
     def held(st):  # the value, as said of the chosen video
         return st.value if not st.about_other else "low" if st.value == "high" else "high"
+
+    def passing(st):  # an overshoot is a way there: where the arm ended says more
+        return re.match(r"over ?sho", clauses[st.clause][1][st.position:])
     early = {i for i, (_, c) in enumerate(clauses) if _AT_FIRST.search(c)}
-    return [st for st in out if st.clause not in early or not any(
-        o.clause > st.clause and o.feature == st.feature and held(o) != held(st) for o in out)]
+    return [st for st in out if not any(
+        o.feature == st.feature and held(o) != held(st) and not passing(o) and (
+            st.clause in early and o.clause > st.clause or passing(st)) for o in out)]
 
 
 def end_state(out: list[Statement], clause: str, ci: int) -> list[Statement]:

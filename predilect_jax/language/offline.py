@@ -280,8 +280,10 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                    if st.clause == ci - 1 and not st.explicit else st for st in out]
         if not any(st.clause == ci for st in out) and len(clause.split()) <= 5 and \
                 not explicit and not HEDGE.search(clause) and re.search(
-                r"\b(not|never|no)\b", clause) and not _VERDICT.match(clause):
-            # "the other hit people, this one did not": the previous clause, negated
+                r"\b(?:not|never|no)(?: \w+)?\s*$|^(?:but )?not\b", clause) and \
+                not _VERDICT.match(clause):
+            # "the other hit people, this one did not": the previous clause, negated (but
+            # "overshot and never came back within tolerance" says something of its own)
             prev = [st for st in out if st.clause == ci - 1]
             for st in prev:
                 out.append(dataclasses.replace(
