@@ -274,3 +274,37 @@ def test_labelled_social_navigation(text, expected):
 ])
 def test_an_overshoot_gives_way_to_where_the_arm_ended(text, expected):
     assert read(text, "reacher") == expected
+
+
+@pytest.mark.parametrize("text,task,expected", [
+    ("It moved slowly and stayed a safe distance from everyone.", "social_nav",
+     {("speed", "positive", "low"), ("distance to human", "positive", "high")}),
+    ("it went full speed through the crowd", "social_nav",
+     {("speed", "negative", "high"), ("distance to human", "negative", "low")}),
+    ("Others would prefer right, but I chose A because B bumped into a man.", "social_nav",
+     {("distance to human", "positive", "high")}),
+    ("Rollout A is not calm; rollout B is. I value the calm one more.", "reacher",
+     {("control effort", "positive", "low")}),
+    ("Left runs, right crawls.", "halfcheetah", {("speed", "positive", "high")}),
+    ("it was almost as jerky as the other one", "reacher", {("control effort", "negative", "high")}),
+    ("I picked this one because it glided over smoothly", "reacher",
+     {("control effort", "positive", "low")}),
+    ("it stalled for a short while", "halfcheetah", {("speed", "negative", "low")}),
+    ("it never fell the other one fell constantly", "walker2d",
+     {("torso height", "positive", "high")}),
+    ("It ran forward hehehe the other one barely moved", "halfcheetah",
+     {("speed", "positive", "high")}),
+    ("it pinned the target", "reacher", set()),
+    ("within a few seconds it was flailing", "reacher", {("control effort", "negative", "high")}),
+    ("it was slow to get going", "halfcheetah", {("speed", "negative", "low")}),
+    ("poor stability, it wobbled", "walker2d",
+     {("torso height", "negative", "low"), ("control effort", "negative", "high")}),
+    ("it stopped about .5 m from the star", "social_nav", {("distance to goal", "negative", "high")}),
+])
+def test_review_cases(text, task, expected):
+    assert read(text, task) == expected
+
+
+def test_a_thing_the_other_did_is_no_new_subject():
+    assert [c for _, c in _clauses("it avoided the near collision the other one had")] == [
+        "it avoided the near collision the other one had"]

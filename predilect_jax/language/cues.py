@@ -127,7 +127,8 @@ EFFORT_HIGH = ("flail*", "jerk*", "thrash*", "spasm*", "spastic*", "wasted effor
                "overheat*",
                # actuators driven to their bounds, in an engineer's words
                "slam*", "saturat*", "to its limit*", "to the limit*", "at the limit*",
-               "at its limit*", "pinned", "maxed out", "maxing out", "bang bang", "tremor*",
+               "at its limit*", "pinned at the", "pinned at its", "pinned to the limit*",
+               "maxed out", "maxing out", "bang bang", "tremor*",
                "energy hog", "power hog", "ton of power", "lot of power", "lots of power",
                "more motion", "more movement", "so much motion", "so much movement",
                "aggressive*", "extra move*", "doing too much", "tired itself out",

@@ -201,15 +201,18 @@ _NOT_A_CUE = re.compile(r"(?:\w+ ){0,3}?close to (?:a |an |the )?(?:coin|toss|ti
                         # "clumsy in their different ways": manners, no obstruction
                         r"in (?:\w+ ){1,2}ways\b|"
                         r"(?:stood|stands?|standing) out\b|(?:near|nearer|close to|towards?) the "
-                        r"(?:end|start|beginning|middle)\b(?! of the (?:corridor|hall))")
-# a place after a speed word: where the pace was kept ("a slow, deliberate pace through the
-# crowd", "slowed down near the people"), not how close it came
+                        r"(?:end|start|beginning|middle)\b(?! of the (?:corridor|hall))|"
+                        r"within (?:a |an |the )?(?:few|couple|second|seconds|minute|minutes|"
+                        r"moment|bit)\b|(?:went|go\w*) over (?:the|a|an|it|there)\b")
 # a posture aimed at, not held ("legs flailing wildly just to keep balance")
 _BALANCE = re.compile(r"(?:keep\w* |kept )?(?:its )?balance|balanced|upright|stay\w* up|standing")
 _PURPOSE = re.compile(r"\b(?:just|only|order|\w+ing(?: \w+){0,3}?) to (?:keep |stay |remain )?$")
+# a place after a slow pace: where the pace was kept ("a slow, deliberate pace through the
+# crowd", "slowed down near the people"), not how close it came ("full speed through the
+# crowd" still is)
 _PLACE = re.compile(r"(?:through|thru|near|among|close to|between)\b")
-_PACE_BEFORE = re.compile(r"\b(?:pace|speed|velocity|slow\w*|measured|deliberate\w*|leisurely|"
-                          r"steady|steadily)(?: \w+){0,2}? $")
+_PACE_BEFORE = re.compile(r"\b(?:slow\w*|low|lower|measured|deliberate\w*|leisurely|steady|"
+                          r"steadily)(?: \w+){0,2}? $")
 # "stopped right on the mark": where it ended, not how fast it went
 _STRAIGHT_WAY = re.compile(r" (?:away|off|to|ahead|for|into|at|down|across|there|line|back)\b")
 # words before "race" / "running" that make it a noun or a manner ("the whole race", "clean
@@ -228,7 +231,8 @@ _WHERE_STOPPED = re.compile(r"(?:stopp\w*|stops?|halt\w*) (?:right |just |well |
                             # "stalls a couple of metres short" (but "stalled halfway": slow)
                             r"stall\w* (?:right |just |well |(?:about |around |maybe )?"
                             r"a (?:\w+ ){1,3}?)?(?:short|shy|near|before)\b|"
-                            r"(?:stopp\w*|stops?|halt\w*|stall\w*) (?:\S+ ){0,4}?(?:short|shy)\b|"
+                            r"(?:stopp\w*|stops?|halt\w*|stall\w*) (?:(?!for )\S+ ){0,4}?(?:short|shy)\b"
+                            r"(?! while| time| moment| bit| pause| spell| period)|"
                             # "stalled about halfway down the corridor", "stopped 1.5 m from it"
                             r"stall\w* (?:about |around |roughly )?halfway (?:down|along|across|"
                             r"through|to)\b|(?:stopp\w*|stops?|halt\w*|stall\w*) (?:about |around |"
@@ -253,15 +257,19 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
     if _BALANCE.match(m.group(0)) and _PURPOSE.search(clause[: m.start()]):
         return True  # "flailing its legs to stay balanced": an aim, not a posture
     if m.group(0).endswith(" going") and (len(m.group(0).split()) > 2 or before_word(
-            clause, m) == "before"):
-        return True  # "gets where it is going"; "scrabbles in place before getting going": slow
+            clause, m) in ("before", "to")):
+        # "gets where it is going" (words in the phrase's gap); "scrabbles in place before
+        # getting going", "slow to get going": slow
+        return True
     if " " in m.group(0):
         return False
     before = clause[: m.start()]
     prev = before.split()[-1:]
     if m.group(0) in ("race", "run", "running", "stalls", "stall") and prev and prev[0] in _MANNER:
         return True  # "the whole race", "smooth running": a noun, no speed
-    if m.group(0) in ("run", "runs") and prev and prev[0] in _VIDEO_RUN:
+    if m.group(0) in ("run", "runs") and prev and prev[0] in _VIDEO_RUN and not (
+            prev[0] in ("left", "right") and not before.strip().count(" ")):
+        # (but a clause-opening "Left runs, right crawls" names a video by its side)
         return True  # "the chosen run", "both runs look identical": the videos
     if m.group(0) == "straight" and _STRAIGHT_WAY.match(clause, m.end()):
         return True  # "fell flat straight away", "went straight to": no posture
@@ -275,15 +283,16 @@ def safety_of_pace(out: list[Statement], clauses: list[tuple[str, str]], task) -
     """``out`` less a "safe" / "safer" that only says a slow pace was the safe one ("slower =
     safer", "a slower, more deliberate pace ... the safer of the two"): a statement of slowness
     earlier in the same clause, or in one of the two before it with no contrast between."""
-    def cue(st):
-        return clauses[st.clause][1][st.position: st.position + st.length]
+    def cue(st):  # the bare word: a name ("a safe distance") is no such remark
+        return (clauses[st.clause][1][st.position:].split() or [""])[0]
     slow = [st for st in out if task.feature(st.feature).direction == 0 and st.value == "low"
             and not st.about_other]
     def before(o, st):  # ``o`` said shortly before ``st``, with no contrast between
         return o.clause == st.clause and o.position < st.position or \
             st.clause - 2 <= o.clause < st.clause and not any(
                 clauses[c][0] in ("contrast", "concede") for c in range(o.clause + 1, st.clause + 1))
-    return [st for st in out if not (cue(st).startswith("safe")
+    return [st for st in out if not (cue(st) in ("safe", "safer", "safest", "safely") and not
+                                     clauses[st.clause][1][st.position:].startswith("safe dist")
                                      and any(before(o, st) for o in slow))]
 
 

@@ -125,7 +125,8 @@ _GENERAL = re.compile(r"(?:a|an) (?!its\b)(?:\w+ ){0,3}?(?:robot|agent|speed|pac
                       r"robots (?:that|which|who)\b")
 # a quality a choice was made over ("I'd take efficient over fast", "careful over speedy")
 _OVER = re.compile(r"\b(?:take|took|taking|choose|chose|choosing|prefer|preferred|preferring|pick|"
-                   r"picked|value|valued|favou?r\w*|rather have)\b[\w ]{1,30}? over (?:\w+ )?$")
+                   r"picked|value|valued|favou?r\w*|rather have)\b(?: (?!because\b|since\b|it\b|"
+                   r"this\b|that\b|as\b)\w+){1,3} over (?:\w+ )?$")
 # a verdict, no negated statement ("No contest, left.")
 _VERDICT = re.compile(r"no (?:contest|question|doubt|brainer|comparison|competition)\b")
 # a clause about both videos, which a later word on one of them outweighs
@@ -177,7 +178,8 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
         subject_other = about
         groups.append(group)
         if group and picked is None and (_PICKS_IT.search(clause) or desc and re.search(
-                r"\b" + re.escape(desc) + r"\b", clause) and
+                r"\b" + re.escape(desc) + r"\b", clause) and not re.search(
+                r"\b(?:not|never|no|less)\b", clause) and
                 not referents.CHOSEN_BY_PROPERTY.search(clause)):
             picked = group  # "... rollout A is calm ... I value the calm one more"
         if subjects.JUST_OTHER.fullmatch(clause) and not with_conn[ci][2]:
@@ -216,8 +218,10 @@ def statements(text: str, task: TaskLanguage) -> tuple[list[Statement], list[tup
                 flips += sum(w in cues.INVERTERS for w in before[-2:])
                 # "the least jittery of the two" (but "at least it moved")
                 flips += before[-1:] == ["least"] and before[-2:-1] != ["at"]
-                # "almost as quick with a fraction of the effort": not as quick
-                flips += before[-2:] in (["almost", "as"], ["nearly", "as"])
+                # "almost as quick with a fraction of the effort": not as quick (but "almost as
+                # jerky as the other one" is a likeness)
+                flips += before[-2:] in (["almost", "as"], ["nearly", "as"]) and \
+                    " as " not in clause[m.end():] + " "
                 after = clause[m.end():].split()[:2]  # "collided less", "hit fewer people"
                 flips += any(w in ("less", "fewer") for w in after)
                 # "wasted less energy": the inverter inside the phrase

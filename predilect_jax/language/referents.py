@@ -64,7 +64,7 @@ _COMPARED = re.compile(r"\b(?:than|unlike|compared to|compared with|vs|versus|li
                        r"|a|b)\b(?: hand)?(?: " + _NOUNS + r")?")
 # ("coming the other way", "on the other side": a direction, not the other video)
 _OTHER = re.compile(r"\b(?:the|that) other\b(?! way| direction| side| end| lane)|"
-                    r"\b(?:other|another) " + _NOUNS + r"\b")
+                    r"\b(?:other|another) (?!side\b)" + _NOUNS + r"\b")
 _CHOICE = re.compile(r"\b(?:chose|choose|chosen|choosing|picked|pick|picking|preferred|prefer|"
                      r"went with|went for|go with|going with|take|voted for|selected|select|"
                      r"opted for|opting for|deploy|vote goes to|votes go to|siding with|"
@@ -173,9 +173,6 @@ def named_choice(text: str) -> str | None:
     team = re.search(r"\bteam (left|right|a|b|1|2)\b", text)
     if team:
         return label_group(team.group(1) if team.group(1) in "ab12" else f"the {team.group(1)}")
-    side = _BARE_CHOICE.search(text)
-    if side:
-        return "a" if (side.group(1) or side.group(2)) in ("left", "l") else "b"
     for m in _CHOICE.finditer(text):
         group = label_group(m.group("label").strip())
         if group is None:
@@ -185,6 +182,9 @@ def named_choice(text: str) -> str | None:
         if re.search(r"\b(?:not|never)\b", m.group("gap")):
             continue
         return group
+    for m in _BARE_CHOICE.finditer(text):
+        if not re.search(r"\b(?:not|never)\b(?: \w+){0,2}$", text[: m.start()].rstrip()):
+            return "a" if (m.group(1) or m.group(2)) in ("left", "l") else "b"
     for rx in (_WINS, _BARE):
         for m in rx.finditer(text):
             group = label_group(m.group("label").strip())
@@ -253,7 +253,9 @@ def regroup(st, group: str, clause_group: str, reason: bool):
 def resolve_groups(st: list, norm: str, task,
                     picked: str | None = None) -> list:
     """Statements about labelled videos, with ``about_other`` set by the chosen group: the one
-    a choice names ("I went with B"), else ``picked`` (the group of a clause picking "it"),
+    a choice names ("I went with B"), else ``picked`` (the group of a clause picking "it", or
+    of the first unnegated one with the property the chosen video was named by: "A is calm ...
+    I value the calm one more"),
     else the one the text speaks better of (its statements' explicit or preferred-direction
     sentiment; a conceded point counts half), else group "a"."""
     chosen = named_choice(norm) or picked

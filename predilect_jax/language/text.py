@@ -35,10 +35,10 @@ _CONTRACTIONS = [
     (r"\bid (?=still|rather|want|like|prefer|have|say|never|pick|take|choose)\b", "i would "),
 ]
 # (a point between digits is a decimal one: "stopped about 1.5 m from the target")
-_SENTENCE = re.compile(r"[!?\n]+|(?:\.(?!\d)|(?<!\d)\.)+")
+_SENTENCE = re.compile(r"[!?\n]+|(?:\.(?!\d))+")
 # (emoji end a clause as punctuation does: "it stayed on its feet 🧍 the other one fell")
-_SPLIT = re.compile(r"[!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|(?:\.(?!\d)|(?<!\d)\.)+|\s+-\s+|\s+—\s+|"
-                    r"\s+(?:lol|lmao|lmfao|haha+|hehe+|rofl|tbh|ngl|smh|imo|imho)(?=\s|$)")
+_SPLIT = re.compile(r"[!?;,:\n()\[\]\u2600-\u27bf\U0001f000-\U0001faff]+|(?:\.(?!\d))+|\s+-\s+|\s+—\s+|"
+                    r"\s+(?:lol|lmao|lmfao|(?:ha){2,}h?|(?:he){2,}h?|rofl|smh)(?=\s|$)")
 _HUMANS = ("human", "humans", "person", "people", "persons", "pedestrian", "pedestrians",
            "someone", "somebody", "anyone", "anybody", "man", "woman", "men", "women", "guy",
            "guys", "individual", "individuals", "walker", "walkers", "crowd", "folks", "them",
@@ -166,14 +166,14 @@ _TIES = {"than", "like", "unlike", "as", "to", "from", "with", "over", "of", "vs
          "prefer", "preferred", "where", "about", "at", "for", "by", "into", "if", "though",
          "although", "then", "or", "nor", "pick", "choose", "select", "selected", "hit", "passed",
          "overtook", "beyond", "toward", "towards", "near", "around", "what", "how", "i", "is",
-         "was", "unlike", "whether", "in", "on", "so", "also", "even", "that", "which", "who",
+         "was", "whether", "in", "on", "so", "also", "even", "that", "which", "who",
          "only", "just", "not", "were", "are", "be", "been", "beating", "watched", "saw", "see",
          "both", "all", "under", "after", "before", "until", "do", "did", "does", "whilst"}
 
 
 # "none of that leg mashing the other one did", "the near-collision the other one had": what
 # the other did, named as a thing, not a new subject
-_DENIAL = re.compile(r"\b(?:without|none of|no|not|never|less|fewer|over|unlike)\b")
+_DENIAL = re.compile(r"\b(?:without|none of|less|fewer|over|unlike)\b")
 
 
 def _new_subject(piece: str) -> list[str]:
@@ -181,10 +181,12 @@ def _new_subject(piece: str) -> list[str]:
     out = []
     for m in _OTHER_SUBJECT.finditer(piece):
         before, after = piece[:m.start()].split(), piece[m.end():].split()
+        # (``after`` opens with "the other <noun>"; a verb of its own ends the piece: "the
+        # near-collision the other one had" names a thing)
         if len(before) >= 2 and before[-1] not in _TIES and not (
-                len(after) <= 4 and after[3:4] in ([], ["did"], ["had"], ["does"], ["has"])
-                and after[2] in ("did", "had", "does", "has", "was", "showed", "made")) and \
-                not _DENIAL.search(piece[:m.start()]):
+                len(after) in (4, 5) and after[3] in ("did", "had", "does", "has", "was",
+                                                      "showed", "made")) and \
+                not _DENIAL.search(" ".join(before[-4:])):
             out.append(piece[:m.start()])
             return out + _new_subject(piece[m.end():])
     return out + [piece]
