@@ -158,8 +158,7 @@ NEGATORS = ("not", "no", "never", "without", "nor", "neither", "hardly", "barely
             "refused", "failed", "fail", "fails", "failing", "zero", "nothing",
             "none", "nobody", "lack", "lacked", "lacking", "instead")
 # comparative words that invert ("less close" = farther) or keep ("more careful") a cue
-INVERTERS = ("less", "fewer", "low", "lower", "smaller", "narrower", "reduced", "tighter", "shorter"
-             )
+INVERTERS = ("less", "fewer", "low", "lower", "smaller", "narrower", "reduced", "tighter", "shorter")
 # words that mark a clause about the option that was not chosen
 OTHER = ("other", "another", "rejected", "second", "alternative", "worse", "loser", "b")
 # clause connectors that contrast (sentiment flips across them) and ones that join

@@ -92,8 +92,8 @@ def _name_mentions(clause, task, found, taken, about, explicit, ci) -> list[Stat
                     for q in re.finditer(r"\b" + re.escape(w) + r"\b", clause):
                         if w == "much" and re.match(r" \w+er\b", clause[q.end():]):
                             continue  # "much lower": a degree of the comparative
-                        if w == "half" and re.match(r" (?:a|an) (\w+)", clause[q.end():]) and \
-                                re.match(r" (?:a|an) (\w+)", clause[q.end():]).group(1) in cues.MEASURES:
+                        measure = re.match(r" (?:a|an) (\w+)", clause[q.end():])
+                        if w == "half" and measure and measure.group(1) in cues.MEASURES:
                             continue  # "half a metre": a measure, not half the quantity
                         if w in ("more", "less", "much") and q.end() < m.start() and \
                                 clause[q.end(): m.start()].strip():
@@ -279,12 +279,17 @@ def not_a_cue(clause: str, m: re.Match) -> bool:
                 and _MOTION_WAS.search(before) or m.group(0) == "far" and before.endswith("by "))
 
 
+def _said(st: Statement, clauses: list[tuple[str, str]]) -> str:
+    """The text of ``st``'s clause from where its cue starts."""
+    return clauses[st.clause][1][st.position:]
+
+
 def safety_of_pace(out: list[Statement], clauses: list[tuple[str, str]], task) -> list[Statement]:
     """``out`` less a "safe" / "safer" that only says a slow pace was the safe one ("slower =
     safer", "a slower, more deliberate pace ... the safer of the two"): a statement of slowness
     earlier in the same clause, or in one of the two before it with no contrast between."""
     def cue(st):  # the bare word: a name ("a safe distance") is no such remark
-        return (clauses[st.clause][1][st.position:].split() or [""])[0]
+        return (_said(st, clauses).split() or [""])[0]
     slow = [st for st in out if task.feature(st.feature).direction == 0 and st.value == "low"
             and not st.about_other]
     def before(o, st):  # ``o`` said shortly before ``st``, with no contrast between
@@ -292,7 +297,7 @@ def safety_of_pace(out: list[Statement], clauses: list[tuple[str, str]], task) -
             st.clause - 2 <= o.clause < st.clause and not any(
                 clauses[c][0] in ("contrast", "concede") for c in range(o.clause + 1, st.clause + 1))
     return [st for st in out if not (cue(st) in ("safe", "safer", "safest", "safely") and not
-                                     clauses[st.clause][1][st.position:].startswith("safe dist")
+                                     _said(st, clauses).startswith("safe dist")
                                      and any(before(o, st) for o in slow))]
 
 
@@ -310,7 +315,7 @@ def passing_states(out: list[Statement], clauses: list[tuple[str, str]]) -> list
         return st.value if not st.about_other else "low" if st.value == "high" else "high"
 
     def passing(st):  # an overshoot is a way there: where the arm ended says more
-        return re.match(r"over ?sho", clauses[st.clause][1][st.position:])
+        return re.match(r"over ?sho", _said(st, clauses))
     early = {i for i, (_, c) in enumerate(clauses) if _AT_FIRST.search(c)}
     return [st for st in out if not any(
         o.feature == st.feature and held(o) != held(st) and not passing(o) and (
