@@ -82,6 +82,29 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
 
+    rb = sub.add_parser("reward-bench", help="offline reward-learning bench: reward models "
+                                             "trained on fixed segment pools, scored on "
+                                             "held-out pairs (no RL)")
+    _add_run_options(rb, multi=True, preset="paper", seeds=10, env="target")
+    rb.add_argument("--budgets", type=_csv(int, "--budgets"), default=[5, 10, 25, 50, 100, 200, 400],
+                    help="comma-separated query budgets (default: 5,10,25,50,100,200,400)")
+    rb.add_argument("--variants", type=_csv(str, "--variants"),
+                    default=["baseline", "predilect", "paper-literal", "oracle"],
+                    help="baseline, predilect (the defaults), paper-literal (the paper's "
+                         "highlights), oracle (windows on the true reward), llm-only "
+                         "(default: the first four)")
+    rb.add_argument("--pools", default="runs/pools", metavar="DIR",
+                    help="cache of segment pools (made once per config; default: runs/pools)")
+    rb.add_argument("--pool-fractions", type=_csv(float, "--pool-fractions"),
+                    default=[0.0, 0.02, 0.05, 0.1, 0.25, 1.0],
+                    help="points of PPO's training on the true reward (fractions of --steps) "
+                         "whose policies fill the pool, beside uniform random actions")
+    rb.add_argument("--pool-capacity", type=_positive_int("--pool-capacity", 4096), default=16,
+                    help="segments per env and level (half the envs train, half are held out)")
+    rb.add_argument("--test-pairs", type=_positive_int("--test-pairs", 1_000_000), default=2000,
+                    help="held-out pairs scored per run (default: 2000)")
+    rb.add_argument("--json", action="store_true", help="print the summary rows as JSON")
+
     from predilect_jax.feedback.cli import add_commands
 
     add_commands(sub, _positive_int)
@@ -138,7 +161,8 @@ def command(name: str):
 
     return {"train": commands.cmd_train, "sweep": commands.cmd_sweep,
             "compare": commands.cmd_compare, "plot": commands.cmd_plot,
-            "merge": commands.cmd_merge, "explain": language.cmd_explain,
+            "merge": commands.cmd_merge, "reward-bench": commands.cmd_reward_bench,
+            "explain": language.cmd_explain,
             "llm-eval": language.cmd_llm_eval, "feedback": commands.cmd_feedback}[name]
 
 

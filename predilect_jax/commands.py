@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 from predilect_jax.cli import (UsageError, _check_out, build_parser, run_settings,
@@ -174,6 +175,22 @@ def compare_line(pred: dict, base: dict) -> str:
             f"{pred['seeds']} seeds): difference {d:+.2f}, {verdict}")
 
 
+def unspent_budget_note(cfg, methods) -> str | None:
+    """One line when fewer feedback sessions fall inside the run than the budget is split
+    over (the rest of every budget is never asked), else None."""
+    from predilect_jax.config import method as method_row
+
+    held = len(cfg.session_schedule())
+    learns = any(method_row(m.split(":")[0]).learns_reward for m in methods)
+    if not learns or held >= cfg.pref.num_sessions:
+        return None
+    return (f"note: only {held} of the {cfg.pref.num_sessions} feedback sessions fall inside "
+            f"{cfg.num_chunks * cfg.steps_per_chunk:,} env steps (one every "
+            f"{cfg.pref.session_interval:,}); each budget is spent only up to "
+            f"{held}/{cfg.pref.num_sessions} of it. Lower --session-interval or raise --steps "
+            "to spend it all")
+
+
 def _sweep(args) -> dict:
     import dataclasses
     import json
@@ -222,6 +239,9 @@ def _sweep(args) -> dict:
     except ConfigError as e:
         raise UsageError(str(e)) from None
     train_json = results.json_form(cfg)
+    note = unspent_budget_note(cfg, args.methods)
+    if note and not args.quiet:
+        print(note, file=sys.stderr)
     if args.resume:
         try:  # options added since the sweep started are compared at their defaults
             recorded = results.json_form(TrainConfig.from_json(meta["train"]))
@@ -250,6 +270,7 @@ def _sweep(args) -> dict:
         meta = {"args": {k: getattr(args, k) for k in _sweep_args()}, "train": train_json,
                 "env": args.env, "grid": [dataclasses.asdict(s) for s in specs],
                 "steps_per_run": cfg.num_chunks * cfg.steps_per_chunk,
+                "sessions_in_run": len(cfg.session_schedule()),
                 "environment": results.environment_info()}
         results.write_json(folder / "sweep.json", meta)
     display = SweepDisplay(quiet=args.quiet, folder=folder)
@@ -300,6 +321,42 @@ def cmd_merge(args) -> int:
     n = sum(r["seeds"] for r in rows)
     print(f"{n} runs from {len(args.parts)} folders merged into {args.out}; "
           f"summary in {Path(args.out) / 'summary.md'}")
+    return 0
+
+
+def cmd_reward_bench(args) -> int:
+    """The offline reward-learning bench of one env (``reward_bench_run``)."""
+    import json
+    import shlex
+
+    from predilect_jax.config import ConfigError
+    from predilect_jax.reward_bench import VARIANTS
+
+    _check_common(args)
+    bad = [v for v in args.variants if v not in VARIANTS]
+    if bad:
+        raise UsageError(f"--variants: unknown variant {bad[0]!r}; allowed: {', '.join(VARIANTS)}")
+    if any(b <= 0 for b in args.budgets):
+        raise UsageError(f"--budgets {','.join(map(str, args.budgets))}: every budget must be > 0")
+    if any(not 0.0 <= f <= 1.0 for f in args.pool_fractions):
+        raise UsageError(f"--pool-fractions {','.join(map(str, args.pool_fractions))}: each must "
+                         "be in [0, 1]")
+    cfg = run_config(args, "baseline", max(args.budgets))
+    _setup_jax_cache()
+    from predilect_jax.reward_bench_run import run_bench
+
+    say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    command = "predilect " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    try:
+        out = run_bench(cfg, args.variants, sorted(set(args.budgets)), args.seeds, args.seed,
+                        Path(args.out), Path(args.pools), 0, args.pool_fractions,
+                        args.pool_capacity, args.test_pairs, command, say)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
+    if args.json:
+        print(json.dumps(out["summary"], indent=1))
+    else:
+        print((out["folder"] / "summary.md").read_text())
     return 0
 
 

@@ -73,8 +73,12 @@ _PAPER = {
     "target": Preset(dataclasses.replace(_SOCIAL, num_envs=16, unroll_length=16,
                                          minibatch_size=64, gamma=0.9, gae_lambda=0.9,
                                          learning_rate=1e-3, ent_coef=0.0), 100_000, {},
-                     PrefConfig(segment_length=10)),
+                     PrefConfig(segment_length=10, session_interval=5_000)),
 }
+
+# target: sessions 5k env steps apart, so all 10 fall in the first half of its 100k steps (the
+# paper's 20k apart put them in the first fifth of 1M); 20k apart, only 6 fitted and 40% of
+# every budget was never asked.
 
 _SMOKE_PPO = PPOConfig(
     num_envs=8, unroll_length=16, minibatch_size=32, update_epochs=2,

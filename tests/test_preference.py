@@ -346,3 +346,79 @@ def test_dynamic_values_are_checked_on_the_host():
         DynamicParams.from_config(cfg, error_rate=-0.1)
     with pytest.raises(ConfigError, match="unknown method 'dpo'"):
         DynamicParams.from_config(cfg, method="dpo")
+
+
+# --- bucketed reward-model steps ----------------------------------------------------------
+
+def test_reward_buckets_are_powers_of_two_up_to_the_batch():
+    from predilect_jax.train import reward_buckets
+
+    assert reward_buckets(128) == (8, 16, 32, 64, 128)
+    assert reward_buckets(100) == (8, 16, 32, 64, 100)
+    assert reward_buckets(8) == (8,)
+    assert reward_buckets(5) == (5,)
+
+
+def _labelled_state(prog, dyn, n_valid, key):
+    """An initial state whose query buffer holds random pairs, the first ``n_valid`` labelled
+    and explained (so the highlight terms act too)."""
+    from predilect_jax.highlights import Explanation
+
+    state = prog.init(key, dyn)
+    m = prog.config.pref.max_queries
+    t = prog.config.pref.segment_length
+    k1, k2, k3, k4 = jax.random.split(key, 4)
+    obs = jax.random.normal(k1, (m, 2, t, prog.env.observation_size))
+    act = jax.random.uniform(k2, (m, 2, t, prog.env.action_size), minval=-1, maxval=1)
+    feat = jax.random.uniform(k3, (m, 2, t, 1))
+    pairs = segments.Segments(obs, act, -feat[..., 0], feat, jnp.zeros((m, 2, t)))
+    label = (jax.random.uniform(k4, (m,)) < 0.5).astype(jnp.float32)
+    expl = Explanation(jnp.ones((m, 1), bool), jnp.where(label[:, None] > 0, 1.0, -1.0),
+                       jnp.zeros((m, 1), bool))
+    valid = jnp.arange(m) < n_valid
+    return state.replace(queries=state.queries.replace(pairs=pairs, label=label, valid=valid,
+                                                       explanation=expl))
+
+
+@pytest.mark.parametrize("n_valid", [3, 40, 150])
+def test_bucketed_reward_steps_equal_full_batch_steps(monkeypatch, n_valid):
+    """Computing only the rows that hold labelled queries gives the full batch's parameters."""
+    from predilect_jax import train as train_mod
+
+    cfg = TrainConfig.from_preset("target", "smoke", method="predilect")
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(
+        cfg.pref, max_queries=160, batch_size=64, segment_length=10, reward_hidden=(32, 32)))
+    prog = make_train(cfg)
+    dyn = DynamicParams.from_config(cfg, queries=160)
+    state = _labelled_state(prog, dyn, n_valid, jax.random.PRNGKey(0))
+    fast = jax.jit(prog.train_reward, static_argnums=2)(state, dyn, 5)
+    monkeypatch.setattr(train_mod, "reward_buckets", lambda bs, smallest=8: (bs,))
+    full = jax.jit(prog.train_reward, static_argnums=2)(state, dyn, 5)
+    moved = jax.tree.map(lambda a, b: float(jnp.abs(a - b).max()), state.reward_params,
+                         full.reward_params)
+    assert max(jax.tree.leaves(moved)) > 1e-4  # the steps did train
+    for a, b in zip(jax.tree.leaves(fast.reward_params), jax.tree.leaves(full.reward_params)):
+        np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-5)
+
+
+def test_bucketed_reward_steps_under_vmap_keep_each_runs_budget(monkeypatch):
+    """Vmapped runs with 3 and 150 labelled queries: each run's parameters equal its own
+    full-batch training (the shared bucket is the larger run's)."""
+    from predilect_jax import train as train_mod
+
+    cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(
+        cfg.pref, max_queries=160, batch_size=64, segment_length=10, reward_hidden=(32, 32)))
+    prog = make_train(cfg)
+    dyn = DynamicParams.from_config(cfg, queries=160)
+    states = [_labelled_state(prog, dyn, n, jax.random.PRNGKey(i)) for i, n in enumerate((3, 150))]
+    stacked = jax.tree.map(lambda *x: jnp.stack(x), *states)
+    dyns = jax.tree.map(lambda *x: jnp.stack(x), dyn, dyn)
+    p = prog.with_run_axis(train_mod.RUN_AXIS)
+    fast = jax.jit(jax.vmap(lambda s, d: p.train_reward(s, d, 5),
+                            axis_name=train_mod.RUN_AXIS))(stacked, dyns)
+    monkeypatch.setattr(train_mod, "reward_buckets", lambda bs, smallest=8: (bs,))
+    for i, s in enumerate(states):
+        full = jax.jit(prog.train_reward, static_argnums=2)(s, dyn, 5)
+        for a, b in zip(jax.tree.leaves(fast.reward_params), jax.tree.leaves(full.reward_params)):
+            np.testing.assert_allclose(a[i], b, rtol=1e-4, atol=1e-5)

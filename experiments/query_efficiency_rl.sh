@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# RL budget curves where queries matter (experiments/results/query-efficiency/README.md):
+# one sweep per budget (a vmapped batch spends the reward-model work of its largest budget on
+# every run), the same --max-queries for all so the parts merge, then one merged folder.
+#   bash experiments/query_efficiency_rl.sh ENV SEEDS FIRST_SEED "BUDGETS" [extra sweep options]
+set -euo pipefail
+env=$1; seeds=$2; first=$3; budgets=$4; shift 4
+out=experiments/results/query-efficiency/rl-$env-s$first
+parts=$out/parts
+mkdir -p "$parts"
+max=0; for q in $budgets; do (( q > max )) && max=$q; done
+for q in $budgets; do
+  [ -n "$(ls -d "$parts"/q$q-* 2>/dev/null)" ] || \
+    .venv/bin/predilect sweep --env "$env" --methods baseline,predilect --queries "$q" \
+      --seeds "$seeds" --seed "$first" --max-queries "$max" --out "$parts" --name "q$q" --quiet "$@"
+done
+[ -n "$(ls -d "$parts"/ppo-true-* 2>/dev/null)" ] || \
+  .venv/bin/predilect sweep --env "$env" --methods ppo-true --seeds "$seeds" --seed "$first" \
+    --max-queries "$max" --out "$parts" --name ppo-true --quiet "$@"
+rm -rf "$out/merged"
+.venv/bin/predilect merge "$out/merged" "$parts"/*-*

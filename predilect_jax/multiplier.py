@@ -1,0 +1,78 @@
+"""The effective query multiplier: how many baseline queries one PREDILECT query is worth.
+
+For PREDILECT's mean score y at budget N, the baseline budget B(y) that reaches the same score
+is read off the baseline's curve of mean score against log budget, and the multiplier is
+B(y) / N. The curve is made non-decreasing first (its running maximum over budgets: a budget
+"reaches" a score if some smaller budget already did), then interpolated linearly in log
+budget. A score above the baseline's best is reached by no measured budget: the multiplier is
+then a lower bound (``max budget / N``, marked ``above``); a score below its smallest budget's
+gives an upper bound (``min budget / N``, ``below``).
+
+The interval is a paired bootstrap over seeds: each replicate draws the seed indices with
+replacement once and uses them for both methods at every budget, so a seed's luck is shared
+as it was in the runs (same seed, same segments and teacher draws up to the method).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def baseline_budget(budgets: np.ndarray, scores: np.ndarray, y: float) -> tuple[float, str]:
+    """The budget at which the baseline's curve (``scores`` ``[B]`` at ``budgets`` ``[B]``,
+    increasing) reaches ``y``; with ``"inside"``, ``"above"`` (y beyond the best score: the
+    largest budget is returned) or ``"below"`` (y under the first score: the smallest)."""
+    budgets = np.asarray(budgets, float)
+    curve = np.maximum.accumulate(np.asarray(scores, float))
+    if y > curve[-1]:
+        return float(budgets[-1]), "above"
+    if y <= curve[0]:
+        return float(budgets[0]), "below" if y < curve[0] else "inside"
+    i = int(np.searchsorted(curve, y, side="left"))  # curve[i - 1] < y <= curve[i]
+    lo, hi = np.log(budgets[i - 1]), np.log(budgets[i])
+    frac = (y - curve[i - 1]) / max(curve[i] - curve[i - 1], 1e-12)
+    return float(np.exp(lo + frac * (hi - lo))), "inside"
+
+
+def multiplier(budgets, base_scores, n: int, y: float) -> tuple[float, str]:
+    """B(y) / n with the bound marker of ``baseline_budget``."""
+    b, where = baseline_budget(budgets, base_scores, y)
+    return b / n, where
+
+
+def multiplier_with_ci(budgets, base: np.ndarray, pred: np.ndarray, n: int,
+                       boot: int = 2000, seed: int = 0) -> dict:
+    """The multiplier of PREDILECT at budget ``n`` and its paired-bootstrap 95% interval.
+
+    Args:
+      budgets: ``[B]`` the baseline's budgets, increasing.
+      base: ``[B, S]`` baseline scores per budget and seed.
+      pred: ``[S]`` PREDILECT's scores at budget ``n``, seed for seed with ``base``'s columns.
+      n: PREDILECT's budget.
+
+    Returns a dict: ``multiplier``, ``bound`` (``inside``, ``above`` or ``below``),
+    ``multiplier_ci95`` ``[low, high]`` (2.5 and 97.5 percentiles of the replicates, each
+    clipped to the measured budgets' range as the point estimate is), ``above_fraction``
+    (replicates beyond the baseline's best), ``seeds``.
+    """
+    budgets = np.asarray(budgets, float)
+    base, pred = np.asarray(base, float), np.asarray(pred, float)
+    if base.ndim != 2 or base.shape[0] != budgets.size or base.shape[1] != pred.size:
+        raise ValueError(f"base {base.shape} must be [budgets={budgets.size}, seeds] with "
+                         f"seeds = len(pred) = {pred.size}")
+    keep = np.isfinite(pred) & np.isfinite(base).all(0)
+    base, pred = base[:, keep], pred[keep]
+    s = pred.size
+    if s == 0:
+        raise ValueError("no seed has a finite score for every budget of both methods")
+    m, where = multiplier(budgets, base.mean(1), n, float(pred.mean()))
+    rng = np.random.default_rng(seed)
+    reps, above = [], 0
+    for _ in range(boot):
+        idx = rng.integers(0, s, s)
+        r, w = multiplier(budgets, base[:, idx].mean(1), n, float(pred[idx].mean()))
+        reps.append(r)
+        above += w == "above"
+    lo, hi = np.percentile(reps, [2.5, 97.5])
+    return {"multiplier": m, "bound": where, "multiplier_ci95": [float(lo), float(hi)],
+            "above_fraction": above / boot, "seeds": int(s)}
