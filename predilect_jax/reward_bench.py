@@ -69,6 +69,7 @@ class Pool:
 
     segs: segments.Segments
     level: jax.Array
+    n_levels: int = struct.field(pytree_node=False, default=1)
 
 
 # --- pools ------------------------------------------------------------------------------------
@@ -143,7 +144,7 @@ def make_pools(prog: TrainProgram, rng: jax.Array, fractions=(0.0, 0.1, 0.25, 0.
         segs = jax.tree.map(lambda *x: jnp.concatenate([a[part].reshape((-1,) + a.shape[2:])
                                                         for a in x]), *levels)
         n = levels[0].true_reward[part].shape[0] * capacity
-        return Pool(segs, jnp.repeat(jnp.arange(len(levels)), n))
+        return Pool(segs, jnp.repeat(jnp.arange(len(levels)), n), len(levels))
 
     train, test = flat(slice(0, half)), flat(slice(half, None))
     info["mean_segment_return"] = [float(x) for x in np.asarray(
@@ -152,17 +153,19 @@ def make_pools(prog: TrainProgram, rng: jax.Array, fractions=(0.0, 0.1, 0.25, 0.
     return train, test, info
 
 
-def draw_pairs(rng: jax.Array, level: jax.Array, n: int) -> jax.Array:
-    """``n`` pairs of distinct segment indices ``[n, 2]``, each pair within one level, the
-    level uniform over the pool's levels (each level holds the same number of segments)."""
-    level = np.asarray(level)
-    n_levels = int(level.max()) + 1
-    per = level.size // n_levels
+def draw_pairs(rng: jax.Array, n_levels: int, per: int, n: int) -> jax.Array:
+    """``n`` pairs of distinct segment indices ``[n, 2]`` of a pool of ``n_levels`` levels of
+    ``per`` segments each (level-major), each pair within one level, the level uniform."""
     k1, k2, k3 = jax.random.split(rng, 3)
     lv = jax.random.randint(k1, (n,), 0, n_levels)
     a = jax.random.randint(k2, (n,), 0, per)
     b = (a + jax.random.randint(k3, (n,), 1, per)) % per  # never the same segment
     return jnp.stack([lv * per + a, lv * per + b], axis=1)
+
+
+def pool_pairs(rng: jax.Array, pool: Pool, n: int) -> jax.Array:
+    """``draw_pairs`` over ``pool``'s levels."""
+    return draw_pairs(rng, pool.n_levels, pool.level.shape[0] // pool.n_levels, n)
 
 
 # --- one bench run --------------------------------------------------------------------------
@@ -171,7 +174,7 @@ def label_queries(prog: TrainProgram, rng: jax.Array, pool: Pool, dyn: DynamicPa
     """``m`` pairs of ``pool`` labelled and explained as ``feedback_session`` does; none valid
     yet. Returns the buffer and ``answered`` ``[m]``."""
     k_pairs, k_teach, k_expl = jax.random.split(rng, 3)
-    idx = draw_pairs(k_pairs, pool.level, m)
+    idx = pool_pairs(k_pairs, pool, m)
     pairs = jax.tree.map(lambda x: x[idx], pool.segs)  # [m, 2, T, ...]
     label, answered = teacher.answer(k_teach, pairs.true_reward[:, 0], pairs.true_reward[:, 1],
                                      dyn.teacher)
@@ -245,15 +248,16 @@ def score(prog: TrainProgram, state: TrainState, test: Pool, pairs: jax.Array,
             "saturation": (jnp.abs(learned) > 0.95).mean()}
 
 
-def bench_fn(prog: TrainProgram, train: Pool, test: Pool, pairs, top_pairs):
-    """The compiled bench over a leading run axis: (keys ``[R, 2]``, dyn ``[R]``) -> scores
-    ``{name: [R]}``. One compilation serves every budget, method and seed of that ``R``."""
+def bench_fn(prog: TrainProgram):
+    """The compiled bench over a leading run axis: (keys ``[R, 2]``, dyn ``[R]``, train pool,
+    held-out pool, pairs, top pairs) -> scores ``{name: [R]}``. One compilation serves every
+    budget, method and seed of that ``R``; the pools are arguments, not constants."""
     p = prog.with_run_axis(RUN_AXIS)
 
-    def one(key, dyn):
+    def one(key, dyn, train, test, pairs, top_pairs):
         return score(p, train_on_pool(p, key, train, dyn), test, pairs, top_pairs)
 
-    return jax.jit(jax.vmap(one, axis_name=RUN_AXIS))
+    return jax.jit(jax.vmap(one, in_axes=(0, 0, None, None, None, None), axis_name=RUN_AXIS))
 
 
 def variant_params(prog: TrainProgram, name: str, budget: int) -> DynamicParams:
@@ -263,9 +267,7 @@ def variant_params(prog: TrainProgram, name: str, budget: int) -> DynamicParams:
 
 def held_out_pairs(rng: jax.Array, test: Pool, n: int) -> tuple[jax.Array, jax.Array]:
     """Held-out pairs within a level and within the best level (fixed for a bench)."""
-    top = int(np.asarray(test.level).max())
+    per = test.level.shape[0] // test.n_levels
     k1, k2 = jax.random.split(rng)
-    pairs = draw_pairs(k1, test.level, n)
-    per = test.level.shape[0] // (top + 1)
-    top_pairs = draw_pairs(k2, jnp.zeros(per, jnp.int32), n) + top * per
-    return pairs, top_pairs
+    top_pairs = draw_pairs(k2, 1, per, n) + (test.n_levels - 1) * per
+    return pool_pairs(k1, test, n), top_pairs

@@ -44,7 +44,8 @@ def load_or_make_pools(prog, pools: Path, seed: int, fractions, capacity, say):
         try:
             with np.load(path) as z:
                 parts = [Pool(segments.Segments(*(jnp.asarray(z[f"{p}_{f}"]) for f in fields)),
-                              jnp.asarray(z[f"{p}_level"])) for p in ("train", "test")]
+                              jnp.asarray(z[f"{p}_level"]), int(z[f"{p}_level"].max()) + 1)
+                         for p in ("train", "test")]
                 info = json.loads(str(z["info"]))
             say(f"pools: {path} (cached)")
             return parts[0], parts[1], info, path
@@ -227,7 +228,7 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
             "pool": {"file": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
                      **info}, "test_pairs": test_pairs, "environment": results.environment_info()}
     results.write_json(folder / "bench.json", meta)
-    fn = bench_fn(prog, train, test, pairs, top_pairs)
+    fn = bench_fn(prog)
     seed_list = list(range(first_seed, first_seed + seeds))
     with open(runs_path, "a") as log:
         for b in sorted(budgets):
@@ -237,7 +238,7 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
             t0 = time.time()
             dyn = stack_params([variant_params(prog, v, b) for v, _ in todo])
             keys = jax.numpy.stack([jax.random.PRNGKey(k) for _, k in todo])
-            scores = jax.device_get(fn(keys, dyn))
+            scores = jax.device_get(fn(keys, dyn, train, test, pairs, top_pairs))
             for i, (v, k) in enumerate(todo):
                 r = {"method": v, "queries": b, "seed": k,
                      **{s: float(x[i]) for s, x in scores.items()}}

@@ -22,14 +22,17 @@ class RewardMLP(nn.Module):
 
     hidden: Sequence[int] = (256, 256, 256)
     use_action: bool = True
+    linear_output: bool = False  # True: no tanh, rewards unbounded (pref.reward_output)
 
     @nn.compact
     def __call__(self, obs: jax.Array, action: jax.Array) -> jax.Array:
-        """obs ``[..., O]``, action ``[..., A]`` -> reward ``[...]`` in (-1, 1)."""
+        """obs ``[..., O]``, action ``[..., A]`` -> reward ``[...]`` in (-1, 1) (any real with
+        ``linear_output``)."""
         x = jnp.concatenate([obs, action], axis=-1) if self.use_action else obs
         for h in self.hidden:
             x = nn.relu(nn.Dense(h)(x))
-        return jnp.tanh(nn.Dense(1)(x))[..., 0]
+        out = nn.Dense(1)(x)[..., 0]
+        return out if self.linear_output else jnp.tanh(out)
 
 
 def init_ensemble(model: RewardMLP, rng: jax.Array, obs_size: int, action_size: int, k: int):

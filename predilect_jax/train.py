@@ -386,7 +386,8 @@ def make_train(config: TrainConfig) -> TrainProgram:
     config.validate()
     env = envs.make(config.env, **dict(config.env_overrides))
     model = RewardMLP(tuple(config.pref.reward_hidden),
-                      use_action=config.pref.reward_input == "obs-action")
+                      use_action=config.pref.reward_input == "obs-action",
+                      linear_output=config.pref.reward_output == "linear")
     prog = TrainProgram(config=config, env=env, ppo=None, reward_model=model,
                         schedule=tuple(config.session_schedule()))
     ppo = PPO(wrap(env), config.ppo, prog.learned_reward_fn)

@@ -72,12 +72,12 @@ def _planted_pool(n_levels=3, per=64, t=10, seed=0):
     r = 1 - (a - c) ** 2
     segs = segments.Segments(jnp.stack([c, jnp.zeros_like(c)], -1), a[..., None], r,
                              jnp.abs(a - c)[..., None], jnp.zeros_like(c))
-    return Pool(segs, jnp.repeat(jnp.arange(n_levels), per))
+    return Pool(segs, jnp.repeat(jnp.arange(n_levels), per), n_levels)
 
 
 def test_draw_pairs_stay_within_a_level_and_never_pair_a_segment_with_itself():
     level = jnp.repeat(jnp.arange(4), 25)
-    ix = np.asarray(draw_pairs(jax.random.PRNGKey(0), level, 2000))
+    ix = np.asarray(draw_pairs(jax.random.PRNGKey(0), 4, 25, 2000))
     lv = np.asarray(level)[ix]
     assert (lv[:, 0] == lv[:, 1]).all() and (ix[:, 0] != ix[:, 1]).all()
     assert set(lv[:, 0]) == {0, 1, 2, 3}

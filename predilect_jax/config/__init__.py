@@ -9,7 +9,7 @@ training code or jax; every other module may import it. Import from the package:
 
 from predilect_jax.config.base import (ACTIVATION_NAMES, ALPHA, EXPLAINER_MODES, EXPLAINER_NOISE,
                                        FORMS, HIGHLIGHT_METHODS, LAMBDA, LEARNED_METHODS,
-                                       METHOD_TABLE, METHODS, REWARD_INPUTS, TRUE_REWARD,
+                                       METHOD_TABLE, METHODS, REWARD_INPUTS, REWARD_OUTPUTS, TRUE_REWARD,
                                        ConfigError, Method, check_positive, form_code, method,
                                        mode_code)
 from predilect_jax.config.envs import (HalfCheetahConfig, MjxEnvConfig, ReacherConfig,
@@ -20,7 +20,7 @@ from predilect_jax.config.learning import PPOConfig, PrefConfig
 
 __all__ = ["ACTIVATION_NAMES", "ALPHA", "EXPLAINER_MODES", "EXPLAINER_NOISE", "FORMS",
            "HIGHLIGHT_METHODS", "LAMBDA", "LEARNED_METHODS", "MAX_STEPS", "METHOD_TABLE",
-           "METHODS", "RECORDED_BEFORE", "REWARD_INPUTS", "TRUE_REWARD", "ConfigError", "Method",
+           "METHODS", "RECORDED_BEFORE", "REWARD_INPUTS", "REWARD_OUTPUTS", "TRUE_REWARD", "ConfigError", "Method",
            "PPOConfig", "PrefConfig", "TrainConfig", "check_budget", "check_error_rate",
            "check_positive", "form_code", "method", "mode_code", "HalfCheetahConfig",
            "MjxEnvConfig", "ReacherConfig", "SocialNavConfig", "TargetConfig", "Walker2dConfig"]

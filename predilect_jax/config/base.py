@@ -57,6 +57,7 @@ def method(name: str) -> Method:
 
 
 REWARD_INPUTS = ("obs-action", "obs")  # what the reward MLP sees
+REWARD_OUTPUTS = ("tanh", "linear")  # the reward MLP's output: bounded (the paper's) or not
 ACTIVATION_NAMES = ("relu", "tanh", "elu", "swish")  # ppo.ACTIVATIONS has their functions
 
 

@@ -7,7 +7,7 @@ import dataclasses
 import math
 from typing import Sequence
 
-from predilect_jax.config.base import ACTIVATION_NAMES, REWARD_INPUTS, ConfigError
+from predilect_jax.config.base import ACTIVATION_NAMES, REWARD_INPUTS, REWARD_OUTPUTS, ConfigError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,6 +114,8 @@ class PrefConfig:
       highlight_length: L, steps per highlight window (paper: not given; docs/design.md).
       reward_input: what the reward MLP sees: "obs-action" (the paper's appendix: state and
         action) or "obs" (the state alone).
+      reward_output: "tanh" (the paper's appendix: rewards in (-1, 1)) or "linear" (unbounded;
+        a diagnostic of the tanh head's flat top, docs/design.md).
       reward_obs_norm: standardise the reward model's observations by the mean and variance
         of the labelled segments' observations, renewed at every feedback session (clipped to
         +-10). Off, raw observations go in: Reacher's joint velocities (std about 30) then
@@ -134,6 +136,7 @@ class PrefConfig:
     eval_pairs: int = 64
     highlight_length: int = 5
     reward_input: str = "obs-action"
+    reward_output: str = "tanh"
     reward_obs_norm: bool = True
 
     @property
@@ -162,5 +165,8 @@ class PrefConfig:
         if self.reward_input not in REWARD_INPUTS:
             raise ConfigError(f"pref.reward_input = {self.reward_input!r}: allowed: "
                               f"{', '.join(REWARD_INPUTS)}")
+        if self.reward_output not in REWARD_OUTPUTS:
+            raise ConfigError(f"pref.reward_output = {self.reward_output!r}: allowed: "
+                              f"{', '.join(REWARD_OUTPUTS)}")
         if any(h <= 0 for h in self.reward_hidden):
             raise ConfigError("pref.reward_hidden: layer sizes must be > 0")

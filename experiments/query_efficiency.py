@@ -1,0 +1,134 @@
+"""Query-efficiency tables: RL budget curves and the effective query multiplier, from the
+merged RL sweeps (experiments/query_efficiency_rl.sh) and the reward benches
+(`predilect reward-bench`), into experiments/results/query-efficiency/.
+
+    .venv/bin/python experiments/query_efficiency.py [RESULTS_DIR]
+
+Writes ``summary.json`` (RL rows: env, method, queries, seeds, score = mean final true return,
+score_ci95, the paired difference to the baseline with its interval), ``multipliers.json``
+(bench and RL rows: env, measure, method, score, queries, seeds, multiplier, multiplier_ci95)
+and ``plots/rl-ENV.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from predilect_jax import results  # noqa: E402
+from predilect_jax.multiplier import multiplier_with_ci  # noqa: E402
+from predilect_jax.summary import ci95, load  # noqa: E402
+
+
+def rl_finals(folder: Path) -> tuple[str, dict[tuple[str, int], dict[int, float]]]:
+    """env and {(method, queries): {seed: final true return}} of a (merged) sweep folder."""
+    meta, specs, data = load(folder)
+    out: dict[tuple[str, int], dict[int, float]] = {}
+    for s in specs:
+        if s.name in data:
+            final = results.last_returns(data[s.name]["episode_return"][None])[0]
+            out.setdefault((s.method, s.queries), {})[s.seed] = float(final)
+    return meta["env"], out
+
+
+def rl_rows(env: str, finals) -> list[dict]:
+    rows = []
+    base = {q: v for (m, q), v in finals.items() if m == "baseline"}
+    for (method, q), per_seed in sorted(finals.items()):
+        x = np.asarray(list(per_seed.values()))
+        row = {"env": env, "measure": "rl", "method": method, "queries": q or None,
+               "seeds": int(x.size), "score": float(x.mean()), "score_ci95": ci95(x),
+               "score_name": "final true return"}
+        if method not in ("baseline", "ppo-true") and q in base:
+            common = sorted(set(per_seed) & set(base[q]))
+            d = np.asarray([per_seed[k] - base[q][k] for k in common])
+            row["paired_difference"] = float(d.mean())
+            row["paired_difference_ci95"] = ci95(d)
+        rows.append(row)
+    return rows
+
+
+def rl_multipliers(env: str, finals) -> list[dict]:
+    budgets = sorted(q for (m, q) in finals if m == "baseline")
+    out = []
+    if len(budgets) < 2:
+        return out
+    seeds = sorted(set.intersection(*(set(finals[("baseline", q)]) for q in budgets)))
+    base = np.asarray([[finals[("baseline", q)][k] for k in seeds] for q in budgets])
+    for (method, n), per_seed in sorted(finals.items()):
+        if method in ("baseline", "ppo-true"):
+            continue
+        pred = np.asarray([per_seed.get(k, np.nan) for k in seeds])
+        m = multiplier_with_ci(budgets, base, pred, n)
+        out.append({"env": env, "measure": "rl", "method": method, "score": "final true return",
+                    "queries": n, "seeds": m["seeds"], "multiplier": m["multiplier"],
+                    "multiplier_ci95": m["multiplier_ci95"], "bound": m["bound"],
+                    "baseline_budgets": budgets})
+    return out
+
+
+def plot_rl(env: str, rows: list[dict], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    for method in ("baseline", "predilect"):
+        rs = sorted((r for r in rows if r["method"] == method), key=lambda r: r["queries"])
+        if not rs:
+            continue
+        q = np.asarray([r["queries"] for r in rs])
+        y = np.asarray([r["score"] for r in rs])
+        ci = np.asarray([r["score_ci95"] or 0.0 for r in rs])
+        ax.plot(q, y, marker="o", label=f"{method} ({rs[0]['seeds']} seeds)")
+        ax.fill_between(q, y - ci, y + ci, alpha=0.2)
+    for r in rows:
+        if r["method"] == "ppo-true":
+            ax.axhline(r["score"], color="k", ls="--", lw=1, label="PPO, true reward")
+    ax.set_xscale("log")
+    ax.set_xlabel("queries")
+    ax.set_ylabel("final true return")
+    ax.set_title(f"{env}: RL budget curve")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out.mkdir(parents=True, exist_ok=True)
+    for ext in ("png", "svg"):
+        fig.savefig(out / f"rl-{env}.{ext}", dpi=110)
+    plt.close(fig)
+
+
+def main(root: Path) -> None:
+    summary, mult = [], []
+    for merged in sorted(root.glob("rl-*/merged")):
+        env, finals = rl_finals(merged)
+        rows = rl_rows(env, finals)
+        for r in rows:
+            r["folder"] = str(merged.relative_to(root))
+        summary += rows
+        mult += [{**m, "folder": str(merged.relative_to(root))}
+                 for m in rl_multipliers(env, finals)]
+        plot_rl(f"{env} ({merged.parent.name})", rows, root / "plots")
+    for bench in sorted(root.glob("bench*/*-reward-bench")):
+        f = bench / "multipliers.json"
+        if f.exists():
+            mult += [{**m, "folder": str(bench.relative_to(root))}
+                     for m in json.loads(f.read_text())]
+    results.write_json(root / "summary.json", summary)
+    results.write_json(root / "multipliers.json", mult)
+    for m in mult:
+        if m["score"] in ("accuracy", "final true return"):
+            lo, hi = m["multiplier_ci95"]
+            print(f"{m['env']:10s} {m['measure']:5s} {m['method']:13s} {m['queries']:4d} "
+                  f"x{m['multiplier']:.2f} [{lo:.2f}, {hi:.2f}] {m['bound']}  ({m['folder']})")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else
+         Path(__file__).resolve().parent / "results" / "query-efficiency")
