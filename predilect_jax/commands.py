@@ -341,7 +341,7 @@ def cmd_reward_bench(args) -> int:
     if any(not 0.0 <= f <= 1.0 for f in args.pool_fractions):
         raise UsageError(f"--pool-fractions {','.join(map(str, args.pool_fractions))}: each must "
                          "be in [0, 1]")
-    cfg = run_config(args, "baseline", max(args.budgets))
+    cfg = run_config(args, "baseline", None)  # budgets are checked against max_queries
     _setup_jax_cache()
     from predilect_jax.reward_bench_run import run_bench
 

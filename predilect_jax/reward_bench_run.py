@@ -24,8 +24,12 @@ HEADLINE = "accuracy"
 
 
 def pool_path(pools: Path, cfg, key: dict) -> Path:
-    """The cache file of a pool: named by env and a digest of everything that makes it."""
-    blob = json.dumps({"train": results.json_form(cfg), **key}, sort_keys=True)
+    """The cache file of a pool: named by env and a digest of everything that makes it (the
+    env, PPO and its length, the segments' shape; not the reward model or the budgets)."""
+    made_by = {"env": cfg.env, "env_overrides": cfg.env_overrides, "ppo": cfg.ppo,
+               "num_updates": cfg.num_updates, "segment_length": cfg.pref.segment_length,
+               "max_gap": cfg.pref.max_gap}
+    blob = json.dumps({**results.json_form(made_by), **key}, sort_keys=True)
     return pools / f"{cfg.env}-{hashlib.sha256(blob.encode()).hexdigest()[:16]}.npz"
 
 
