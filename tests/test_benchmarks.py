@@ -33,3 +33,18 @@ def test_paper_grid_prints_its_table_and_writes_its_rows(tmp_path):
     table = p.stdout.strip().splitlines()
     assert table[-4].startswith("| runs | physics") and table[-2].startswith("| 10 | jax")
     assert table[-1].startswith("PREDILECT update / baseline update at 10 runs")
+
+
+@pytest.mark.slow
+def test_reward_steps_benchmark_prints_both_ways_and_they_agree():
+    p = subprocess.run([sys.executable, "benchmarks/reward_steps.py", "--env", "target",
+                        "--preset", "smoke", "--budgets", "5,30", "--runs", "2"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(ROOT / ".cache/jax")})
+    assert p.returncode == 0, p.stderr[-3000:]
+    rows = [line for line in p.stdout.splitlines() if line.startswith("| 5 |")
+            or line.startswith("| 30 |")]
+    assert len(rows) == 2
+    for row in rows:
+        diff = float(row.strip("|").split("|")[-1])
+        assert diff < 1e-4  # bucketed and full-batch steps train the same parameters
