@@ -21,19 +21,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from predilect_jax import results  # noqa: E402
-from predilect_jax.multiplier import multiplier_with_ci  # noqa: E402
-from predilect_jax.summary import ci95, load  # noqa: E402
-
-
-def rl_finals(folder: Path) -> tuple[str, dict[tuple[str, int], dict[int, float]]]:
-    """env and {(method, queries): {seed: final true return}} of a (merged) sweep folder."""
-    meta, specs, data = load(folder)
-    out: dict[tuple[str, int], dict[int, float]] = {}
-    for s in specs:
-        if s.name in data:
-            final = results.last_returns(data[s.name]["episode_return"][None])[0]
-            out.setdefault((s.method, s.queries), {})[s.seed] = float(final)
-    return meta["env"], out
+from predilect_jax.multiplier import sweep_finals, sweep_multipliers  # noqa: E402
+from predilect_jax.summary import ci95  # noqa: E402
 
 
 def rl_rows(env: str, finals) -> list[dict]:
@@ -51,25 +40,6 @@ def rl_rows(env: str, finals) -> list[dict]:
             row["paired_difference_ci95"] = ci95(d)
         rows.append(row)
     return rows
-
-
-def rl_multipliers(env: str, finals) -> list[dict]:
-    budgets = sorted(q for (m, q) in finals if m == "baseline")
-    out = []
-    if len(budgets) < 2:
-        return out
-    seeds = sorted(set.intersection(*(set(finals[("baseline", q)]) for q in budgets)))
-    base = np.asarray([[finals[("baseline", q)][k] for k in seeds] for q in budgets])
-    for (method, n), per_seed in sorted(finals.items()):
-        if method in ("baseline", "ppo-true"):
-            continue
-        pred = np.asarray([per_seed.get(k, np.nan) for k in seeds])
-        m = multiplier_with_ci(budgets, base, pred, n)
-        out.append({"env": env, "measure": "rl", "method": method, "score": "final true return",
-                    "queries": n, "seeds": m["seeds"], "multiplier": m["multiplier"],
-                    "multiplier_ci95": m["multiplier_ci95"], "bound": m["bound"],
-                    "baseline_budgets": budgets})
-    return out
 
 
 def plot_rl(env: str, rows: list[dict], out: Path) -> None:
@@ -107,13 +77,13 @@ def plot_rl(env: str, rows: list[dict], out: Path) -> None:
 def main(root: Path) -> None:
     summary, mult = [], []
     for merged in sorted(root.glob("rl-*/merged")):
-        env, finals = rl_finals(merged)
+        env, finals = sweep_finals(merged)
         rows = rl_rows(env, finals)
         for r in rows:
             r["folder"] = str(merged.relative_to(root))
         summary += rows
         mult += [{**m, "folder": str(merged.relative_to(root))}
-                 for m in rl_multipliers(env, finals)]
+                 for m in sweep_multipliers(merged)]
         plot_rl(f"{env} ({merged.parent.name})", rows, root / "plots")
     for bench in sorted(root.glob("bench*/*-reward-bench")):
         f = bench / "multipliers.json"

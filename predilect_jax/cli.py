@@ -81,6 +81,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="query budget of both methods (default: 100)")
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
+    c.add_argument("--multiplier", action=argparse.BooleanOptionalAction, default=True,
+                   help="also run the baseline at 2 and 4 times the budget and print how "
+                        "many baseline queries one PREDILECT query is worth, with a paired "
+                        "bootstrap interval (default: on; --no-multiplier runs the budget "
+                        "alone)")
 
     rb = sub.add_parser("reward-bench", help="offline reward-learning bench: reward models "
                                              "trained on fixed segment pools, scored on "

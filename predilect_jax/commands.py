@@ -144,17 +144,25 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    """A sweep of baseline and predilect at one budget (plus ppo-true on request), then the
-    two final returns side by side."""
+    """A sweep of predilect at one budget N and the baseline at N, 2N and 4N (at N alone with
+    ``--no-multiplier``), plus ppo-true on request; then the two final returns at N side by
+    side and PREDILECT's effective query multiplier with its interval."""
     _check_common(args)
-    args.queries = [args.queries]
-    args.methods = ["baseline", "predilect"] + ([TRUE_REWARD] if args.ppo_true else [])
+    n = args.queries
+    wide = [n, 2 * n, 4 * n] if args.multiplier else [n]
+    args.queries = wide
+    args.methods = [f"predilect:{n}", "baseline"] + ([TRUE_REWARD] if args.ppo_true else [])
     args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
     args.checkpoint_every, args.max_batch = 5, None
     args.name = f"{args.env}-compare"
     out = _sweep(args)
-    rows = {r["method"]: r for r in out["summary"]}
-    print(compare_line(rows["predilect"], rows["baseline"]))
+    rows = {(r["method"], r["queries"]): r for r in out["summary"]}
+    print(compare_line(rows[("predilect", n)], rows[("baseline", n)]))
+    if args.multiplier and out["complete"]:
+        from predilect_jax.multiplier import describe, sweep_multipliers
+
+        for m in sweep_multipliers(out["folder"]):
+            print(describe(m))
     return 0 if out["complete"] else 3
 
 

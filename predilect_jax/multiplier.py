@@ -76,3 +76,52 @@ def multiplier_with_ci(budgets, base: np.ndarray, pred: np.ndarray, n: int,
     lo, hi = np.percentile(reps, [2.5, 97.5])
     return {"multiplier": m, "bound": where, "multiplier_ci95": [float(lo), float(hi)],
             "above_fraction": above / boot, "seeds": int(s)}
+
+
+def sweep_finals(folder) -> tuple[str, dict[tuple[str, int], dict[int, float]]]:
+    """env and {(method, queries): {seed: final true return}} of a sweep folder (runs with
+    ``--grid`` settings are left out: a multiplier compares one setting with the baseline)."""
+    from predilect_jax import results
+    from predilect_jax.summary import load
+
+    meta, specs, data = load(folder)
+    out: dict[tuple[str, int], dict[int, float]] = {}
+    for s in specs:
+        if s.name in data and not s.settings:
+            final = results.last_returns(data[s.name]["episode_return"][None])[0]
+            out.setdefault((s.method, s.queries), {})[s.seed] = float(final)
+    return meta["env"], out
+
+
+def sweep_multipliers(folder, boot: int = 2000) -> list[dict]:
+    """RL multipliers of every learned-reward method but the baseline at each of its budgets,
+    against the baseline's budgets of the same sweep, paired by seed (seeds that every
+    baseline budget finished)."""
+    env, finals = sweep_finals(folder)
+    budgets = sorted(q for (m, q) in finals if m == "baseline")
+    if len(budgets) < 2:
+        return []
+    seeds = sorted(set.intersection(*(set(finals[("baseline", q)]) for q in budgets)))
+    base = np.asarray([[finals[("baseline", q)][k] for k in seeds] for q in budgets])
+    out = []
+    for (method, n), per_seed in sorted(finals.items()):
+        if method in ("baseline", "ppo-true"):
+            continue
+        pred = np.asarray([per_seed.get(k, np.nan) for k in seeds])
+        m = multiplier_with_ci(budgets, base, pred, n, boot=boot)
+        out.append({"env": env, "measure": "rl", "method": method, "score": "final true return",
+                    "queries": n, "seeds": m["seeds"], "multiplier": m["multiplier"],
+                    "multiplier_ci95": m["multiplier_ci95"], "bound": m["bound"],
+                    "baseline_budgets": budgets})
+    return out
+
+
+def describe(m: dict) -> str:
+    """One line of a multiplier row."""
+    lo, hi = m["multiplier_ci95"]
+    b = m["baseline_budgets"]
+    bound = {"above": f" (a lower bound: above the baseline at {b[-1]})",
+             "below": f" (an upper bound: below the baseline at {b[0]})"}.get(m["bound"], "")
+    return (f"{m['method']} at {m['queries']} queries is worth {m['multiplier']:.2f}x its "
+            f"queries{bound}, 95% interval [{lo:.2f}, {hi:.2f}] over {m['seeds']} seeds paired "
+            f"(baseline budgets {', '.join(map(str, b))})")

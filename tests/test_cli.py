@@ -154,18 +154,33 @@ def test_explain_features_all_paper_and_names():
 
 @pytest.mark.slow
 def test_compare_runs_both_methods_and_prints_them_side_by_side(tmp_path, capsys):
-    rc = main(["compare", "--env", "target", "--steps", "2048", "--seeds", "2", "--queries", "20",
+    rc = main(["compare", "--env", "target", "--steps", "2048", "--seeds", "2", "--queries", "10",
                "--out", str(tmp_path), "--quiet"])
     assert rc == 0
     (folder,) = list(tmp_path.iterdir())
     summary = json.loads((folder / "summary.json").read_text())
     assert sorted((r["method"], r["queries"], r["seeds"]) for r in summary) == [
-        ("baseline", 20, 2), ("predilect", 20, 2)]
-    rows = {r["method"]: r for r in summary}
-    last = capsys.readouterr().out.strip().splitlines()[-1]
-    p, b = rows["predilect"]["final_return_mean"], rows["baseline"]["final_return_mean"]
-    assert last.startswith(f"PREDILECT {p:.2f} ± ") and f"vs baseline {b:.2f} ± " in last
-    assert f"difference {p - b:+.2f}" in last and "(20 queries, 2 seeds)" in last
+        ("baseline", 10, 2), ("baseline", 20, 2), ("baseline", 40, 2), ("predilect", 10, 2)]
+    rows = {(r["method"], r["queries"]): r for r in summary}
+    out = capsys.readouterr().out.strip().splitlines()
+    side, mult = out[-2], out[-1]
+    p, b = rows[("predilect", 10)]["final_return_mean"], rows[("baseline", 10)]["final_return_mean"]
+    assert side.startswith(f"PREDILECT {p:.2f} ± ") and f"vs baseline {b:.2f} ± " in side
+    assert f"difference {p - b:+.2f}" in side and "(10 queries, 2 seeds)" in side
+    assert mult.startswith("predilect at 10 queries is worth ") and "95% interval [" in mult
+    assert "over 2 seeds paired (baseline budgets 10, 20, 40)" in mult
+
+
+@pytest.mark.slow
+def test_compare_without_the_multiplier_runs_one_budget(tmp_path, capsys):
+    rc = main(["compare", "--env", "target", "--preset", "smoke", "--seeds", "1", "--queries",
+               "10", "--no-multiplier", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0
+    (folder,) = list(tmp_path.iterdir())
+    summary = json.loads((folder / "summary.json").read_text())
+    assert sorted((r["method"], r["queries"]) for r in summary) == [
+        ("baseline", 10), ("predilect", 10)]
+    assert "worth" not in capsys.readouterr().out
 
 
 def test_compare_line_says_which_way_and_whether_the_intervals_part():

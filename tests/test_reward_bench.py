@@ -166,3 +166,22 @@ def test_reward_bench_command_writes_its_folder_and_continues(tmp_path, capsys):
     capsys.readouterr()
     assert main(argv + ["--error-rate", "0.3"]) == 2
     assert "another config" in capsys.readouterr().err
+
+
+def test_describe_names_a_bound_as_a_bound():
+    row = {"method": "predilect", "queries": 10, "multiplier": 4.0, "multiplier_ci95": [2.0, 4.0],
+           "bound": "above", "seeds": 20, "baseline_budgets": [10, 20, 40]}
+    assert "a lower bound: above the baseline at 40" in mult.describe(row)
+    assert "bound" not in mult.describe({**row, "bound": "inside"})
+
+
+def test_a_sweep_says_when_its_budget_cannot_be_spent():
+    from predilect_jax.commands import unspent_budget_note
+
+    cfg = TrainConfig.from_preset("target", "paper")
+    assert unspent_budget_note(cfg, ["baseline", "ppo-true"]) is None  # all 10 sessions fit
+    short = cfg.__class__(**{**cfg.__dict__, "total_steps": 20_000})
+    note = unspent_budget_note(short, ["predilect:50"])
+    held = len(short.session_schedule())
+    assert held < 10 and f"only {held} of the 10 feedback sessions" in note
+    assert unspent_budget_note(short, ["ppo-true"]) is None  # nothing to spend
