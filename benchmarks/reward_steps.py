@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
-from predilect_jax import reward_bench, train as train_mod  # noqa: E402
+from predilect_jax import reward_bench, reward_training, train as train_mod  # noqa: E402
 from predilect_jax.state import stack_params  # noqa: E402
 from predilect_jax.train import TrainConfig, make_train, vmap_train  # noqa: E402
 
@@ -35,9 +35,9 @@ def _full(bs, smallest=8):
 
 def time_reward(cfg: TrainConfig, budget: int, runs: int, full: bool) -> tuple[float, object]:
     """(seconds, parameters) of ``runs`` vmapped reward-model trainings at ``budget``."""
-    orig = train_mod.reward_buckets
+    orig = reward_training.reward_buckets
     if full:
-        train_mod.reward_buckets = _full
+        reward_training.reward_buckets = _full
     try:
         prog = make_train(cfg)
         k_pool = jax.random.PRNGKey(123)
@@ -60,14 +60,14 @@ def time_reward(cfg: TrainConfig, budget: int, runs: int, full: bool) -> tuple[f
         out = jax.block_until_ready(fn(keys, dyn))
         return time.perf_counter() - t0, out
     finally:
-        train_mod.reward_buckets = orig
+        reward_training.reward_buckets = orig
 
 
 def time_runs(cfg: TrainConfig, budget: int, runs: int, full: bool) -> float:
     """Seconds of ``runs`` whole vmapped runs (PPO and preference learning), after a warm-up."""
-    orig = train_mod.reward_buckets
+    orig = reward_training.reward_buckets
     if full:
-        train_mod.reward_buckets = _full
+        reward_training.reward_buckets = _full
     try:
         prog = make_train(cfg)
         dyn = stack_params([train_mod.DynamicParams.from_config(cfg, method="predilect",
@@ -79,7 +79,7 @@ def time_runs(cfg: TrainConfig, budget: int, runs: int, full: bool) -> float:
         jax.block_until_ready(fn(keys, dyn)[1])
         return time.perf_counter() - t0
     finally:
-        train_mod.reward_buckets = orig
+        reward_training.reward_buckets = orig
 
 
 def main():

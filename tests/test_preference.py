@@ -383,7 +383,7 @@ def _labelled_state(prog, dyn, n_valid, key):
 @pytest.mark.parametrize("n_valid", [3, 40, 150])
 def test_bucketed_reward_steps_equal_full_batch_steps(monkeypatch, n_valid):
     """Computing only the rows that hold labelled queries gives the full batch's parameters."""
-    from predilect_jax import train as train_mod
+    from predilect_jax import reward_training, train as train_mod
 
     cfg = TrainConfig.from_preset("target", "smoke", method="predilect")
     cfg = dataclasses.replace(cfg, pref=dataclasses.replace(
@@ -392,7 +392,7 @@ def test_bucketed_reward_steps_equal_full_batch_steps(monkeypatch, n_valid):
     dyn = DynamicParams.from_config(cfg, queries=160)
     state = _labelled_state(prog, dyn, n_valid, jax.random.PRNGKey(0))
     fast = jax.jit(prog.train_reward, static_argnums=2)(state, dyn, 5)
-    monkeypatch.setattr(train_mod, "reward_buckets", lambda bs, smallest=8: (bs,))
+    monkeypatch.setattr(reward_training, "reward_buckets", lambda bs, smallest=8: (bs,))
     full = jax.jit(prog.train_reward, static_argnums=2)(state, dyn, 5)
     moved = jax.tree.map(lambda a, b: float(jnp.abs(a - b).max()), state.reward_params,
                          full.reward_params)
@@ -404,7 +404,7 @@ def test_bucketed_reward_steps_equal_full_batch_steps(monkeypatch, n_valid):
 def test_bucketed_reward_steps_under_vmap_keep_each_runs_budget(monkeypatch):
     """Vmapped runs with 3 and 150 labelled queries: each run's parameters equal its own
     full-batch training (the shared bucket is the larger run's)."""
-    from predilect_jax import train as train_mod
+    from predilect_jax import reward_training, train as train_mod
 
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
     cfg = dataclasses.replace(cfg, pref=dataclasses.replace(
@@ -417,7 +417,7 @@ def test_bucketed_reward_steps_under_vmap_keep_each_runs_budget(monkeypatch):
     p = prog.with_run_axis(train_mod.RUN_AXIS)
     fast = jax.jit(jax.vmap(lambda s, d: p.train_reward(s, d, 5),
                             axis_name=train_mod.RUN_AXIS))(stacked, dyns)
-    monkeypatch.setattr(train_mod, "reward_buckets", lambda bs, smallest=8: (bs,))
+    monkeypatch.setattr(reward_training, "reward_buckets", lambda bs, smallest=8: (bs,))
     for i, s in enumerate(states):
         full = jax.jit(prog.train_reward, static_argnums=2)(s, dyn, 5)
         for a, b in zip(jax.tree.leaves(fast.reward_params), jax.tree.leaves(full.reward_params)):

@@ -1,0 +1,81 @@
+"""Training the reward model on the labelled queries: ``train_reward(prog, state, dyn,
+epochs)``, the body of ``TrainProgram.train_reward``, and the row buckets its steps compute."""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+import optax
+
+from predilect_jax.state import DynamicParams, TrainState, labelled_obs_stats
+
+
+def reward_buckets(batch_size: int, smallest: int = 8) -> tuple[int, ...]:
+    """Row counts a reward-model step may compute: powers of two from ``smallest`` up to
+    ``batch_size`` (which is always the last), e.g. 128 -> (8, 16, 32, 64, 128)."""
+    sizes, s = [], smallest
+    while s < batch_size:
+        sizes.append(s)
+        s *= 2
+    return (*sizes, batch_size)
+
+
+def train_reward(prog, state: TrainState, dyn: DynamicParams, epochs) -> TrainState:
+    """``epochs`` passes over the labelled queries in random batches of ``pref.batch_size``.
+
+    The labelled queries come first in each epoch's order, so batch ``j`` holds
+    ``clip(n - j * batch_size, 0, batch_size)`` of them at its start and padding after.
+    Padding weighs nothing in the loss, so each step computes only the smallest bucket
+    (``reward_buckets``) that holds the batch's labelled queries, the same for all vmapped
+    runs: an early session of 10 queries costs a 16-row step, not a 128-row one. The result
+    is the full batch's up to float rounding."""
+    p = prog.config.pref
+    m, bs = p.max_queries, p.batch_size
+    steps = math.ceil(m / bs)
+    sizes = reward_buckets(bs)
+    tx = prog.reward_optimizer(dyn.reward_lr)
+    q = state.queries
+    if p.reward_obs_norm:
+        state = state.replace(reward_obs_stats=labelled_obs_stats(q, state.reward_obs_stats))
+    grad = jax.grad(lambda prm, b: prog.reward_loss(prm, state.reward_obs_stats, b, dyn))
+    n_valid = q.valid.sum()
+
+    def step_on(size):
+        def do(c, ix, is_real):
+            batch = jax.tree.map(lambda a: a[ix[:size]], q)
+            batch = batch.replace(valid=batch.valid & is_real[:size])
+            g = grad(c[0], batch)
+            upd, o2 = tx.update(g, c[1], c[0])
+            return optax.apply_updates(c[0], upd), o2
+        return do
+
+    branches = [lambda c, ix, is_real: c] + [step_on(size) for size in sizes]
+    bounds = jnp.asarray(sizes, jnp.int32)
+
+    def epoch(_, carry):
+        params, opt_state, rng = carry
+        rng, k = jax.random.split(rng)
+        # valid queries first, in random order; pad the last batch with invalid ones
+        order = jnp.argsort(jnp.where(q.valid, jax.random.uniform(k, (m,)), 2.0))
+        pad = steps * bs - m
+        idx = jnp.concatenate([order, jnp.zeros(pad, order.dtype)]).reshape(steps, bs)
+        real = jnp.concatenate([jnp.ones(m, bool), jnp.zeros(pad, bool)]).reshape(steps, bs)
+
+        def sgd(c, x):
+            ix, is_real, j = x
+            mine = jnp.clip(n_valid - j * bs, 0, bs)  # labelled queries in this batch
+            need = prog.max_over_runs(mine)
+            # branch 0 (no run has a labelled query here) skips the step
+            branch = jnp.where(need > 0, jnp.searchsorted(bounds, need) + 1, 0)
+            new = jax.lax.switch(branch, branches, c, ix, is_real)
+            return jax.tree.map(lambda n, o: jnp.where(mine > 0, n, o), new, c), None
+
+        (params, opt_state), _ = jax.lax.scan(
+            sgd, (params, opt_state), (idx, real, jnp.arange(steps)))
+        return params, opt_state, rng
+
+    params, opt_state, rng = jax.lax.fori_loop(
+        0, epochs, epoch, (state.reward_params, state.reward_opt_state, state.rng))
+    return state.replace(reward_params=params, reward_opt_state=opt_state, rng=rng)
