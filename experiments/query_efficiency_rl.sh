@@ -8,7 +8,7 @@ env=$1; seeds=$2; first=$3; budgets=$4; shift 4
 out=experiments/results/query-efficiency/rl-$env-s$first
 parts=$out/parts
 mkdir -p "$parts"
-max=0; for q in $budgets; do (( q > max )) && max=$q; done
+max=0; for q in $budgets; do (( q > max )) && max=$q; done; max=${MAX_QUERIES:-$max}  # parts merge only with one max
 for q in $budgets; do
   [ -n "$(ls -d "$parts"/q$q-* 2>/dev/null)" ] || \
     .venv/bin/predilect sweep --env "$env" --methods baseline,predilect --queries "$q" \
