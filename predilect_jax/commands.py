@@ -149,7 +149,12 @@ def cmd_compare(args) -> int:
     side and PREDILECT's effective query multiplier with its interval."""
     _check_common(args)
     n = args.queries
-    wide = [n, 2 * n, 4 * n] if args.multiplier else [n]
+    cap = run_config(args, "baseline", None).pref.max_queries
+    wide = [q for q in ([n, 2 * n, 4 * n] if args.multiplier else [n]) if q <= cap] or [n]
+    if args.multiplier and len(wide) < 3:
+        print(f"note: the baseline runs at {', '.join(map(str, wide))} queries only "
+              f"(max_queries = {cap}; raise it with --max-queries for 2 and 4 times the "
+              "budget)", file=sys.stderr)
     args.queries = wide
     args.methods = [f"predilect:{n}", "baseline"] + ([TRUE_REWARD] if args.ppo_true else [])
     args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
@@ -158,7 +163,7 @@ def cmd_compare(args) -> int:
     out = _sweep(args)
     rows = {(r["method"], r["queries"]): r for r in out["summary"]}
     print(compare_line(rows[("predilect", n)], rows[("baseline", n)]))
-    if args.multiplier and out["complete"]:
+    if args.multiplier and out["complete"] and len(wide) > 1:
         from predilect_jax.multiplier import describe, sweep_multipliers
 
         for m in sweep_multipliers(out["folder"]):

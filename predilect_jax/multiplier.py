@@ -108,11 +108,14 @@ def sweep_multipliers(folder, boot: int = 2000) -> list[dict]:
         if method in ("baseline", "ppo-true"):
             continue
         pred = np.asarray([per_seed.get(k, np.nan) for k in seeds])
-        m = multiplier_with_ci(budgets, base, pred, n, boot=boot)
+        try:
+            m = multiplier_with_ci(budgets, base, pred, n, boot=boot)
+        except ValueError:  # no seed with a finite final return: no multiplier
+            continue
         out.append({"env": env, "measure": "rl", "method": method, "score": "final true return",
                     "queries": n, "seeds": m["seeds"], "multiplier": m["multiplier"],
                     "multiplier_ci95": m["multiplier_ci95"], "bound": m["bound"],
-                    "baseline_budgets": budgets})
+                    "above_fraction": m["above_fraction"], "baseline_budgets": budgets})
     return out
 
 
@@ -120,8 +123,10 @@ def describe(m: dict) -> str:
     """One line of a multiplier row."""
     lo, hi = m["multiplier_ci95"]
     b = m["baseline_budgets"]
+    frac = m.get("above_fraction", 0.0)
     bound = {"above": f" (a lower bound: above the baseline at {b[-1]})",
              "below": f" (an upper bound: below the baseline at {b[0]})"}.get(m["bound"], "")
+    top = f"{hi:.2f}" if frac < 0.025 else f">={hi:.2f}"  # replicates past the largest budget
     return (f"{m['method']} at {m['queries']} queries is worth {m['multiplier']:.2f}x its "
-            f"queries{bound}, 95% interval [{lo:.2f}, {hi:.2f}] over {m['seeds']} seeds paired "
+            f"queries{bound}, 95% interval [{lo:.2f}, {top}] over {m['seeds']} seeds paired "
             f"(baseline budgets {', '.join(map(str, b))})")

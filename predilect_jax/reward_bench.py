@@ -40,11 +40,12 @@ import numpy as np
 from flax import struct
 
 from predilect_jax import segments, teacher
+from predilect_jax.config import ConfigError
 from predilect_jax.highlights import Explanation
 from predilect_jax.normalize import RunningStats
 from predilect_jax.state import (DynamicParams, QueryBuffer, TrainState, mask_explanation,
                                  pearson, preferred, ranks, rejected)
-from predilect_jax.train import RUN_AXIS, TrainProgram
+from predilect_jax.train import RUN_AXIS, TrainProgram, saturation
 
 SCORES = ("accuracy", "accuracy_top", "pearson", "spearman", "return_distance")
 HIGHER_IS_BETTER = {"accuracy": True, "accuracy_top": True, "pearson": True, "spearman": True,
@@ -118,6 +119,9 @@ def make_pools(prog: TrainProgram, rng: jax.Array, fractions=(0.0, 0.1, 0.25, 0.
 
     Returns (train pool, held-out pool, info: the updates and mean true returns per level)."""
     cfg = prog.config
+    if cfg.ppo.num_envs < 2:
+        raise ConfigError(f"ppo.num_envs = {cfg.ppo.num_envs}: the bench needs at least 2 envs "
+                          "(half give training segments, half held-out ones)")
     dyn = DynamicParams.from_config(cfg, method="ppo-true")
     k_init, k_levels = jax.random.split(rng)
     state = jax.jit(prog.init)(k_init, dyn)
@@ -245,7 +249,7 @@ def score(prog: TrainProgram, state: TrainState, test: Pool, pairs: jax.Array,
             "pearson": pearson(learned.ravel(), true.ravel()),
             "spearman": pearson(ranks(learned.ravel()), ranks(true.ravel())),
             "return_distance": jnp.sqrt(jnp.maximum(1.0 - rho, 0.0) / 2.0),
-            "saturation": (jnp.abs(learned) > 0.95).mean()}
+            "saturation": saturation(learned, prog.config.pref.reward_output)}
 
 
 def bench_fn(prog: TrainProgram):

@@ -13,6 +13,8 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +55,7 @@ def load_or_make_pools(prog, pools: Path, seed: int, fractions, capacity, say):
                 info = json.loads(str(z["info"]))
             say(f"pools: {path} (cached)")
             return parts[0], parts[1], info, path
-        except (OSError, KeyError, ValueError) as e:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as e:
             bad = path.with_suffix(".npz.bad")
             path.rename(bad)
             say(f"pools: {path} unreadable ({type(e).__name__}); set aside as {bad.name}, "
@@ -119,11 +121,14 @@ def bench_multipliers(env: str, rows: list[dict], scores=None) -> list[dict]:
             for n in sorted({r["queries"] for r in rows if r["method"] == method}):
                 pred = np.asarray([sign * by[(method, n, k)][s] if (method, n, k) in by
                                    else np.nan for k in seeds])
-                m = multiplier_with_ci(budgets, base, pred, n)
+                try:
+                    m = multiplier_with_ci(budgets, base, pred, n)
+                except ValueError:  # no seed with finite scores: no multiplier
+                    continue
                 out.append({"env": env, "measure": "bench", "method": method, "score": s,
                             "queries": n, "seeds": m["seeds"], "multiplier": m["multiplier"],
                             "multiplier_ci95": m["multiplier_ci95"], "bound": m["bound"],
-                            "baseline_budgets": budgets})
+                            "above_fraction": m["above_fraction"], "baseline_budgets": budgets})
     return out
 
 
@@ -144,13 +149,15 @@ def write_summary_md(path: Path, env: str, summary: list[dict], mult: list[dict]
             f"{f(r[s])} ± {f(r[s + '_ci95'])}" for s in SCORES) + f" | {f(r['saturation'])} |")
     lines += ["", "Multiplier: the baseline budget that reaches the method's mean score, over "
               "its budget (interpolated on log budget; paired bootstrap 95% interval over "
-              "seeds; `above`: beyond the baseline's largest budget, a lower bound).", "",
-              "| method | score | queries | multiplier | 95% interval | bound |",
-              "|---|---|---|---|---|---|"]
+              "seeds; `above`: beyond the baseline's largest budget, a lower bound; replicates above: "
+              "bootstrap replicates beyond it, whose values are clipped to the largest budget "
+              "over N).", "",
+              "| method | score | queries | multiplier | 95% interval | bound | replicates above |",
+              "|---|---|---|---|---|---|---|"]
     for m in mult:
         lo, hi = m["multiplier_ci95"]
         lines.append(f"| {m['method']} | {m['score']} | {m['queries']} | {m['multiplier']:.2f} "
-                     f"| [{lo:.2f}, {hi:.2f}] | {m['bound']} |")
+                     f"| [{lo:.2f}, {hi:.2f}] | {m['bound']} | {m['above_fraction']:.0%} |")
     lines += ["", "Pool levels (mean true return of a held-out segment): " + "; ".join(
         f"{name}: {ret:.2f}" for name, ret in zip(info["levels"], info["mean_segment_return"]))]
     path.write_text("\n".join(lines) + "\n")
@@ -206,6 +213,8 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
     prog = make_train(cfg)
     train, test, info, path = load_or_make_pools(prog, pools, pool_seed, fractions, capacity, say)
     pairs, top_pairs = held_out_pairs(jax.random.PRNGKey(10_000 + pool_seed), test, test_pairs)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    variants = list(dict.fromkeys(variants))  # a name given twice is one variant
     folder = out / f"{cfg.env}-reward-bench"
     train_json = results.json_form(cfg)
     if (folder / "bench.json").exists():  # the same command again continues the bench
@@ -214,9 +223,11 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
         except (OSError, json.JSONDecodeError) as e:
             raise ConfigError(f"{folder / 'bench.json'}: unreadable ({type(e).__name__}); "
                               "move the folder away or choose another --out") from None
-        if old.get("train") != train_json or old.get("pool", {}).get("file") != str(path):
-            raise ConfigError(f"{folder}: holds a bench of another config or pool; choose "
-                              "another --out (its runs are kept as they are)")
+        same = (old.get("train") == train_json and old.get("test_pairs") == test_pairs
+                and old.get("pool", {}).get("sha256") == digest)
+        if not same:
+            raise ConfigError(f"{folder}: holds a bench of another config, pool or held-out "
+                              "pair count; choose another --out (its runs are kept as they are)")
     folder.mkdir(parents=True, exist_ok=True)
     runs_path = folder / "runs.jsonl"
     done = {}
@@ -229,11 +240,18 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
                 continue  # a line cut by a crash is run again
     meta = {"command": command, "env": cfg.env, "train": train_json,
             "variants": variants, "budgets": budgets, "seeds": seeds, "first_seed": first_seed,
-            "pool": {"file": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+            "pool": {"file": str(path), "sha256": digest,
                      **info}, "test_pairs": test_pairs, "environment": results.environment_info()}
     results.write_json(folder / "bench.json", meta)
     fn = bench_fn(prog)
     seed_list = list(range(first_seed, first_seed + seeds))
+    if runs_path.exists() and runs_path.stat().st_size:  # a line cut by a crash stays apart
+        with open(runs_path, "rb") as f:
+            f.seek(-1, 2)
+            cut = f.read(1) != b"\n"
+        if cut:
+            with open(runs_path, "a") as f:
+                f.write("\n")
     with open(runs_path, "a") as log:
         for b in sorted(budgets):
             todo = [(v, k) for v in variants for k in seed_list if (v, b, k) not in done]

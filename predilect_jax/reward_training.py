@@ -22,6 +22,13 @@ def reward_buckets(batch_size: int, smallest: int = 8) -> tuple[int, ...]:
     return (*sizes, batch_size)
 
 
+def bucket_branch(need: jax.Array, sizes: tuple[int, ...]) -> jax.Array:
+    """The ``lax.switch`` branch of a step whose batch holds ``need`` labelled queries: 0 (no
+    step) for none, else 1 + the index of the smallest bucket in ``sizes`` that holds them."""
+    bounds = jnp.asarray(sizes, jnp.int32)
+    return jnp.where(need > 0, jnp.searchsorted(bounds, need) + 1, 0)
+
+
 def train_reward(prog, state: TrainState, dyn: DynamicParams, epochs) -> TrainState:
     """``epochs`` passes over the labelled queries in random batches of ``pref.batch_size``.
 
@@ -52,7 +59,6 @@ def train_reward(prog, state: TrainState, dyn: DynamicParams, epochs) -> TrainSt
         return do
 
     branches = [lambda c, ix, is_real: c] + [step_on(size) for size in sizes]
-    bounds = jnp.asarray(sizes, jnp.int32)
 
     def epoch(_, carry):
         params, opt_state, rng = carry
@@ -68,7 +74,7 @@ def train_reward(prog, state: TrainState, dyn: DynamicParams, epochs) -> TrainSt
             mine = jnp.clip(n_valid - j * bs, 0, bs)  # labelled queries in this batch
             need = prog.max_over_runs(mine)
             # branch 0 (no run has a labelled query here) skips the step
-            branch = jnp.where(need > 0, jnp.searchsorted(bounds, need) + 1, 0)
+            branch = bucket_branch(need, sizes)
             new = jax.lax.switch(branch, branches, c, ix, is_real)
             return jax.tree.map(lambda n, o: jnp.where(mine > 0, n, o), new, c), None
 

@@ -103,8 +103,8 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                         "preset's)")
     _setting(t, "--session-interval", "pref.session_interval", type=_positive_int("--session-interval", _MAX_STEPS),
                    default=None,
-                   help="env steps between feedback sessions (default: the preset's, 20k: "
-                        "the paper's; the budget is spread over 10 sessions)")
+                   help="env steps between feedback sessions (default: the preset's: 20k, the "
+                        "paper's, or 5k on target; the budget is spread over 10 sessions)")
     _setting(t, "--ensemble", "pref.ensemble", type=_positive_int("--ensemble", 64), default=None,
                    help="reward-model ensemble members (default: the preset's, 1); an "
                         "ensemble lets `feedback queries --select disagreement` pick pairs")

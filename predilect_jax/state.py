@@ -62,6 +62,11 @@ class DynamicParams:
         if noise not in teacher.EXPLAINER_NOISE:
             raise ConfigError(f"unknown explainer noise {noise!r}; allowed: "
                               f"{', '.join(teacher.EXPLAINER_NOISE)}")
+        form = highlight_form or cfg.highlight_form
+        if form == "paper" and row.highlights and cfg.pref.reward_output == "linear":
+            raise ConfigError("highlight form 'paper' needs the tanh reward head (pref."
+                              "reward_output = 'tanh'): with a linear head its L+ has no lower "
+                              "bound; allowed with linear: bounded, bounded-scaled")
         low, high = cfg.resolved_thresholds()
         if explain_features is not None:
             cfg = dataclasses.replace(

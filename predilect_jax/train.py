@@ -213,7 +213,7 @@ class TrainProgram:
             "reward_ce": jnp.where(ok.any(), masked_mean(ce, ok[:n]), jnp.nan),
             "reward_correlation": pearson(learned, true_r),
             "reward_spearman": pearson(ranks(learned), ranks(true_r)),
-            "reward_saturation": (jnp.abs(learned) > 0.95).mean(),
+            "reward_saturation": saturation(learned, self.config.pref.reward_output),
             **state.loss_diagnostics,
         }
 
@@ -338,6 +338,12 @@ def make_train(config: TrainConfig) -> TrainProgram:
                         schedule=tuple(config.session_schedule()))
     ppo = PPO(wrap(env), config.ppo, prog.learned_reward_fn)
     return dataclasses.replace(prog, ppo=ppo)
+
+
+def saturation(rewards: jax.Array, output: str) -> jax.Array:
+    """Fraction of ``rewards`` at the tanh head's flat ends (|r| > 0.95); NaN for a linear
+    head, which has none."""
+    return (jnp.abs(rewards) > 0.95).mean() if output == "tanh" else jnp.float32(jnp.nan)
 
 
 LOSS_DIAGNOSTICS = ("loss_ce", "loss_plus", "loss_minus", "grad_cosine")

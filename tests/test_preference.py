@@ -422,3 +422,36 @@ def test_bucketed_reward_steps_under_vmap_keep_each_runs_budget(monkeypatch):
         full = jax.jit(prog.train_reward, static_argnums=2)(s, dyn, 5)
         for a, b in zip(jax.tree.leaves(fast.reward_params), jax.tree.leaves(full.reward_params)):
             np.testing.assert_allclose(a[i], b, rtol=1e-4, atol=1e-5)
+
+
+def test_bucket_branch_takes_the_smallest_bucket_that_holds_the_batch():
+    from predilect_jax.reward_training import bucket_branch
+
+    sizes = (8, 16, 32, 64, 128)
+    got = [int(bucket_branch(jnp.int32(n), sizes)) for n in (0, 1, 8, 9, 16, 17, 64, 65, 128)]
+    assert got == [0, 1, 1, 2, 2, 3, 4, 5, 5]  # 0: no step; branch i computes sizes[i - 1]
+
+
+def test_the_paper_form_is_refused_with_a_linear_reward_head():
+    cfg = TrainConfig.from_preset("target", "smoke", method="predilect")
+    cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_output="linear"))
+    with pytest.raises(ConfigError, match="needs the tanh reward head"):
+        DynamicParams.from_config(cfg, highlight_form="paper")
+    DynamicParams.from_config(cfg, highlight_form="bounded-scaled")  # the bounded forms are fine
+    DynamicParams.from_config(cfg, method="baseline", highlight_form="paper")  # no highlights
+
+
+def test_a_linear_head_is_unbounded_and_has_no_saturation():
+    from predilect_jax.train import saturation
+
+    cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
+    lin = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_output="linear"))
+    prog = make_train(lin)
+    state = prog.init(jax.random.PRNGKey(0), DynamicParams.from_config(lin))
+    big = jnp.full((4, prog.env.observation_size), 50.0)
+    r = prog.rewards(state.reward_params, state.reward_obs_stats, big, jnp.ones((4, 1)) * 50)
+    r_tanh = make_train(cfg).rewards(state.reward_params, state.reward_obs_stats, big,
+                                     jnp.ones((4, 1)) * 50)
+    assert float(jnp.abs(r).max()) > 1.0  # the same parameters: tanh of the linear head
+    np.testing.assert_allclose(r_tanh, jnp.tanh(r), rtol=1e-6)
+    assert bool(jnp.isnan(saturation(r, "linear"))) and float(saturation(r_tanh, "tanh")) >= 0
