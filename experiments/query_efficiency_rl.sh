@@ -3,6 +3,8 @@
 # one sweep per budget (a vmapped batch spends the reward-model work of its largest budget on
 # every run), the same --max-queries for all so the parts merge, then one merged folder.
 #   bash experiments/query_efficiency_rl.sh ENV SEEDS FIRST_SEED "BUDGETS" [extra sweep options]
+# MAX_QUERIES=N: the parts' --max-queries (default: the largest budget); SKIP_PPO_TRUE=1: no
+# ppo-true part (its curve does not depend on the reward model's settings).
 set -euo pipefail
 env=$1; seeds=$2; first=$3; budgets=$4; shift 4
 out=experiments/results/query-efficiency/rl-$env-s$first
@@ -14,7 +16,7 @@ for q in $budgets; do
     .venv/bin/predilect sweep --env "$env" --methods baseline,predilect --queries "$q" \
       --seeds "$seeds" --seed "$first" --max-queries "$max" --out "$parts" --name "q$q" --quiet "$@"
 done
-[ -n "$(ls -d "$parts"/ppo-true-* 2>/dev/null)" ] || \
+[ -n "${SKIP_PPO_TRUE:-}" ] || [ -n "$(ls -d "$parts"/ppo-true-* 2>/dev/null)" ] || \
   .venv/bin/predilect sweep --env "$env" --methods ppo-true --seeds "$seeds" --seed "$first" \
     --max-queries "$max" --out "$parts" --name ppo-true --quiet "$@"
 rm -rf "$out/merged"
