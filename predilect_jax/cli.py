@@ -73,12 +73,13 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--distributed", action="store_true",
                    help="call jax.distributed.initialize() first (multi-host runs)")
 
-    c = sub.add_parser("compare", help="PREDILECT against the preference-only baseline at one "
-                                       "budget, side by side (by default on the target task: "
-                                       "about two minutes on a 2-core CPU)")
-    _add_run_options(c, multi=True, preset="paper", seeds=3, env="target")
-    c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=100,
-                   help="query budget of both methods (default: 100)")
+    c = sub.add_parser("compare", help="PREDILECT against the preference-only baseline, side "
+                                       "by side, and how many baseline queries one PREDILECT "
+                                       "query is worth (by default on the target task)")
+    _add_run_options(c, multi=True, preset="paper", seeds=5, env="target")
+    c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=25,
+                   help="PREDILECT's query budget N (default: 25, where the query-efficiency "
+                        "curves of target part; experiments/results/query-efficiency/)")
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
     c.add_argument("--multiplier", action=argparse.BooleanOptionalAction, default=True,
