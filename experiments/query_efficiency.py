@@ -1,5 +1,6 @@
 """Query-efficiency tables: RL budget curves and the effective query multiplier, from the
-merged RL sweeps (experiments/query_efficiency_rl.sh) and the reward benches
+RL sweeps (one per budget and one of ppo-true under each rl-ENV-sSEED/parts/, as
+experiments/query_efficiency_rl.sh makes them) and the reward benches
 (`predilect reward-bench`), into experiments/results/query-efficiency/.
 
     .venv/bin/python experiments/query_efficiency.py [RESULTS_DIR]
@@ -7,7 +8,7 @@ merged RL sweeps (experiments/query_efficiency_rl.sh) and the reward benches
 Writes ``summary.json`` (RL rows: env, method, queries, seeds, score = mean final true return,
 score_ci95, the paired difference to the baseline with its interval), ``multipliers.json``
 (bench and RL rows: env, measure, method, score, queries, seeds, multiplier, multiplier_ci95)
-and ``plots/rl-ENV.png``.
+and ``plots/rl-ENV-sSEED.png``.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from predilect_jax import results  # noqa: E402
-from predilect_jax.multiplier import sweep_finals, sweep_multipliers  # noqa: E402
+from predilect_jax.multiplier import finals_multipliers, sweep_finals  # noqa: E402
 from predilect_jax.summary import ci95  # noqa: E402
 
 
@@ -70,21 +71,27 @@ def plot_rl(env: str, rows: list[dict], out: Path) -> None:
     fig.tight_layout()
     out.mkdir(parents=True, exist_ok=True)
     for ext in ("png", "svg"):
-        fig.savefig(out / f"rl-{env}.{ext}", dpi=110)
+        fig.savefig(out / f"{env}.{ext}", dpi=110)
     plt.close(fig)
 
 
 def main(root: Path) -> None:
     summary, mult = [], []
-    for merged in sorted(root.glob("rl-*/merged")):
-        env, finals = sweep_finals(merged)
+    for curve in sorted(root.glob("rl-*/")):
+        finals: dict = {}
+        for part in sorted(curve.glob("parts/*-*/")):  # one sweep per budget, and ppo-true
+            if (part / "summary.json").exists():
+                env, f = sweep_finals(part)
+                for k, v in f.items():
+                    finals.setdefault(k, {}).update(v)
+        if not finals:
+            continue
         rows = rl_rows(env, finals)
         for r in rows:
-            r["folder"] = str(merged.relative_to(root))
+            r["folder"] = curve.name
         summary += rows
-        mult += [{**m, "folder": str(merged.relative_to(root))}
-                 for m in sweep_multipliers(merged)]
-        plot_rl(f"{env} ({merged.parent.name})", rows, root / "plots")
+        mult += [{**m, "folder": curve.name} for m in finals_multipliers(env, finals)]
+        plot_rl(curve.name, rows, root / "plots")
     for bench in sorted(root.glob("bench*/*-reward-bench")):
         f = bench / "multipliers.json"
         if f.exists():

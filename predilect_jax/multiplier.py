@@ -97,7 +97,12 @@ def sweep_multipliers(folder, boot: int = 2000) -> list[dict]:
     """RL multipliers of every learned-reward method but the baseline at each of its budgets,
     against the baseline's budgets of the same sweep, paired by seed (seeds that every
     baseline budget finished)."""
-    env, finals = sweep_finals(folder)
+    return finals_multipliers(*sweep_finals(folder), boot=boot)
+
+
+def finals_multipliers(env: str, finals: dict, boot: int = 2000) -> list[dict]:
+    """``sweep_multipliers`` of final returns ``{(method, queries): {seed: return}}`` (e.g.
+    the union of several sweeps of one config, one per budget)."""
     budgets = sorted(q for (m, q) in finals if m == "baseline")
     if len(budgets) < 2:
         return []
