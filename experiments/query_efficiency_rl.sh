@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # RL budget curves where queries matter (experiments/results/query-efficiency/README.md):
 # one sweep per budget (a vmapped batch spends the reward-model work of its largest budget on
-# every run), the same --max-queries for all so the parts merge, then one merged folder.
+# every run) and one of ppo-true, all with the same --max-queries, under rl-ENV-sFIRST/parts/.
 #   bash experiments/query_efficiency_rl.sh ENV SEEDS FIRST_SEED "BUDGETS" [extra sweep options]
-# MAX_QUERIES=N: the parts' --max-queries (default: the largest budget); SKIP_PPO_TRUE=1: no
+# MAX_QUERIES=N: the parts' --max-queries (default: the largest budget; keep it when adding
+# budgets later, so that every part ran one config but its budget); SKIP_PPO_TRUE=1: no
 # ppo-true part (its curve does not depend on the reward model's settings).
 set -euo pipefail
 env=$1; seeds=$2; first=$3; budgets=$4; shift 4
@@ -19,5 +20,7 @@ done
 [ -n "${SKIP_PPO_TRUE:-}" ] || [ -n "$(ls -d "$parts"/ppo-true-* 2>/dev/null)" ] || \
   .venv/bin/predilect sweep --env "$env" --methods ppo-true --seeds "$seeds" --seed "$first" \
     --max-queries "$max" --out "$parts" --name ppo-true --quiet "$@"
-rm -rf "$out/merged"
-.venv/bin/predilect merge "$out/merged" "$parts"/*-*
+# the parts are not merged: each records its own default budget (TrainConfig.queries), so
+# `predilect merge` takes them for different configs; experiments/query_efficiency.py reads
+# them as one curve
+echo "parts of $env seeds $first.. in $parts; tables: .venv/bin/python experiments/query_efficiency.py"
