@@ -74,7 +74,7 @@ class Pool:
 
 
 # --- pools ------------------------------------------------------------------------------------
-def _collect(prog: TrainProgram, rng: jax.Array, ppo_state, reward_params, capacity: int,
+def _collect(prog: TrainProgram, rng: jax.Array, ppo_state, capacity: int,
              random_actions: bool) -> segments.Segments:
     """``capacity`` segments per env of one policy (the PPO state's, or uniform actions):
     ``[B, C, T, ...]``, gathered by the training program's segment buffer."""
@@ -107,7 +107,6 @@ def _collect(prog: TrainProgram, rng: jax.Array, ppo_state, reward_params, capac
     k_reset, k_run = jax.random.split(rng)
     es = env.reset(jax.random.split(k_reset, c.num_envs))
     (_, buf), _ = jax.lax.scan(rollout, (es, buf), jax.random.split(k_run, n_rollouts))
-    del reward_params
     return buf.stored
 
 
@@ -127,7 +126,7 @@ def make_pools(prog: TrainProgram, rng: jax.Array, fractions=(0.0, 0.1, 0.25, 0.
     state = jax.jit(prog.init)(k_init, dyn)
     rp = (state.reward_params, state.reward_obs_stats, dyn.use_learned_reward)
     update = jax.jit(lambda s: prog.ppo.update(s, dyn.ppo, rp)[0])
-    collect = jax.jit(lambda k, s, rnd: _collect(prog, k, s, rp, capacity, rnd),
+    collect = jax.jit(lambda k, s, rnd: _collect(prog, k, s, capacity, rnd),
                       static_argnums=2)
     ppo, done = state.ppo, 0
     targets = sorted({round(f * cfg.num_updates) for f in fractions})

@@ -76,15 +76,10 @@ def load_or_make_pools(prog, pools: Path, seed: int, fractions, capacity, say):
     return train, test, info, path
 
 
-def ci95(x: np.ndarray) -> float | None:
-    from predilect_jax.summary import ci95 as t_ci
-
-    return t_ci(np.asarray(x, float))
-
-
 def summarize(env: str, rows: list[dict]) -> list[dict]:
     """Per (variant, budget): seeds, and per score its mean and 95% interval over seeds."""
     from predilect_jax.reward_bench import SCORES
+    from predilect_jax.summary import ci95
 
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
