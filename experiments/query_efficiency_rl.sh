@@ -5,10 +5,11 @@
 #   bash experiments/query_efficiency_rl.sh ENV SEEDS FIRST_SEED "BUDGETS" [extra sweep options]
 # MAX_QUERIES=N: the parts' --max-queries (default: the largest budget; keep it when adding
 # budgets later, so that every part ran one config but its budget); SKIP_PPO_TRUE=1: no
-# ppo-true part (its curve does not depend on the reward model's settings).
+# ppo-true part (its curve does not depend on the reward model's settings); TAG=NAME: write to
+# rl-ENV-NAME-sFIRST (a setting other than the defaults, given in the extra options).
 set -euo pipefail
 env=$1; seeds=$2; first=$3; budgets=$4; shift 4
-out=experiments/results/query-efficiency/rl-$env-s$first
+out=experiments/results/query-efficiency/rl-$env${TAG:+-$TAG}-s$first
 parts=$out/parts
 mkdir -p "$parts"
 max=0; for q in $budgets; do (( q > max )) && max=$q; done; max=${MAX_QUERIES:-$max}  # parts merge only with one max
