@@ -22,7 +22,7 @@ from predilect_jax.train import DynamicParams, TrainConfig, stack_params
 @dataclasses.dataclass(frozen=True)
 class RunSpec:
     """One run of a grid. ``settings``: ((axis, value), ...) of the ``--grid`` axes that apply
-    to its method (``GRID_AXES``), in the grid's axis order."""
+    to its method (``axis_names``), in the grid's axis order."""
 
     method: str
     queries: int
@@ -91,6 +91,11 @@ class GridAxis:
     parse: Callable[[str, str], Any]
     methods: tuple[str, ...]
     params: Callable[[Any], dict[str, Any]]
+
+
+def axis_names() -> tuple[str, ...]:
+    """The ``--grid`` axes' names (the columns a sweep summary gives them)."""
+    return tuple(_grid_axes())
 
 
 def _grid_axes() -> dict[str, GridAxis]:

@@ -15,6 +15,9 @@ as it was in the runs (same seed, same segments and teacher draws up to the meth
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 
 
@@ -80,17 +83,57 @@ def multiplier_with_ci(budgets, base: np.ndarray, pred: np.ndarray, n: int,
 
 def sweep_finals(folder) -> tuple[str, dict[tuple[str, int], dict[int, float]]]:
     """env and {(method, queries): {seed: final true return}} of a sweep folder (runs with
-    ``--grid`` settings are left out: a multiplier compares one setting with the baseline)."""
+    ``--grid`` settings are left out: a multiplier compares one setting with the baseline).
+
+    Each run's final return comes from its metrics under ``runs/``; a folder kept without
+    them (results folders commit only the summaries) gives them from ``summary.json``'s
+    ``final_return_per_seed``, which names its seeds (``final_return_seeds``) or, in summaries
+    written before that, lists every seed of its group in grid order."""
     from predilect_jax import results
     from predilect_jax.summary import load
 
     meta, specs, data = load(folder)
+    plain = [s for s in specs if not s.settings]
+    recorded = recorded_finals(folder, plain) if any(s.name not in data for s in plain) else {}
     out: dict[tuple[str, int], dict[int, float]] = {}
-    for s in specs:
-        if s.name in data and not s.settings:
-            final = results.last_returns(data[s.name]["episode_return"][None])[0]
-            out.setdefault((s.method, s.queries), {})[s.seed] = float(final)
+    for s in plain:
+        if s.name in data:
+            final = float(results.last_returns(data[s.name]["episode_return"][None])[0])
+        elif (s.method, s.queries, s.seed) in recorded:
+            final = recorded[(s.method, s.queries, s.seed)]
+        else:
+            continue
+        out.setdefault((s.method, s.queries), {})[s.seed] = final
     return meta["env"], out
+
+
+def recorded_finals(folder, specs) -> dict[tuple[str, int, int], float]:
+    """{(method, queries, seed): final true return} from a sweep's ``summary.json`` for the
+    runs ``specs`` (no ``--grid`` settings); a group whose seeds the summary does not name
+    and whose list is shorter than its seeds (some runs had not finished) is left out."""
+    path = Path(folder) / "summary.json"
+    if not path.exists():
+        return {}
+    groups: dict[tuple[str, int], list[int]] = {}
+    for s in specs:
+        groups.setdefault((s.method, s.queries), []).append(s.seed)
+    from predilect_jax.grid import axis_names
+
+    out = {}
+    for row in json.loads(path.read_text()):
+        if any(row.get(axis) is not None for axis in axis_names()):
+            continue  # a --grid setting's row
+        seeds = groups.get((row["method"], row["queries"]))
+        finals = row.get("final_return_per_seed")
+        if seeds is None or finals is None:
+            continue
+        named = row.get("final_return_seeds")
+        if named is None and len(finals) != len(seeds):
+            continue
+        for seed, x in zip(named if named is not None else seeds, finals):
+            if x is not None:
+                out[(row["method"], row["queries"], int(seed))] = float(x)
+    return out
 
 
 def sweep_multipliers(folder, boot: int = 2000) -> list[dict]:

@@ -158,6 +158,7 @@ def summarize(folder: Path) -> list[dict[str, Any]]:
             "final_return_mean": float(ok.mean()) if ok.size else None,
             "final_return_ci95": ci95(finals) if runs else None,
             "final_return_per_seed": [None if not np.isfinite(x) else float(x) for x in finals],
+            "final_return_seeds": [s.seed for s in members if s.name in data],
             "auc": float(np.nanmean(aucs)) if np.isfinite(aucs).any() else None,
             "auc_ci95": ci95(aucs) if runs else None,
             **{f"{k}_last10": _last_tenth_mean(runs, k) for k in SUMMARY_DIAGNOSTICS},
@@ -205,7 +206,8 @@ def _last_tenth_mean(runs: list[dict[str, np.ndarray]], column: str) -> float | 
 
 
 def _write_summary_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    cols = [k for k in rows[0] if k != "final_return_per_seed"] if rows else []
+    cols = [k for k in rows[0] if k not in ("final_return_per_seed", "final_return_seeds")
+            ] if rows else []
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(cols)

@@ -59,6 +59,30 @@ def reference(tmp_path_factory):
 
 
 @pytest.mark.slow
+def test_final_returns_come_back_from_the_summary_without_the_runs(reference, tmp_path):
+    """A results folder commits the summaries, not runs/: the multiplier's per-seed finals
+    are the same from summary.json alone, also from a summary written before it named its
+    seeds; a group with a seed missing and unnamed seeds is left out, not misassigned."""
+    import shutil
+
+    from predilect_jax.multiplier import sweep_finals
+
+    env, from_runs = sweep_finals(reference)
+    assert env == "target" and len(from_runs) == 5
+    assert all(len(v) == 2 for v in from_runs.values())
+    kept = tmp_path / "kept"
+    shutil.copytree(reference, kept, ignore=shutil.ignore_patterns("runs", "checkpoints"))
+    assert sweep_finals(kept) == (env, from_runs)
+    rows = json.loads((kept / "summary.json").read_text())
+    for r in rows:
+        del r["final_return_seeds"]
+    rows[0]["final_return_per_seed"] = rows[0]["final_return_per_seed"][1:]
+    (kept / "summary.json").write_text(json.dumps(rows))
+    group = (rows[0]["method"], rows[0]["queries"])
+    assert sweep_finals(kept) == (env, {k: v for k, v in from_runs.items() if k != group})
+
+
+@pytest.mark.slow
 def test_sweep_writes_runs_summary_and_plots(reference, tmp_path):
     runs = csvs(reference)
     assert len(runs) == NUM_RUNS
