@@ -87,6 +87,7 @@ _SMOKE_PPO = PPOConfig(
 _SMOKE_PREF = PrefConfig(
     segment_length=16, segment_capacity=4, max_gap=4, max_queries=40, session_interval=256,
     initial_epochs=20, epochs=5, batch_size=16, reward_hidden=(32, 32), eval_pairs=16,
+    eval_every=1,
 )
 _SMOKE = {
     "halfcheetah": Preset(_SMOKE_PPO, 1024, {"episode_length": 64, **MJX_PHYSICS}, _SMOKE_PREF),

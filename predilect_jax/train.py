@@ -214,8 +214,18 @@ class TrainProgram:
             "reward_correlation": pearson(learned, true_r),
             "reward_spearman": pearson(ranks(learned), ranks(true_r)),
             "reward_saturation": saturation(learned, self.config.pref.reward_output),
-            **state.loss_diagnostics,
         }
+
+    def evaluate_every(self, state: TrainState, rng: jax.Array, traj, dyn: DynamicParams,
+                       u: jax.Array) -> dict[str, jax.Array]:
+        """``evaluate`` at every ``pref.eval_every``-th update (``u`` is shared by all runs, so
+        under vmap the ``lax.cond`` stays a branch), NaN for each of its metrics otherwise."""
+        def skip():
+            shapes = jax.eval_shape(lambda: self.evaluate(state, rng, traj, dyn))
+            return {k: jnp.full(v.shape, jnp.nan, v.dtype) for k, v in shapes.items()}
+
+        return jax.lax.cond(u % self.config.pref.eval_every == 0,
+                            lambda: self.evaluate(state, rng, traj, dyn), skip)
 
     def loss_diagnostics(self, state: TrainState, dyn: DynamicParams, rng: jax.Array,
                          among: jax.Array | None = None) -> dict[str, jax.Array]:
@@ -288,7 +298,8 @@ class TrainProgram:
         epochs = jnp.sum(jnp.where(hit, sched_e, 0))
         state = jax.lax.cond(hit.any(), lambda s: self.feedback_session(s, dyn, epochs),
                              lambda s: s, state)
-        metrics.update(self.evaluate(state, k_eval, traj, dyn))
+        metrics.update(self.evaluate_every(state, k_eval, traj, dyn, u))
+        metrics.update(state.loss_diagnostics)
         metrics["learned_return"] = jnp.mean(state.learned_episode_return)
         metrics["queries_used"] = state.queries_used
         metrics["labelled_queries"] = state.queries.valid.sum()

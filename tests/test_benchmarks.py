@@ -48,3 +48,22 @@ def test_reward_steps_benchmark_prints_both_ways_and_they_agree():
     for row in rows:
         diff = float(row.strip("|").split("|")[-1])
         assert diff < 1e-4  # bucketed and full-batch steps train the same parameters
+
+
+@pytest.mark.slow
+def test_update_profile_benchmark_times_every_part():
+    p = subprocess.run([sys.executable, "benchmarks/update_profile.py", "--env", "target",
+                        "--preset", "smoke", "--runs", "2", "--reps", "1"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(ROOT / ".cache/jax")})
+    assert p.returncode == 0, p.stderr[-3000:]
+    times = {}
+    for line in p.stdout.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if line.startswith("| ") and len(cells) == 3 and cells[1][:1].isdigit():
+            times[cells[0]] = float(cells[1])
+    assert {"update (no session)", "PPO update", "rollout", "evaluate", "feedback session",
+            "reward training", "10 updates, measured every 1",
+            "10 updates, measured every 10"} <= set(times), times
+    assert all(t > 0 for t in times.values())
+    assert "at every 10th" in p.stdout and "env steps/s" in p.stdout

@@ -235,6 +235,21 @@ def test_configs_recorded_before_reward_obs_norm_rebuild_without_it():
     assert TrainConfig.from_json(d) == cfg
 
 
+def test_eval_every_is_checked_and_recorded_configs_measured_every_update():
+    import json
+
+    from predilect_jax.results import _jsonable
+
+    cfg = TrainConfig.from_preset("target", "paper")
+    assert cfg.pref.eval_every == 10
+    with pytest.raises(ConfigError, match="pref.eval_every = 0: must be > 0"):
+        dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, eval_every=0)).validate()
+    d = json.loads(json.dumps(_jsonable(cfg)))
+    older = {**d, "pref": {k: v for k, v in d["pref"].items() if k != "eval_every"}}
+    assert TrainConfig.from_json(older).pref.eval_every == 1
+    assert TrainConfig.from_json(d) == cfg
+
+
 # --- the compiled program --------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -300,6 +315,29 @@ def test_vmapped_runs_equal_runs_one_by_one(small_program):
                                        atol=1e-4, err_msg=name)
         np.testing.assert_allclose(batched["episode_return"][i][-1],
                                    single["episode_return"][-1], rtol=0.03)
+
+
+@pytest.mark.slow
+def test_eval_every_thins_the_measurements_and_leaves_training_alone(small_program):
+    """The reward model measured at every 3rd update: those updates' measurements and every
+    training metric equal the every-update run's; the other updates log NaN for them."""
+    cfg, prog = small_program
+    thin = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, eval_every=3))
+    dyns = stack_params([DynamicParams.from_config(cfg, queries=q) for q in (40, 10)])
+    keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(2))
+    s1, every = jax.jit(vmap_train(prog))(keys, dyns)
+    s3, third = jax.jit(vmap_train(make_train(thin)))(keys, dyns)
+    for a, b in zip(jax.tree.leaves(s1.reward_params), jax.tree.leaves(s3.reward_params)):
+        np.testing.assert_array_equal(a, b)
+    u = np.arange(np.asarray(every["reward_accuracy"]).shape[1])
+    for name in ("episode_return", "learned_return", "loss_ce", "queries_used"):
+        np.testing.assert_array_equal(every[name], third[name], err_msg=name)
+    for name in ("reward_accuracy", "reward_correlation", "reward_spearman",
+                 "reward_saturation"):
+        e, t = np.asarray(every[name]), np.asarray(third[name])
+        np.testing.assert_array_equal(t[:, u % 3 == 0], e[:, u % 3 == 0], err_msg=name)
+        assert np.isnan(t[:, u % 3 != 0]).all(), name
+        assert np.isfinite(e[:, u % 3 != 0]).any(), name
 
 
 @pytest.mark.parametrize("norm", [True, False])

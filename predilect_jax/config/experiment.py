@@ -28,11 +28,12 @@ def env_feature_names(env: str, overrides: tuple[tuple[str, Any], ...] = ()) -> 
 
 MAX_STEPS = 2**31 - 1  # env steps per run; the update and session counters inside are int32
 RECORDED_BEFORE = {("pref", "reward_obs_norm"): False, (None, "highlight_form"): "paper",
-                   (None, "explainer_mode"): "threshold"}
+                   (None, "explainer_mode"): "threshold", ("pref", "eval_every"): 1}
 """Fields whose default is not what runs recorded before the field existed did: the reward
 model saw raw observations until ``pref.reward_obs_norm`` came (default on); highlights took
 eq. 7's literal form from the threshold explainer until ``highlight_form`` and
-``explainer_mode`` came. ``(None, name)`` is a top-level field."""
+``explainer_mode`` came; the reward model was measured at every update until
+``pref.eval_every`` came. ``(None, name)`` is a top-level field."""
 
 
 @dataclasses.dataclass(frozen=True)

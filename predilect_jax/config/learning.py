@@ -110,7 +110,12 @@ class PrefConfig:
       batch_size: queries per reward-model gradient step (128).
       reward_hidden: reward MLP hidden sizes ((256, 256, 256)).
       ensemble: number of reward-model members.
-      eval_pairs: fresh pairs per update on which accuracy and CE are measured.
+      eval_pairs: fresh pairs on which accuracy and CE are measured.
+      eval_every: updates from one such measurement (and of the learned reward's per-step
+        correlations on the rollout) to the next; the updates between log NaN for them.
+        Training does not depend on it. 10 (1 before the field existed): the measurement
+        costs as much as the PPO update itself with the paper's reward MLP
+        (benchmarks/update_profile.py).
       highlight_length: L, steps per highlight window (paper: not given; docs/design.md).
       reward_input: what the reward MLP sees: "obs-action" (the paper's appendix: state and
         action) or "obs" (the state alone).
@@ -134,6 +139,7 @@ class PrefConfig:
     reward_hidden: Sequence[int] = (256, 256, 256)
     ensemble: int = 1
     eval_pairs: int = 64
+    eval_every: int = 10
     highlight_length: int = 5
     reward_input: str = "obs-action"
     reward_output: str = "tanh"
@@ -146,7 +152,7 @@ class PrefConfig:
     def validate(self, episode_length: int) -> None:
         for name in ("segment_length", "segment_capacity", "max_queries", "num_sessions",
                      "session_interval", "initial_epochs", "epochs", "batch_size", "ensemble",
-                     "eval_pairs", "highlight_length"):
+                     "eval_pairs", "eval_every", "highlight_length"):
             v = getattr(self, name)
             if not v > 0:
                 raise ConfigError(f"pref.{name} = {v!r}: must be > 0")
