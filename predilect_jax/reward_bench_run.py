@@ -191,6 +191,15 @@ def plot(folder: Path, env: str, summary: list[dict]) -> list[Path]:
     return paths
 
 
+def _training(train: dict | None) -> dict | None:
+    """A recorded train config without the fields the bench's reward models do not depend on
+    (``pref.eval_every``: how often an RL run measures its reward model)."""
+    if not isinstance(train, dict):
+        return train
+    pref = {k: v for k, v in train.get("pref", {}).items() if k != "eval_every"}
+    return {**train, "pref": pref}
+
+
 def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_seed: int,
               out: Path, pools: Path, pool_seed: int, fractions, capacity: int, test_pairs: int,
               command: str, say=print) -> dict:
@@ -218,7 +227,8 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
         except (OSError, json.JSONDecodeError) as e:
             raise ConfigError(f"{folder / 'bench.json'}: unreadable ({type(e).__name__}); "
                               "move the folder away or choose another --out") from None
-        same = (old.get("train") == train_json and old.get("test_pairs") == test_pairs
+        same = (_training(old.get("train")) == _training(train_json)
+                and old.get("test_pairs") == test_pairs
                 and old.get("pool", {}).get("sha256") == digest)
         if not same:
             raise ConfigError(f"{folder}: holds a bench of another config, pool or held-out "

@@ -162,6 +162,12 @@ def test_reward_bench_command_writes_its_folder_and_continues(tmp_path, capsys):
     before = (folder / "runs.jsonl").read_text()
     assert main(argv) == 0
     assert (folder / "runs.jsonl").read_text() == before
+    # a folder recorded before pref.eval_every (RL measurements only) continues too
+    meta = json.loads((folder / "bench.json").read_text())
+    del meta["train"]["pref"]["eval_every"]
+    (folder / "bench.json").write_text(json.dumps(meta))
+    assert main(argv) == 0
+    assert (folder / "runs.jsonl").read_text() == before
     # another config into the same folder is refused in one line
     capsys.readouterr()
     assert main(argv + ["--error-rate", "0.3"]) == 2
