@@ -288,6 +288,10 @@ def _sweep(args) -> dict:
                 "sessions_in_run": len(cfg.session_schedule()),
                 "environment": results.environment_info()}
         results.write_json(folder / "sweep.json", meta)
+    try:
+        results.lock_folder(folder)
+    except ConfigError as e:
+        raise UsageError(str(e)) from None
     display = SweepDisplay(quiet=args.quiet, folder=folder)
     sweep = Sweep(cfg, specs, folder, meta, checkpoint_every=args.checkpoint_every,
                   max_batch=args.max_batch, progress=display, time_limit=args.time_limit,

@@ -98,6 +98,39 @@ def new_run_dir(root: str | os.PathLike, name: str) -> Path:
     return path
 
 
+LOCK_NAME = ".predilect.lock"
+_held_locks: dict[Path, Any] = {}
+
+
+def lock_folder(folder: str | os.PathLike) -> None:
+    """Makes this process the only writer of ``folder`` until it exits: an exclusive
+    ``flock`` on ``folder/.predilect.lock``, which the system drops when the process ends in
+    any way, so a crashed or killed writer never leaves the folder locked. A second process
+    gets a ``ConfigError`` naming the folder and the pid that holds it. Taking a lock this
+    process holds already does nothing."""
+    import fcntl
+
+    from predilect_jax.config import ConfigError
+
+    folder = Path(folder).resolve()
+    if folder in _held_locks:
+        return
+    f = open(folder / LOCK_NAME, "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.seek(0)
+        pid = f.read().strip() or "unknown"
+        f.close()
+        raise ConfigError(f"{folder}: another predilect process (pid {pid}) is writing to it; "
+                          "wait for it to end or stop it, then run the command again") from None
+    f.seek(0)
+    f.truncate()
+    f.write(str(os.getpid()))
+    f.flush()
+    _held_locks[folder] = f
+
+
 def write_json(path: Path, obj: Any) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
     tmp.write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=True) + "\n")

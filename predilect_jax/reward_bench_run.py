@@ -234,6 +234,7 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
             raise ConfigError(f"{folder}: holds a bench of another config, pool or held-out "
                               "pair count; choose another --out (its runs are kept as they are)")
     folder.mkdir(parents=True, exist_ok=True)
+    results.lock_folder(folder)  # one writer at a time: a second bench here is refused
     runs_path = folder / "runs.jsonl"
     done = {}
     if runs_path.exists():  # a bench stopped part-way continues where it was

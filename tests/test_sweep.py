@@ -513,3 +513,32 @@ def test_features_axis_takes_feature_names():
     assert "baseline" in masks  # the baseline takes no features setting
     assert explain_features("reacher", "paper") == ("fingertip_distance",)
     assert explain_features("reacher", "a+b") == ("a", "b")
+
+
+@pytest.mark.slow
+def test_a_second_writer_of_a_sweep_folder_is_refused_until_the_first_ends(reference, tmp_path,
+                                                                            capsys):
+    import shutil
+
+    folder = tmp_path / "copy"
+    shutil.copytree(reference, folder)
+    code = ("import sys, time\nfrom predilect_jax import results\n"
+            "results.lock_folder(sys.argv[1])\nprint('locked', flush=True)\ntime.sleep(600)")
+    holder = subprocess.Popen([sys.executable, "-c", code, str(folder)], cwd=ROOT,
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        files = {p: p.stat().st_mtime_ns for p in folder.rglob("*")}
+        capsys.readouterr()
+        assert cli.main(["sweep", "--resume", str(folder), "--quiet"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        assert f"pid {holder.pid}" in err and "another predilect process" in err, err
+        assert {p: p.stat().st_mtime_ns for p in folder.rglob("*")} == files  # nothing touched
+    finally:
+        holder.kill()
+        holder.wait()
+    # the killed holder leaves no lock behind: the resume runs (the sweep is finished)
+    before = (folder / "summary.json").read_text()
+    assert cli.main(["sweep", "--resume", str(folder), "--quiet"]) == 0
+    assert (folder / "summary.json").read_text() == before
