@@ -36,7 +36,9 @@ from predilect_jax.train import TrainConfig, make_train  # noqa: E402
 
 
 def timed(fn, *args, reps: int) -> float:
-    """Median seconds of ``fn(*args)`` over ``reps`` calls, after one warm-up call."""
+    """Median seconds of ``fn(*args)`` over ``reps`` calls, after one warm-up call. Every
+    part returns all that a run keeps of it (state and logged metrics): what a function does
+    not return, the compiler drops, and it would time nothing."""
     jax.block_until_ready(fn(*args))
     ts = []
     for _ in range(reps):
@@ -69,11 +71,11 @@ def profile(cfg: TrainConfig, runs: int, budget: int, reps: int) -> list[tuple[s
     steps = lambda t: segments.Segments(t.obs, t.action, t.true_reward, t.features,  # noqa: E731
                                         t.restart)
     parts = {
-        "update (no session)": (vm(lambda s, d: prog.update(s, d, jnp.int32(0))[0]),
+        "update (no session)": (vm(lambda s, d: prog.update(s, d, jnp.int32(0))),
                                 (state, dyn)),
-        "  PPO update": (vm(lambda s, d: prog.ppo.update(s.ppo, d.ppo, reward_params(s, d))[0]),
+        "  PPO update": (vm(lambda s, d: prog.ppo.update(s.ppo, d.ppo, reward_params(s, d))[:2]),
                          (state, dyn)),
-        "    rollout": (vm(lambda s, d: prog.ppo.rollout(s.ppo, reward_params(s, d))[1].reward),
+        "    rollout": (vm(lambda s, d: prog.ppo.rollout(s.ppo, reward_params(s, d))[1]),
                         (state, dyn)),
         "  segment buffer": (vm(lambda s, t: segments.add_steps(s.segments, s.rng, steps(t),
                                                                 cfg.pref.max_gap)),
@@ -93,8 +95,8 @@ def profile(cfg: TrainConfig, runs: int, budget: int, reps: int) -> list[tuple[s
 
     def ten(p):
         def run(s, d):
-            return jax.lax.scan(lambda c, u: (p.update(c, d, u)[0], None), s,
-                                u0 + jnp.arange(10, dtype=jnp.int32))[0]
+            return jax.lax.scan(lambda c, u: p.update(c, d, u), s,
+                                u0 + jnp.arange(10, dtype=jnp.int32))
         return vm(run)
 
     scans = {k: ten(make_train(dataclasses.replace(
