@@ -8,7 +8,7 @@ experiments/query_efficiency_rl.sh makes them) and the reward benches
 Writes ``summary.json`` (RL rows: env, method, queries, seeds, score = mean final true return,
 score_ci95, the paired difference to the baseline with its interval), ``multipliers.json``
 (bench and RL rows: env, measure, method, score, queries, seeds, multiplier, multiplier_ci95)
-and ``plots/rl-ENV-sSEED.png``.
+``plots/rl-ENV-sSEED.png`` and ``tables.md`` (one markdown table per RL curve).
 """
 
 from __future__ import annotations
@@ -41,6 +41,42 @@ def rl_rows(env: str, finals) -> list[dict]:
             row["paired_difference_ci95"] = ci95(d)
         rows.append(row)
     return rows
+
+
+def rl_table(curve: str, rows: list[dict], mult: list[dict], finals: dict) -> str:
+    """The markdown table of one RL curve: each method's mean final return with its 95%
+    interval per budget, the paired difference, the seeds where PREDILECT ends higher and
+    the multiplier with its interval."""
+    budgets = sorted({r["queries"] for r in rows if r["method"] == "baseline"})
+    by = {(r["method"], r["queries"]): r for r in rows}
+    m = {r["queries"]: r for r in mult if r["method"] == "predilect"}
+    fmt = lambda r: f"{r['score']:.2f} ± {r['score_ci95']:.2f}" if r else "-"  # noqa: E731
+    lines = [f"| `{curve}` | " + " | ".join(f"{q} queries" for q in budgets) + " |",
+             "|---|" + "---|" * len(budgets)]
+    for method in ("baseline", "predilect"):
+        lines.append(f"| {method} | " + " | ".join(fmt(by.get((method, q))) for q in budgets)
+                     + " |")
+    diff, better, mul = [], [], []
+    for q in budgets:
+        r = by.get(("predilect", q))
+        diff.append(f"{r['paired_difference']:+.2f} ± {r['paired_difference_ci95']:.2f}"
+                    if r and "paired_difference" in r else "-")
+        a, b = finals.get(("predilect", q), {}), finals.get(("baseline", q), {})
+        common = sorted(set(a) & set(b))
+        better.append(f"{sum(a[k] > b[k] for k in common)} of {len(common)}" if common else "-")
+        x = m.get(q)
+        if x:
+            lo, hi = x["multiplier_ci95"]
+            mark = {"above": ">= ", "below": "<= "}.get(x["bound"], "")
+            mul.append(f"{mark}{x['multiplier']:.2f} [{lo:.2f}, {hi:.2f}]")
+        else:
+            mul.append("-")
+    lines.append("| PREDILECT - baseline, paired | " + " | ".join(diff) + " |")
+    lines.append("| PREDILECT ends higher | " + " | ".join(better) + " |")
+    lines.append("| multiplier [95%] | " + " | ".join(mul) + " |")
+    ppo = by.get(("ppo-true", None)) or by.get(("ppo-true", 0))
+    tail = f"\n\nPPO on the true reward: {fmt(ppo)} ({ppo['seeds']} seeds)." if ppo else ""
+    return "\n".join(lines) + tail
 
 
 def plot_rl(env: str, rows: list[dict], out: Path) -> None:
@@ -76,7 +112,7 @@ def plot_rl(env: str, rows: list[dict], out: Path) -> None:
 
 
 def main(root: Path) -> None:
-    summary, mult = [], []
+    summary, mult, tables = [], [], []
     for curve in sorted(root.glob("rl-*/")):
         finals: dict = {}
         for part in sorted(curve.glob("parts/*-*/")):  # one sweep per budget, and ppo-true
@@ -90,13 +126,21 @@ def main(root: Path) -> None:
         for r in rows:
             r["folder"] = curve.name
         summary += rows
-        mult += [{**m, "folder": curve.name} for m in finals_multipliers(env, finals)]
+        curve_mult = [{**m, "folder": curve.name} for m in finals_multipliers(env, finals)]
+        mult += curve_mult
         plot_rl(curve.name, rows, root / "plots")
+        tables.append(rl_table(curve.name, rows, [m for m in curve_mult
+                                                  if m["score"] == "final true return"], finals))
     for bench in sorted(root.glob("bench*/*-reward-bench")):
         f = bench / "multipliers.json"
         if f.exists():
             mult += [{**m, "folder": str(bench.relative_to(root))}
                      for m in json.loads(f.read_text())]
+    (root / "tables.md").write_text(
+        "# RL budget curves (written by experiments/query_efficiency.py from the parts)\n\n"
+        "Final true return (mean over the last 10% of updates) with 95% intervals (Student t "
+        "over seeds; the multiplier's from a paired bootstrap; \">=\" marks a lower bound).\n\n"
+        + "\n\n".join(tables) + "\n")
     results.write_json(root / "summary.json", summary)
     results.write_json(root / "multipliers.json", mult)
     for m in mult:
