@@ -94,11 +94,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(rb, multi=True, preset="paper", seeds=10, env="target")
     rb.add_argument("--budgets", type=_csv(int, "--budgets"), default=[5, 10, 25, 50, 100, 200, 400],
                     help="comma-separated query budgets (default: 5,10,25,50,100,200,400)")
-    rb.add_argument("--variants", type=_csv(str, "--variants"),
-                    default=["baseline", "predilect", "paper-literal", "oracle"],
+    rb.add_argument("--variants", type=_csv(str, "--variants"), default=None,
                     help="baseline, predilect (the defaults), paper-literal (the paper's "
                          "highlights), oracle (windows on the true reward), llm-only "
-                         "(default: the first four)")
+                         "(default: the first four; without paper-literal where the reward "
+                         "head is linear, which its highlight form cannot use)")
     rb.add_argument("--pools", default="runs/pools", metavar="DIR",
                     help="cache of segment pools (made once per config; default: runs/pools)")
     rb.add_argument("--pool-fractions", type=_csv(float, "--pool-fractions"),

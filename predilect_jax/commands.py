@@ -362,6 +362,10 @@ def cmd_reward_bench(args) -> int:
     from predilect_jax.reward_bench import VARIANTS
 
     _check_common(args)
+    if args.variants is None:
+        from predilect_jax.reward_bench import default_variants
+
+        args.variants = default_variants(run_config(args, "baseline", None))
     bad = [v for v in args.variants if v not in VARIANTS]
     if bad:
         raise UsageError(f"--variants: unknown variant {bad[0]!r}; allowed: {', '.join(VARIANTS)}")

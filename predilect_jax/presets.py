@@ -73,12 +73,16 @@ _PAPER = {
     "target": Preset(dataclasses.replace(_SOCIAL, num_envs=16, unroll_length=16,
                                          minibatch_size=64, gamma=0.9, gae_lambda=0.9,
                                          learning_rate=1e-3, ent_coef=0.0), 100_000, {},
-                     PrefConfig(segment_length=10, session_interval=5_000)),
+                     PrefConfig(segment_length=10, session_interval=5_000,
+                                reward_output="linear")),
 }
 
 # target: sessions 5k env steps apart, so all 10 fall in the first half of its 100k steps (the
 # paper's 20k apart put them in the first fifth of 1M); 20k apart, only 6 fitted and 40% of
-# every budget was never asked.
+# every budget was never asked. Its reward model has a linear output head (the paper's: tanh):
+# the selection declared in experiments/results/query-efficiency/README.md chose it on the
+# reward bench and RL on fresh seeds confirmed it there; the other envs keep tanh until a
+# second env confirms it.
 
 _SMOKE_PPO = PPOConfig(
     num_envs=8, unroll_length=16, minibatch_size=32, update_epochs=2,
@@ -115,11 +119,13 @@ PAPER_FEATURES: dict[str, tuple[str, ...]] = {
 }
 
 # ``paper-literal``: the paper preset with highlights exactly as the paper states them: eq. 7's
-# form (with its stated sign), the appendix's threshold explainer, the paper's features only.
+# form (with its stated sign), the appendix's threshold explainer, the paper's features only,
+# and the paper's tanh reward head.
 LITERAL_HIGHLIGHTS = {"highlight_form": "paper", "explainer_mode": "threshold"}
 _LITERAL = {env: dataclasses.replace(p, train={**LITERAL_HIGHLIGHTS,
-                                               "explain_features": PAPER_FEATURES[env]})
-            for env, p in _PAPER.items()}
+                                               "explain_features": PAPER_FEATURES[env]},
+                                     pref=dataclasses.replace(p.pref, reward_output="tanh"))
+            for env, p in _PAPER.items()}  # the paper's reward head too: eq. 7 needs its bound
 
 _TABLES = {"paper": _PAPER, "paper-literal": _LITERAL, "smoke": _SMOKE}
 

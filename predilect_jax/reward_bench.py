@@ -64,6 +64,13 @@ VARIANTS = {
 }
 
 
+def default_variants(cfg) -> list[str]:
+    """baseline, predilect, paper-literal and oracle; paper-literal only with the tanh reward
+    head, since the paper's highlight form has no lower bound without it."""
+    literal = ["paper-literal"] if cfg.pref.reward_output == "tanh" else []
+    return ["baseline", "predilect", *literal, "oracle"]
+
+
 @struct.dataclass
 class Pool:
     """Segments ``[N, T, ...]`` and the level ``[N]`` (int) of the policy that made each."""

@@ -66,7 +66,8 @@ class DynamicParams:
         if form == "paper" and row.highlights and cfg.pref.reward_output == "linear":
             raise ConfigError("highlight form 'paper' needs the tanh reward head (pref."
                               "reward_output = 'tanh'): with a linear head its L+ has no lower "
-                              "bound; allowed with linear: bounded, bounded-scaled")
+                              "bound; allowed with linear: bounded, bounded-scaled (or give "
+                              "--pref.reward-output tanh)")
         low, high = cfg.resolved_thresholds()
         if explain_features is not None:
             cfg = dataclasses.replace(

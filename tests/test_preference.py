@@ -498,3 +498,11 @@ def test_a_linear_head_is_unbounded_and_has_no_saturation():
     assert float(jnp.abs(r).max()) > 1.0  # the same parameters: tanh of the linear head
     np.testing.assert_allclose(r_tanh, jnp.tanh(r), rtol=1e-6)
     assert bool(jnp.isnan(saturation(r, "linear"))) and float(saturation(r_tanh, "tanh")) >= 0
+
+
+def test_the_target_preset_has_the_selected_linear_head_and_paper_literal_the_papers():
+    assert TrainConfig.from_preset("target", "paper").pref.reward_output == "linear"
+    for env in ("target", "reacher", "social_nav", "halfcheetah"):
+        assert TrainConfig.from_preset(env, "paper-literal").pref.reward_output == "tanh"
+    for env in ("reacher", "social_nav", "halfcheetah", "walker2d"):
+        assert TrainConfig.from_preset(env, "paper").pref.reward_output == "tanh"

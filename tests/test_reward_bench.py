@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import jax
@@ -191,3 +192,13 @@ def test_a_sweep_says_when_its_budget_cannot_be_spent():
     held = len(short.session_schedule())
     assert held < 10 and f"only {held} of the 10 feedback sessions" in note
     assert unspent_budget_note(short, ["ppo-true"]) is None  # nothing to spend
+
+
+def test_default_variants_leave_the_paper_form_out_only_with_a_linear_head():
+    from predilect_jax.reward_bench import default_variants
+
+    tanh = TrainConfig.from_preset("reacher", "paper")
+    assert default_variants(tanh) == ["baseline", "predilect", "paper-literal", "oracle"]
+    linear = dataclasses.replace(tanh, pref=dataclasses.replace(tanh.pref,
+                                                                reward_output="linear"))
+    assert default_variants(linear) == ["baseline", "predilect", "oracle"]
