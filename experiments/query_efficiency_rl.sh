@@ -21,7 +21,6 @@ done
 [ -n "${SKIP_PPO_TRUE:-}" ] || [ -n "$(ls -d "$parts"/ppo-true-* 2>/dev/null)" ] || \
   .venv/bin/predilect sweep --env "$env" --methods ppo-true --seeds "$seeds" --seed "$first" \
     --max-queries "$max" --out "$parts" --name ppo-true --quiet "$@"
-# the parts are not merged: each records its own default budget (TrainConfig.queries), so
-# `predilect merge` takes them for different configs; experiments/query_efficiency.py reads
-# them as one curve
+# experiments/query_efficiency.py reads the parts as one curve; `predilect merge OUT PARTS...`
+# joins them into one sweep folder (they differ only in their default budget)
 echo "parts of $env seeds $first.. in $parts; tables: .venv/bin/python experiments/query_efficiency.py"

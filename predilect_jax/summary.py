@@ -223,8 +223,12 @@ def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
     ``timing.json`` with every part's timing, and a fresh summary. The parts are only read.
     Checkpoints are not copied, so the merged folder cannot be resumed (its parts can).
 
-    Raises ``ConfigError`` (naming the folder or run) if a part is not a sweep folder, ran
-    another config, repeats a run of another part, or has a run that has not finished.
+    Parts may differ in their default budget (``TrainConfig.queries``: one sweep per budget,
+    as experiments/query_efficiency_rl.sh runs them; each run's budget is in its grid entry)
+    and in ``pref.eval_every`` (how often the reward model was measured; training does not
+    depend on it). Raises ``ConfigError`` (naming the folder or run) if a part is not a sweep
+    folder, ran another config, repeats a run of another part, or has a run that has not
+    finished.
     """
     import shutil
 
@@ -237,11 +241,18 @@ def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
     for p in parts:
         metas.append(read_meta(p))
     base = metas[0]
-    base_train = results.json_form(TrainConfig.from_json(base["train"]))
+
+    def grid_config(train: dict) -> dict:  # what every run of a part shares
+        d = results.json_form(TrainConfig.from_json(train))
+        d.pop("queries", None)  # the default budget: each run's own is in its grid entry
+        d["pref"] = {k: v for k, v in d["pref"].items() if k != "eval_every"}  # measurement only
+        return d
+
+    base_train = grid_config(base["train"])
     owner: dict[str, Path] = {}
     grid: list[dict[str, Any]] = []
     for p, m in zip(parts, metas):
-        train = results.json_form(TrainConfig.from_json(m["train"]))
+        train = grid_config(m["train"])
         if m["env"] != base["env"] or train != base_train:
             diff = sorted(k for k in set(train) | set(base_train)
                           if train.get(k) != base_train.get(k))

@@ -396,6 +396,16 @@ def test_parts_of_a_grid_merge_into_the_whole(reference, tmp_path, capsys):
     m["train"]["total_steps"] = 2048
     (other / "sweep.json").write_text(json.dumps(m))
     assert "ran another config" in refused(tmp_path / "m4", a, other)
+    # one sweep per budget: parts that differ only in the default budget (and in how often
+    # the reward model was measured) merge
+    budget = tmp_path / "budget"
+    shutil.copytree(b, budget)
+    m = json.loads((budget / "sweep.json").read_text())
+    m["train"]["queries"] += 7
+    m["train"]["pref"]["eval_every"] = 5
+    (budget / "sweep.json").write_text(json.dumps(m))
+    assert cli.main(["merge", str(tmp_path / "m6"), str(a), str(budget)]) == 0
+    assert csvs(tmp_path / "m6") == {**before[0], **before[1]}
     short = tmp_path / "short"
     shutil.copytree(b, short)
     path = short / "runs" / "baseline-q10-s1" / "metrics.csv"
