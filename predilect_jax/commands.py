@@ -260,7 +260,7 @@ def _sweep(args) -> dict:
             recorded_cfg = TrainConfig.from_json(meta["train"])
         except ConfigError as e:
             raise UsageError(f"--resume {args.resume!r}: {e}") from None
-        cfg = measured_as_recorded(cfg, recorded_cfg)
+        cfg = cfg.measured_as(recorded_cfg)
         train_json, recorded = results.json_form(cfg), results.json_form(recorded_cfg)
         if train_json != recorded:
             raise UsageError(f"--resume {args.resume!r}: the config this code builds from the "
@@ -302,16 +302,6 @@ def _sweep(args) -> dict:
     if args.tensorboard and not args.quiet:
         print(f"TensorBoard: tensorboard --logdir {folder / 'runs'}")
     return {**out, "folder": folder}
-
-
-def measured_as_recorded(cfg, recorded):
-    """``cfg`` measuring its reward model as often as the ``recorded`` config of the sweep it
-    resumes (``pref.eval_every``, which training does not depend on): a folder begun before
-    that field existed goes on measuring at every update."""
-    import dataclasses
-
-    return dataclasses.replace(cfg, pref=dataclasses.replace(
-        cfg.pref, eval_every=recorded.pref.eval_every))
 
 
 def cmd_plot(args) -> int:

@@ -249,9 +249,7 @@ def test_eval_every_is_checked_and_recorded_configs_measured_every_update():
     assert TrainConfig.from_json(older).pref.eval_every == 1
     assert TrainConfig.from_json(d) == cfg
     # a sweep begun before the field resumes measuring at every update, not refused
-    from predilect_jax.commands import measured_as_recorded
-
-    resumed = measured_as_recorded(cfg, TrainConfig.from_json(older))
+    resumed = cfg.measured_as(TrainConfig.from_json(older))
     assert resumed == TrainConfig.from_json(older) and resumed.pref.eval_every == 1
 
 

@@ -198,6 +198,13 @@ class TrainConfig:
                 out.append((u, p.initial_epochs if s == 0 else p.epochs))
         return out
 
+    def measured_as(self, recorded: TrainConfig) -> TrainConfig:
+        """This config measuring its reward model as often as ``recorded`` (the config of the
+        sweep it resumes; ``pref.eval_every``, which training does not depend on): a folder
+        begun before that field existed goes on measuring at every update."""
+        return dataclasses.replace(self, pref=dataclasses.replace(
+            self.pref, eval_every=recorded.pref.eval_every))
+
     def validate(self) -> None:
         import envs  # the env registry (envs import this floor, never the reverse at load)
 
