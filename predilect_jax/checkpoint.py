@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -59,12 +60,18 @@ class CheckpointError(RuntimeError):
 
 class Checkpoints:
     def __init__(self, directory: str | os.PathLike, keep: int = 3,
-                 report: Callable[[str], None] = print):
+                 report: Callable[[str], None] = print, writer: bool = True):
+        """``writer``: this process owns the folder (holds its lock). Only a writer removes
+        unfinished saves and sets unusable steps aside; a reader leaves the folder as it is."""
         self.dir = Path(directory).absolute()
+        self.writer = writer
         self.dir.mkdir(parents=True, exist_ok=True)
         self.manifests = self.dir / "manifests"
         self.manifests.mkdir(exist_ok=True)
         self.report = report
+        for tmp in sorted((self.dir / "steps").glob("*.orbax-checkpoint-tmp*")) if writer else ():
+            shutil.rmtree(tmp, ignore_errors=True)  # a save that never finished (a crash, a
+            self.report(f"removed the unfinished save {tmp}")  # full disk): nothing to keep
         self._mngr = ocp.CheckpointManager(
             self.dir / "steps",
             options=ocp.CheckpointManagerOptions(max_to_keep=keep, create=True,
@@ -150,7 +157,8 @@ class Checkpoints:
                     state = _with_empty(stored, abstract)
                     if problems:
                         self.report(f"using checkpoint step {step} instead")
-                        self._set_aside([s for s in steps if s > step])
+                        if self.writer:
+                            self._set_aside([s for s in steps if s > step])
                     return step, state
                 except Exception as e:  # orbax raises many types for unreadable data
                     bad = f"{self._step_dir(step)}: orbax could not read it ({type(e).__name__}: {e})"

@@ -177,9 +177,16 @@ def _one_line(e: BaseException) -> tuple[str, int]:
     file, a folder), 1 for anything else, which names its type and points to --debug."""
     from predilect_jax.checkpoint import CheckpointError
     from predilect_jax.config import ConfigError
+    from predilect_jax.faults import DiskFullError, is_disk_full
 
     if isinstance(e, (ConfigError, CheckpointError)):
         text, status = str(e), 2
+    elif isinstance(e, DiskFullError):
+        text, status = str(e), 1
+    elif is_disk_full(e):  # a write outside the sweep's own (a summary, a plot, a store)
+        where = getattr(e, "filename", None) or "a write"
+        text, status = (f"{where}: no space left on device; free some space and run the "
+                        "command again"), 1
     elif isinstance(e, OSError) and e.filename is not None:
         text, status = f"{e.filename}: {e.strerror or e}", 2
     else:

@@ -37,6 +37,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from predilect_jax import results
 from predilect_jax.checkpoint import Checkpoints
+from predilect_jax.faults import DiskFullError, StopOnSignal, is_disk_full
 from predilect_jax.grid import RunSpec, grid_params
 from predilect_jax.metrics_log import RunMetrics
 from predilect_jax.config import ConfigError
@@ -154,12 +155,32 @@ class Sweep:
                           "resume)")
 
     def run(self) -> dict[str, Any]:
-        """Runs every batch not finished yet; the metrics files are closed however it ends."""
+        """Runs every batch not finished yet; the metrics files are closed however it ends. The
+        first SIGTERM or SIGINT stops it after the chunk in progress, with a checkpoint
+        (``faults.StopOnSignal``); a disk that fills raises ``DiskFullError`` saying what is
+        intact."""
+        self._signals = StopOnSignal(lambda text: self.progress("message", text=text))
         try:
-            return self._run()
+            with self._signals:
+                return self._run()
         finally:
             for log in self._logs.values():
                 log.close()
+
+    def _write(self, what: str, write: Callable[[], None], saved: int, b: int) -> None:
+        """Runs ``write``; a write refused for lack of space becomes one ``DiskFullError`` that
+        names it, the checkpoint kept (after chunk ``saved`` of batch ``b``) and how to go on."""
+        try:
+            write()
+        except Exception as e:
+            if not is_disk_full(e):
+                raise
+            kept = (f"the checkpoint after chunk {saved} of batch {b} and every metrics row up "
+                    "to it are intact" if saved else
+                    f"batch {b} has no checkpoint yet and will start again")
+            raise DiskFullError(f"{self.folder}: no space left on device while writing {what}; "
+                                f"{kept}; free some space, then: predilect sweep --resume "
+                                f"{self.folder}") from None
 
     def _run(self) -> dict[str, Any]:
         cfg = self.cfg
@@ -195,18 +216,30 @@ class Sweep:
                 self.progress("batch_done", batch=b, skipped=True)
                 continue
             t0 = time.time()
+            saved = done = start
+
+            def save(done):
+                self._write(f"the checkpoint after chunk {done}", lambda: ckpt.save(
+                    done, state, {"batch": b, "runs": [s.name for s in specs]}), saved, b)
+                return done
+
             for c in range(start, cfg.num_chunks):
+                if self._signals.requested:  # came after the last chunk's checkpoint decision
+                    saved = save(done) if done > saved else saved
+                    break
                 state, metrics = self._chunk(state, dyn, jnp.int32(c))
                 metrics = jax.device_get(metrics)
                 if self.writer:
-                    for r, s in enumerate(specs):
+                    self._write("the metrics of the runs", lambda: [
                         self._metrics(s).append(metrics, r, c * cfg.updates_per_chunk)
+                        for r, s in enumerate(specs)], saved, b)
                 done = c + 1
                 chunk_s = (time.time() - t0) / (done - start)
-                stop = (self.time_limit is not None and done < cfg.num_chunks and
-                        time.time() - self.started + 2 * chunk_s > self.time_limit)
+                stop = done < cfg.num_chunks and (self._signals.requested is not None or (
+                    self.time_limit is not None and
+                    time.time() - self.started + 2 * chunk_s > self.time_limit))
                 if done % self.checkpoint_every == 0 or done == cfg.num_chunks or stop:
-                    ckpt.save(done, state, {"batch": b, "runs": [s.name for s in specs]})
+                    saved = save(done)
                 session_steps += cfg.steps_per_chunk * len(specs)
                 self.progress("chunk", batch=b, chunk=done, specs=specs,
                               metrics={k: np.asarray(v)[: len(specs)] for k, v in metrics.items()},
@@ -233,8 +266,10 @@ class Sweep:
             if self.writer:
                 results.write_json(self.folder / "timing.json", timing)
             if done_chunks < cfg.num_chunks:
+                why = (f"on {self._signals.requested}" if self._signals.requested
+                       else "at the time limit")
                 self.progress("message", text=f"stopped after chunk {done_chunks} of "
-                              f"{cfg.num_chunks} of batch {b} at the time limit; continue with "
+                              f"{cfg.num_chunks} of batch {b} {why}; continue with "
                               f"predilect sweep --resume {self.folder}")
                 return {"summary": summarize(self.folder) if self.writer else [],
                         "timing": timing, "batches": batches, "complete": False}
@@ -261,7 +296,7 @@ def load_run_state(folder: str | Path, run: str | None = None):
     timing = json.loads((folder / "timing.json").read_text()) if (
         folder / "timing.json").exists() else {}
     for bdir in sorted((folder / "checkpoints").glob("batch-*")):
-        ck = Checkpoints(bdir)
+        ck = Checkpoints(bdir, writer=False)  # a sweep may be writing it now
         steps = ck.steps()
         if not steps:
             continue

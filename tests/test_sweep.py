@@ -552,3 +552,163 @@ def test_a_second_writer_of_a_sweep_folder_is_refused_until_the_first_ends(refer
     before = (folder / "summary.json").read_text()
     assert cli.main(["sweep", "--resume", str(folder), "--quiet"]) == 0
     assert (folder / "summary.json").read_text() == before
+
+
+# --- faults: signals, a full disk, a cut metrics row (docs/reliability.md) -------------------
+
+def resume_cli(folder: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "predilect_jax.cli", "sweep", "--resume",
+                           str(folder), "--quiet"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600, env={**os.environ, "JAX_COMPILATION_CACHE_DIR":
+                                            str(ROOT / ".cache" / "jax")})
+
+
+SIGNAL_AT_CHUNK = """
+import os, signal
+from predilect_jax import display
+_orig = display.SweepDisplay.__call__
+def _signal(self, event, **info):
+    _orig(self, event, **info)
+    if event == "chunk" and info["chunk"] == {chunk}:
+        os.kill(os.getpid(), signal.{name})
+display.SweepDisplay.__call__ = _signal
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGINT"])
+def test_a_signal_stops_after_the_chunk_with_a_checkpoint_and_resume_is_exact(
+        reference, tmp_path, name):
+    folder, p = sweep_cli(tmp_path, "--checkpoint-every", "10",
+                          prelude=SIGNAL_AT_CHUNK.format(chunk=3, name=name))
+    assert p.returncode == 3, p.stderr[-3000:]
+    assert f"stopped after chunk 3 of 6 of batch 0 on {name}" in p.stderr, p.stderr[-3000:]
+    ck = Checkpoints(folder / "checkpoints" / "batch-000", writer=False)
+    assert ck.steps() == [3] and ck.verify(3) is None  # written although every 10 was asked
+    r = resume_cli(folder)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "resuming after chunk 3" in r.stderr
+    assert csvs(folder) == csvs(reference)
+
+
+# The second SIGTERM arrives while orbax writes step 3 (the first came during chunk 3): the
+# process dies mid-write, leaving an unfinished save that the resume removes.
+TWO_SIGTERMS_DURING_A_SAVE = """
+import os, signal
+import orbax.checkpoint as ocp
+from predilect_jax import display, checkpoint
+_orig_call = display.SweepDisplay.__call__
+def _call(self, event, **info):
+    _orig_call(self, event, **info)
+    if event == "chunk" and info["chunk"] == 3:
+        os.kill(os.getpid(), signal.SIGTERM)
+display.SweepDisplay.__call__ = _call
+_orig_save = ocp.CheckpointManager.save
+def _save(self, step, *a, **k):
+    if step == 3:
+        tmp = os.path.join(str(self.directory), "3.orbax-checkpoint-tmp")
+        os.makedirs(tmp, exist_ok=True)
+        open(os.path.join(tmp, "half"), "wb").write(b"x" * 1000)
+        os.kill(os.getpid(), signal.SIGTERM)
+        import time; time.sleep(5)
+    return _orig_save(self, step, *a, **k)
+ocp.CheckpointManager.save = _save
+"""
+
+
+@pytest.mark.slow
+def test_a_second_sigterm_during_a_checkpoint_write_leaves_a_folder_that_resumes(reference,
+                                                                                tmp_path):
+    folder, p = sweep_cli(tmp_path, "--checkpoint-every", "2",
+                          prelude=TWO_SIGTERMS_DURING_A_SAVE)
+    assert p.returncode == -15, p.stderr[-3000:]
+    steps = folder / "checkpoints" / "batch-000" / "steps"
+    assert (steps / "3.orbax-checkpoint-tmp").is_dir() and not (steps / "3").exists()
+    r = resume_cli(folder)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "removed the unfinished save" in r.stderr and "resuming after chunk 2" in r.stderr
+    assert csvs(folder) == csvs(reference)
+
+
+# An injected "no space left on device", as each writer raises it: orbax's ValueError (after a
+# part of the step was written) for a checkpoint, Python's OSError for a metrics row (after half
+# of the row reached the file).
+DISK_FULL_IN = {
+    "checkpoint": """
+import os
+import orbax.checkpoint as ocp
+_orig_save = ocp.CheckpointManager.save
+def _save(self, step, *a, **k):
+    if step == 4:
+        tmp = os.path.join(str(self.directory), "4.orbax-checkpoint-tmp")
+        os.makedirs(tmp, exist_ok=True)
+        open(os.path.join(tmp, "part"), "wb").write(b"x" * 1000)
+        raise ValueError("RESOURCE_EXHAUSTED: Error writing: Failed to write 3357026 bytes to "
+                         "file 14: No space left on device [os_error_code='28']")
+    return _orig_save(self, step, *a, **k)
+ocp.CheckpointManager.save = _save
+""",
+    "metrics": """
+import errno, os
+from predilect_jax import metrics_log
+_orig = metrics_log.RunMetrics.append
+def _append(self, metrics, r, first_update):
+    if first_update == 6 and self.folder.name.startswith("predilect-q40"):
+        with open(self.csv, "a") as f:
+            f.write("6,0.12")
+        raise OSError(errno.ENOSPC, "No space left on device", str(self.csv))
+    return _orig(self, metrics, r, first_update)
+metrics_log.RunMetrics.append = _append
+"""}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("writer", sorted(DISK_FULL_IN))
+def test_a_full_disk_is_one_line_and_resume_continues_from_the_last_checkpoint(
+        reference, tmp_path, writer):
+    folder, p = sweep_cli(tmp_path, "--checkpoint-every", "2", prelude=DISK_FULL_IN[writer])
+    assert p.returncode == 1, p.stderr[-3000:]
+    err = [x for x in p.stderr.splitlines() if x.startswith("predilect: error:")]
+    assert len(err) == 1, p.stderr[-3000:]
+    assert "no space left on device" in err[0] and "unexpected" not in err[0], err[0]
+    assert "after chunk 2 of batch 0" in err[0] and f"--resume {folder}" in err[0], err[0]
+    ck = Checkpoints(folder / "checkpoints" / "batch-000", writer=False)
+    assert ck.verify(2) is None  # the checkpoint before the failed write is intact
+    ref = csvs(reference)
+    for name, text in csvs_lenient(folder).items():  # every row written before is as it was
+        assert ref[name].startswith(text.rsplit("\n", 1)[0]), name
+        assert len(text.strip().splitlines()) >= 2 * 2 + 1
+    assert cli.main(["plot", str(folder), "--out", str(tmp_path / "plots")]) == 0
+    r = resume_cli(folder)  # "space is back"
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "resuming after chunk 2" in r.stderr
+    assert csvs(folder) == csvs(reference)
+
+
+def csvs_lenient(folder: Path) -> dict[str, str]:
+    return {p.parent.name: p.read_text() for p in sorted((folder / "runs").glob("*/metrics.csv"))}
+
+
+@pytest.mark.slow
+def test_metrics_cut_at_any_byte_by_a_crash_do_not_stop_plot_summary_or_merge(reference,
+                                                                               tmp_path, capsys):
+    import shutil
+
+    from predilect_jax.summary import summarize
+
+    rng = np.random.default_rng(0)
+    folder = tmp_path / "cut"
+    shutil.copytree(reference, folder, ignore=shutil.ignore_patterns("checkpoints"))
+    for p in sorted((folder / "runs").glob("*/metrics.*")):
+        data = p.read_bytes()
+        last = data.rstrip(b"\n").rfind(b"\n") + 1  # the last row starts here
+        p.write_bytes(data[: int(rng.integers(last + 1, len(data) - 1))])  # a cut inside it
+    rows = summarize(folder)
+    assert {r["method"] for r in rows} == {"baseline", "predilect", "ppo-true"}
+    assert all(np.isfinite(r["final_return_mean"]) for r in rows)
+    assert cli.main(["plot", str(folder), "--out", str(tmp_path / "plots")]) == 0
+    capsys.readouterr()
+    # merge reads the rows as summarize does: the cut runs are unfinished, and it says so
+    assert cli.main(["merge", str(tmp_path / "merged"), str(folder), str(reference)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "finish it first" in err, err
