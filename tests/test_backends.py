@@ -15,8 +15,9 @@ import urllib.error
 import pytest
 
 from predilect_jax import cli
-from predilect_jax.language.backends import (MAX_REPLY_BYTES, CachedBackend, OpenAIBackend,
-                                             ReplyError, classify, reply_content)
+from predilect_jax.language.backends import (MAX_REPLY_BYTES, OpenAIBackend, ReplyError,
+                                             classify, reply_content)
+from predilect_jax.language.cache import CachedBackend
 from predilect_jax.language.evaluate import evaluate
 from predilect_jax.language.parse import SENTIMENTS, VALUES, Triple, parse
 from predilect_jax.language.registry import task_language

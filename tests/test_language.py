@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from predilect_jax import cli
-from predilect_jax.language.backends import CachedBackend, OfflineBackend, OpenAIBackend
+from predilect_jax.language.backends import OfflineBackend, OpenAIBackend
+from predilect_jax.language.cache import CachedBackend
 from predilect_jax.language.parse import SENTIMENTS, VALUES, Triple, format_triples, parse
 from predilect_jax.language.prompt import build_prompt
 from predilect_jax.language.registry import task_language

@@ -30,8 +30,10 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from predilect_jax.language.limits import MAX_TEXT_CHARS
+
 CHOICES = ("A", "B", "none")
-MAX_TEXT = 2000  # characters
+MAX_TEXT = MAX_TEXT_CHARS  # characters of an explanation, as everywhere else
 ATTENTION_ID = "attention"  # the attention-check pair (same video twice; expected: none)
 FILE_MODE = 0o600  # database, -wal, -shm and lock: owner only
 _PARTICIPANT = re.compile(r"[A-Za-z0-9_.-]{1,64}")

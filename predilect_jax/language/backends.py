@@ -8,8 +8,9 @@
   429 and 5xx). Every failure (no server, timeout, HTTP error, broken HTTP, a reply that is not
   JSON or not a chat completion, a refusal) becomes the text's diagnostic ``error`` and an empty
   explanation; ``explain`` never raises, so one bad reply never stops a batch.
-* ``CachedBackend``: wraps any backend; answers are stored on disk under a hash of the prompt,
-  model and settings, so a run with LLM feedback replays exactly without the LLM.
+* ``CachedBackend`` (``language.cache``): wraps any backend; answers are stored on disk under a
+  hash of the prompt, model and settings, so a run with LLM feedback replays exactly without
+  the LLM.
 
 Diagnostics are a dict per text: ``backend``, ``model``; on success ``attempts``, ``raw`` (the
 model's reply), ``rejected`` (the parser's refused items) and, when no triple came out,
@@ -19,8 +20,6 @@ when there were several), ``attempts`` and ``failures`` (one line per try).
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
 import http.client
 import json
 import os
@@ -30,9 +29,9 @@ import time
 import urllib.error
 import urllib.request
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
+from predilect_jax.language.limits import too_long
 from predilect_jax.language.offline import explain_offline
 from predilect_jax.language.parse import Triple, parse
 from predilect_jax.language.prompt import build_prompt
@@ -60,6 +59,8 @@ class OfflineBackend(Backend):
         return {"backend": self.name, "version": self.version}
 
     def explain(self, text, task):
+        if isinstance(text, str) and too_long(text):
+            return [], {"backend": self.name, "error": too_long(text)}
         try:
             return explain_offline(text, task)
         except Exception as e:  # noqa: BLE001  (an explanation never crashes a run)
@@ -324,6 +325,8 @@ class OpenAIBackend(Backend):
     def _explain(self, text, task, diag):
         if not isinstance(text, str) or not text.strip():
             return [], {**diag, "note": "empty text"}
+        if too_long(text):  # never sent: the reply would be cut or the request refused
+            return [], {**diag, "error": too_long(text)}
         reply, info = self.complete(build_prompt(text, task))
         diag.update(info)
         if reply is None:
@@ -335,58 +338,12 @@ class OpenAIBackend(Backend):
         return result.triples, diag
 
 
-class CachedBackend(Backend):
-    """Answers of ``inner`` stored as JSON files under ``directory``, one per key."""
-
-    def __init__(self, inner: Backend, directory: str | os.PathLike):
-        self.inner = inner
-        self.name = inner.name
-        self.dir = Path(directory)
-        self.hits = self.misses = 0
-
-    def settings(self):
-        return self.inner.settings()
-
-    def key(self, text: str, task: TaskLanguage) -> str:
-        entry = {"prompt": build_prompt(text, task), "settings": self.settings()}
-        if self.settings().get("backend") == "offline":  # the rules read every cue word
-            entry["vocabulary"] = dataclasses.asdict(task)
-        blob = json.dumps(entry, sort_keys=True)
-        return hashlib.sha256(blob.encode()).hexdigest()
-
-    def explain(self, text, task):
-        path = self.dir / f"{self.key(text, task)}.json"
-        if path.is_file():
-            try:
-                data = json.loads(path.read_text())
-                found = ([Triple(**t) for t in data["triples"]],
-                         {**data["diagnostics"], "cache": "hit"})
-                self.hits += 1
-                return found
-            except (OSError, ValueError, KeyError, TypeError, RecursionError):
-                pass  # unreadable entry: ask again and overwrite it
-        self.misses += 1
-        triples, diag = self.inner.explain(text, task)
-        diag = {**diag, "cache": "miss"}
-        if "error" not in diag:  # failures are not cached: a later run may reach the server
-            try:
-                self.store(path, {"triples": [t.as_dict() for t in triples],
-                                  "diagnostics": {k: v for k, v in diag.items() if k != "cache"},
-                                  "text": text, "task": task.task})
-            except (OSError, TypeError, ValueError) as e:  # the answer stands, uncached
-                diag["cache_error"] = f"{type(e).__name__}: {e}"
-        return triples, diag
-
-    def store(self, path: Path, entry: dict[str, Any]) -> None:
-        """Writes ``entry`` to ``path`` atomically (a reader never sees half a file)."""
-        self.dir.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(entry))
-        os.replace(tmp, path)
-
-
 def make_backend(name: str, cache_dir: str | os.PathLike | None = None, **kwargs) -> Backend:
     if name not in BACKENDS:
         raise ValueError(f"unknown backend {name!r}; allowed: {', '.join(BACKENDS)}")
     b = OfflineBackend() if name == "offline" else OpenAIBackend(**kwargs)
-    return CachedBackend(b, cache_dir) if cache_dir else b
+    if not cache_dir:
+        return b
+    from predilect_jax.language.cache import CachedBackend
+
+    return CachedBackend(b, cache_dir)

@@ -41,6 +41,10 @@ def cmd_explain(args) -> int:
         task = task.with_features(args.features, None)
     except KeyError as e:
         raise UsageError(f"--features: {e.args[0]}") from None
+    from predilect_jax.language.limits import too_long
+
+    if too_long(args.text):
+        raise UsageError(f"the explanation: {too_long(args.text)}")
     triples, diag = _backend(args).explain(args.text, task)
     print(json.dumps({"task": args.env, "text": args.text,
                       "triples": [t.as_dict() for t in triples], "diagnostics": diag}, indent=2))
@@ -62,6 +66,8 @@ def cmd_llm_eval(args) -> int:
         scores, preds, errors = evaluate(f, backend)
     for e in errors:
         print(f"{path}:{e['line']}: skipped: {e['reason']}", file=sys.stderr)
+    for line in getattr(backend, "set_aside", []):  # unusable cache entries, never used
+        print(f"cache: {line}", file=sys.stderr)
     if args.out:
         with open(args.out, "w") as f:
             for p in preds:

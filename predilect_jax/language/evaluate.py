@@ -21,6 +21,7 @@ import re
 from typing import Any, Iterable
 
 from predilect_jax.language.backends import Backend
+from predilect_jax.language.limits import too_long
 from predilect_jax.language.parse import SENTIMENTS, VALUES, Triple
 from predilect_jax.language.registry import TaskLanguage, task_language
 
@@ -42,6 +43,8 @@ def read_line(raw: str) -> dict[str, Any]:
     for key, kind in (("id", str), ("task", str), ("text", str)):
         if not isinstance(obj.get(key), kind):
             raise LineError(f"field {key!r} missing or not a string")
+    if too_long(obj["text"]):
+        raise LineError(f"field 'text': {too_long(obj['text'])}")
     labels = obj.get("labels", [])
     if not isinstance(labels, list):
         raise LineError("field 'labels' is not a list")
