@@ -274,8 +274,11 @@ def test_serve_enrolls_participants_and_prints_their_links(qdir, tmp_path, capsy
     args = ["feedback", "serve", "--queries", str(qdir), "--answers", str(db), "--port", "8123",
             "--participant", "zed", "--participant", "amy", "--allow-host", "study.example.org",
             "--url", "https://study.example.org"]
-    assert cli.main(args) == 0 and served == [{"host": "127.0.0.1", "port": 8123,
-                                               "log_level": "warning"}]
+    assert cli.main(args) == 0 and len(served) == 1
+    kw = served[0]
+    assert {k: kw[k] for k in ("host", "port", "log_level", "timeout_keep_alive")} == {
+        "host": "127.0.0.1", "port": 8123, "log_level": "warning", "timeout_keep_alive": 5}
+    assert kw["http"].__name__ == "TimedH11"  # slow-headers clients are cut
     out = capsys.readouterr().out
     keys = enroll(db, [])
     assert list(keys) == ["zed", "amy"]

@@ -8,6 +8,7 @@ caching, a same-origin referrer policy and a frame-forbidding CSP. ``form_body``
 
 from __future__ import annotations
 
+import asyncio
 import ipaddress
 import json
 import re
@@ -23,6 +24,8 @@ from predilect_jax.feedback.store import AnswerError
 
 
 MAX_BODY = 64 * 1024  # bytes of a request body
+BODY_TIMEOUT = 10.0  # seconds from a request's headers to the end of its body (else 408)
+HEADER_TIMEOUT = 10.0  # seconds from a connection's start to its first request's headers
 MAX_FIELDS = 16  # fields of a form
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "::1")
 _WILDCARD = ("", "0.0.0.0", "::")
@@ -107,15 +110,19 @@ class _TooLarge(Exception):
     pass
 
 
-async def _read_body(receive, limit: int, headers: Headers) -> bytes | None:
+async def _read_body(receive, limit: int, headers: Headers,
+                     timeout: float = BODY_TIMEOUT) -> bytes | None:
     """The whole request body, counted as it arrives; ``_TooLarge`` past ``limit`` bytes,
-    None if the client went away."""
+    ``TimeoutError`` if it is not whole ``timeout`` seconds after the headers, None if the
+    client went away."""
     declared = headers.get("content-length")
     if declared is not None and declared.isdigit() and int(declared) > limit:
         raise _TooLarge
     chunks, size = [], 0
+    deadline = asyncio.get_running_loop().time() + timeout
     while True:
-        message = await receive()
+        left = deadline - asyncio.get_running_loop().time()
+        message = await asyncio.wait_for(receive(), max(left, 0.0))
         if message["type"] == "http.disconnect":
             return None
         chunk = message.get("body", b"")
@@ -154,8 +161,9 @@ class Guard:
     that is not GET or HEAD, the body limit, and security headers on every reply."""
 
     def __init__(self, app, hosts: frozenset[str], trusted: frozenset[str] = frozenset(),
-                 limit: int = MAX_BODY):
+                 limit: int = MAX_BODY, body_timeout: float = BODY_TIMEOUT):
         self.app, self.hosts, self.trusted, self.limit = app, hosts, trusted, limit
+        self.body_timeout = body_timeout
 
     def refusal(self, scope, headers: Headers) -> tuple[int, str] | None:
         """(status, message) of a request refused before its body is read, or None."""
@@ -191,9 +199,12 @@ class Guard:
         refused = self.refusal(scope, headers)
         if refused is None:
             try:
-                body = await _read_body(receive, self.limit, headers)
+                body = await _read_body(receive, self.limit, headers, self.body_timeout)
             except _TooLarge:
                 refused = 413, f"request body over {self.limit} bytes; nothing stored"
+            except TimeoutError:
+                refused = 408, (f"request body not complete {self.body_timeout:g} s after its "
+                                "headers; nothing stored")
             else:
                 if body is None:
                     return
@@ -271,3 +282,34 @@ async def json_body(request: Request) -> dict:
 
 
 # --- the app ----------------------------------------------------------------------------------
+
+
+def timed_h11(header_timeout: float = HEADER_TIMEOUT):
+    """uvicorn's h11 protocol with a deadline on a connection's first request: a client that
+    has not sent whole headers ``header_timeout`` seconds after connecting (a slow-headers
+    client, or one that never sends) is disconnected. Idle keep-alive connections are closed
+    by uvicorn's own ``timeout_keep_alive``."""
+    from uvicorn.protocols.http.h11_impl import H11Protocol
+
+    class TimedH11(H11Protocol):
+        def connection_made(self, transport):
+            super().connection_made(transport)
+            self._header_timer = self.loop.call_later(header_timeout, self._too_slow)
+
+        def _too_slow(self):
+            self._header_timer = None
+            if self.cycle is None and not self.transport.is_closing():
+                self.transport.close()
+
+        def handle_events(self):
+            super().handle_events()
+            if self.cycle is not None and self._header_timer is not None:
+                self._header_timer.cancel()
+                self._header_timer = None
+
+        def connection_lost(self, exc):
+            if self._header_timer is not None:
+                self._header_timer.cancel()
+                self._header_timer = None
+            super().connection_lost(exc)
+    return TimedH11

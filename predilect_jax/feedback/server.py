@@ -29,8 +29,9 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from predilect_jax.feedback import queries as queries_lib
-from predilect_jax.feedback.guard import (MAX_BODY, _WILDCARD, Guard,  # noqa: F401  (re-exported)
-                                          allowed_hosts, check_host_name, form_body, json_body)
+from predilect_jax.feedback.guard import (BODY_TIMEOUT, MAX_BODY, _WILDCARD, Guard,  # noqa: F401
+                                          allowed_hosts, check_host_name, form_body, json_body,
+                                          timed_h11)
 from predilect_jax.feedback.pages import esc, page
 from predilect_jax.feedback.store import (ATTENTION_ID, CHOICES, MAX_TEXT, AnswerError,
                                           AnswerStore)
@@ -84,9 +85,11 @@ def link(base: str, pid: str, key: str) -> str:
 
 def make_app(query_dir: str | Path, db_path: str | Path, attention_check: bool = False,
              title: str = "Which robot did better?", host: str = "127.0.0.1",
-             allow_hosts=(), exclusive: bool = False) -> Starlette:
+             allow_hosts=(), exclusive: bool = False,
+             body_timeout: float = BODY_TIMEOUT) -> Starlette:
     """The app; ``host`` (the bound address) and ``allow_hosts`` decide the allowed ``Host``
-    names; ``exclusive`` takes the database's lock file (a serving process)."""
+    names; ``exclusive`` takes the database's lock file (a serving process); a request body
+    not whole ``body_timeout`` seconds after its headers gets 408."""
     query_dir = Path(query_dir)
     meta = read_meta(query_dir)
     hosts, trusted = allowed_hosts(host, allow_hosts)
@@ -226,7 +229,7 @@ corridor where people (blue) walk.</p>
         Route("/api/answer", api_answer, methods=["POST"]),
         Route("/api/progress", api_progress),
         Mount("/media", StaticFiles(directory=query_dir / "media"), name="media"),
-    ], middleware=[Middleware(Guard, hosts=hosts, trusted=trusted)])
+    ], middleware=[Middleware(Guard, hosts=hosts, trusted=trusted, body_timeout=body_timeout)])
     app.state.store = store
     app.state.hosts = hosts
     return app
@@ -262,6 +265,7 @@ def serve(query_dir: str | Path, db_path: str | Path, host: str = "127.0.0.1", p
                   f"feedback participants --answers {db_path} --add NAME`", flush=True)
         for pid, key in keys.items():
             print(f"participant {pid}: {link(base, pid, key)}", flush=True)
-        uvicorn.run(app, host=host, port=port, log_level="warning")
+        uvicorn.run(app, host=host, port=port, log_level="warning", http=timed_h11(),
+                    timeout_keep_alive=5)
     finally:
         store.close()
