@@ -18,6 +18,7 @@ an acknowledged answer (one POST, in ms), and the wall time.
 from __future__ import annotations
 
 import argparse
+import http.client
 import json
 import random
 import signal
@@ -92,8 +93,8 @@ def participant(pid: str, key: str, port: int, rng: random.Random, acked: list, 
             with lock:
                 errors.append(f"{pid}: HTTP {e.code} {body}")
             return
-        except (urllib.error.URLError, ConnectionError, TimeoutError, OSError):
-            time.sleep(0.05)  # the server is down: ask again once it is back
+        except (urllib.error.URLError, http.client.HTTPException, OSError):
+            time.sleep(0.05)  # the server is down, or died mid-reply: ask again once it is back
 
 
 def idle_connections(port: int, n: int) -> list[socket.socket]:
