@@ -671,3 +671,42 @@ def test_fuzz_http_replies_always_end_in_triples_or_a_diagnostic(raw):
     assert sum(outcomes.values()) == 300
     assert outcomes["triples"] >= 30 and outcomes["error"] >= 30
     assert len(errors) >= 5, errors  # many failure classes were met, each named
+
+
+# --- the backend over time: a server that degrades and recovers (docs/reliability.md) --------
+
+def _reset(conn):
+    """Closes with a TCP reset (SO_LINGER 0): the client sees ConnectionResetError."""
+    import struct
+
+    conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+
+
+def test_a_connection_reset_is_retried_then_named(raw):
+    raw.replies = [_reset, _reset, _reset]
+    error, diag = failed(backend(raw.url))
+    assert "ConnectionResetError" in error and "after 3 tries" in error, error
+    assert len(raw.requests) == 3
+
+
+def test_a_degrading_server_is_retried_with_bounded_backoff_and_reported_per_text(raw):
+    """Ten texts against a server that rate-limits, fails, resets, hangs and recovers: each
+    text gets at most ``retries + 1`` tries with waits of backoff, 2 x backoff (or the server's
+    Retry-After, capped), and every text ends in triples or its own diagnostic."""
+    too_many = http_reply(b"slow down", b"429 Too Many Requests", (b"Retry-After: 3",))
+    unavailable = http_reply(b"", b"503 Service Unavailable")
+    raw.replies = [too_many, GOOD,                    # text 0: one 429, then fine
+                   unavailable, unavailable, GOOD,   # text 1: two 503s, then fine
+                   _reset, GOOD,                     # text 2: a reset, then fine
+                   HANG, GOOD,                       # text 3: a timeout, then fine
+                   too_many, unavailable, _reset,    # text 4: three failures: reported
+                   GOOD, GOOD, GOOD, GOOD, GOOD]     # texts 5-9: the server is back
+    sleeps = Sleeps()
+    b = backend(raw.url, retries=2, backoff=0.5, timeout=0.5, sleep=sleeps)
+    results = [b.explain(f"it was slow {i}", SOCIAL) for i in range(10)]
+    assert [bool(t) for t, _ in results] == [True] * 4 + [False] + [True] * 5
+    assert [d["attempts"] for _, d in results] == [2, 3, 2, 2, 3, 1, 1, 1, 1, 1]
+    assert "after 3 tries" in results[4][1]["error"] and len(results[4][1]["failures"]) == 3
+    assert "ConnectionResetError" in results[4][1]["error"]
+    assert sleeps == [3.0, 0.5, 1.0, 0.5, 0.5, 3.0, 1.0]  # Retry-After, else doubling
+    assert all(s <= max(3.0, 0.5 * 2 ** 2) for s in sleeps)
