@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from predilect_jax import results
-from predilect_jax.config import ConfigError
+from predilect_jax.config import ConfigError, training_form
 
 HEADLINE = "accuracy"
 
@@ -191,15 +191,6 @@ def plot(folder: Path, env: str, summary: list[dict]) -> list[Path]:
     return paths
 
 
-def _training(train: dict | None) -> dict | None:
-    """A recorded train config without the fields the bench's reward models do not depend on
-    (``pref.eval_every``: how often an RL run measures its reward model)."""
-    if not isinstance(train, dict):
-        return train
-    pref = {k: v for k, v in train.get("pref", {}).items() if k != "eval_every"}
-    return {**train, "pref": pref}
-
-
 def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_seed: int,
               out: Path, pools: Path, pool_seed: int, fractions, capacity: int, test_pairs: int,
               command: str, say=print) -> dict:
@@ -227,7 +218,9 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
         except (OSError, json.JSONDecodeError) as e:
             raise ConfigError(f"{folder / 'bench.json'}: unreadable ({type(e).__name__}); "
                               "move the folder away or choose another --out") from None
-        same = (_training(old.get("train")) == _training(train_json)
+        recorded = old.get("train")
+        same = (isinstance(recorded, dict)
+                and training_form(recorded) == training_form(train_json)
                 and old.get("test_pairs") == test_pairs
                 and old.get("pool", {}).get("sha256") == digest)
         if not same:

@@ -16,7 +16,7 @@ import numpy as np
 
 from predilect_jax import results
 from predilect_jax.grid import RunSpec
-from predilect_jax.config import ConfigError
+from predilect_jax.config import ConfigError, training_form
 from predilect_jax.train import TrainConfig
 
 
@@ -245,8 +245,7 @@ def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
     def grid_config(train: dict) -> dict:  # what every run of a part shares
         d = results.json_form(TrainConfig.from_json(train))
         d.pop("queries", None)  # the default budget: each run's own is in its grid entry
-        d["pref"] = {k: v for k, v in d["pref"].items() if k != "eval_every"}  # measurement only
-        return d
+        return training_form(d)
 
     base_train = grid_config(base["train"])
     owner: dict[str, Path] = {}

@@ -12,15 +12,21 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def run_benchmark(script: str, *argv: str) -> subprocess.CompletedProcess:
+    """``python benchmarks/SCRIPT ARGV...`` from the repository root; fails on a non-zero exit
+    with the end of its stderr."""
+    p = subprocess.run([sys.executable, f"benchmarks/{script}", *argv], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(ROOT / ".cache/jax")})
+    assert p.returncode == 0, p.stderr[-3000:]
+    return p
+
+
 @pytest.mark.slow
 def test_paper_grid_prints_its_table_and_writes_its_rows(tmp_path):
     out = tmp_path / "grid.json"
-    p = subprocess.run([sys.executable, "benchmarks/paper_grid.py", "--env", "target",
-                        "--steps", "1024", "--seeds", "1", "--chunk", "2", "--update-ratio", "2",
-                        "--json", str(out)],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600,
-                       env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(ROOT / ".cache/jax")})
-    assert p.returncode == 0, p.stderr[-3000:]
+    p = run_benchmark("paper_grid.py", "--env", "target", "--steps", "1024", "--seeds", "1",
+                      "--chunk", "2", "--update-ratio", "2", "--json", str(out))
     written = json.loads(out.read_text())
     (row,) = written["rows"]
     assert row["runs"] == 10 and row["env_steps"] == 10 * row["steps_per_run"]
@@ -37,11 +43,8 @@ def test_paper_grid_prints_its_table_and_writes_its_rows(tmp_path):
 
 @pytest.mark.slow
 def test_reward_steps_benchmark_prints_both_ways_and_they_agree():
-    p = subprocess.run([sys.executable, "benchmarks/reward_steps.py", "--env", "target",
-                        "--preset", "smoke", "--budgets", "5,30", "--runs", "2"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600,
-                       env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(ROOT / ".cache/jax")})
-    assert p.returncode == 0, p.stderr[-3000:]
+    p = run_benchmark("reward_steps.py", "--env", "target", "--preset", "smoke", "--budgets",
+                      "5,30", "--runs", "2")
     rows = [line for line in p.stdout.splitlines() if line.startswith("| 5 |")
             or line.startswith("| 30 |")]
     assert len(rows) == 2
@@ -52,11 +55,8 @@ def test_reward_steps_benchmark_prints_both_ways_and_they_agree():
 
 @pytest.mark.slow
 def test_update_profile_benchmark_times_every_part():
-    p = subprocess.run([sys.executable, "benchmarks/update_profile.py", "--env", "target",
-                        "--preset", "smoke", "--runs", "2", "--reps", "1"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600,
-                       env={**os.environ, "JAX_COMPILATION_CACHE_DIR": str(ROOT / ".cache/jax")})
-    assert p.returncode == 0, p.stderr[-3000:]
+    p = run_benchmark("update_profile.py", "--env", "target", "--preset", "smoke", "--runs",
+                      "2", "--reps", "1")
     times = {}
     for line in p.stdout.splitlines():
         cells = [c.strip() for c in line.strip("|").split("|")]

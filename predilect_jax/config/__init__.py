@@ -14,13 +14,15 @@ from predilect_jax.config.base import (ACTIVATION_NAMES, ALPHA, EXPLAINER_MODES,
                                        mode_code)
 from predilect_jax.config.envs import (HalfCheetahConfig, MjxEnvConfig, ReacherConfig,
                                        SocialNavConfig, TargetConfig, Walker2dConfig)
-from predilect_jax.config.experiment import (MAX_STEPS, RECORDED_BEFORE, TrainConfig,
-                                             check_budget, check_error_rate)
+from predilect_jax.config.experiment import (MAX_STEPS, MEASUREMENT_ONLY, RECORDED_BEFORE,
+                                             TrainConfig, check_budget, check_error_rate,
+                                             training_form)
 from predilect_jax.config.learning import PPOConfig, PrefConfig
 
 __all__ = ["ACTIVATION_NAMES", "ALPHA", "EXPLAINER_MODES", "EXPLAINER_NOISE", "FORMS",
-           "HIGHLIGHT_METHODS", "LAMBDA", "LEARNED_METHODS", "MAX_STEPS", "METHOD_TABLE",
+           "HIGHLIGHT_METHODS", "LAMBDA", "LEARNED_METHODS", "MAX_STEPS", "MEASUREMENT_ONLY",
+           "METHOD_TABLE",
            "METHODS", "RECORDED_BEFORE", "REWARD_INPUTS", "REWARD_OUTPUTS", "TRUE_REWARD", "ConfigError", "Method",
            "PPOConfig", "PrefConfig", "TrainConfig", "check_budget", "check_error_rate",
-           "check_positive", "form_code", "method", "mode_code", "HalfCheetahConfig",
+           "check_positive", "form_code", "method", "mode_code", "training_form", "HalfCheetahConfig",
            "MjxEnvConfig", "ReacherConfig", "SocialNavConfig", "TargetConfig", "Walker2dConfig"]

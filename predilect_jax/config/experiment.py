@@ -27,6 +27,19 @@ def env_feature_names(env: str, overrides: tuple[tuple[str, Any], ...] = ()) -> 
 
 
 MAX_STEPS = 2**31 - 1  # env steps per run; the update and session counters inside are int32
+# (section, field) of the settings a run's training does not depend on: how often an RL run
+# measures its reward model. Two configs that differ only in these train the same.
+MEASUREMENT_ONLY = (("pref", "eval_every"),)
+
+
+def training_form(train: dict) -> dict:
+    """A config's JSON form (``results.json_form``) without the ``MEASUREMENT_ONLY`` fields:
+    what to compare when asking whether two recorded configs train the same."""
+    out = dict(train)
+    for section, name in MEASUREMENT_ONLY:
+        if isinstance(out.get(section), dict):
+            out[section] = {k: v for k, v in out[section].items() if k != name}
+    return out
 RECORDED_BEFORE = {("pref", "reward_obs_norm"): False, (None, "highlight_form"): "paper",
                    (None, "explainer_mode"): "threshold", ("pref", "eval_every"): 1}
 """Fields whose default is not what runs recorded before the field existed did: the reward
