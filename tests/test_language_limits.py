@@ -172,3 +172,9 @@ def test_llm_eval_names_the_cache_entries_it_set_aside(tmp_path, capsys):
     assert cli.main(["llm-eval", "--data", str(data), "--cache", str(cache)]) == 0
     err = capsys.readouterr().err
     assert f"cache: {entry}: not JSON" in err and "moved to" in err, err
+
+
+def test_the_cache_can_still_be_imported_from_backends():
+    from predilect_jax.language import backends
+
+    assert backends.CachedBackend is CachedBackend

@@ -347,3 +347,12 @@ def make_backend(name: str, cache_dir: str | os.PathLike | None = None, **kwargs
     from predilect_jax.language.cache import CachedBackend
 
     return CachedBackend(b, cache_dir)
+
+
+def __getattr__(name: str):
+    """``CachedBackend`` lives in ``language.cache``; importing it from here still works."""
+    if name == "CachedBackend":
+        from predilect_jax.language.cache import CachedBackend
+
+        return CachedBackend
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
