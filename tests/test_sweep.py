@@ -119,16 +119,17 @@ def test_summary_numbers_match_the_csvs(reference):
                                12.7062047 * np.std(finals, ddof=1) / np.sqrt(2), rtol=1e-6)
 
 
-KILL_AT_CHUNK_3 = """
+SIGNAL_AT_CHUNK = """
 import os, signal
 from predilect_jax import display
 _orig = display.SweepDisplay.__call__
-def _killer(self, event, **info):
+def _signal(self, event, **info):
     _orig(self, event, **info)
-    if event == "chunk" and info["chunk"] == 3:
-        os.kill(os.getpid(), signal.SIGKILL)
-display.SweepDisplay.__call__ = _killer
+    if event == "chunk" and info["chunk"] == {chunk}:
+        os.kill(os.getpid(), signal.{name})
+display.SweepDisplay.__call__ = _signal
 """
+KILL_AT_CHUNK_3 = SIGNAL_AT_CHUNK.format(chunk=3, name="SIGKILL")
 
 
 @pytest.mark.slow
@@ -563,16 +564,6 @@ def resume_cli(folder: Path) -> subprocess.CompletedProcess:
                                             str(ROOT / ".cache" / "jax")})
 
 
-SIGNAL_AT_CHUNK = """
-import os, signal
-from predilect_jax import display
-_orig = display.SweepDisplay.__call__
-def _signal(self, event, **info):
-    _orig(self, event, **info)
-    if event == "chunk" and info["chunk"] == {chunk}:
-        os.kill(os.getpid(), signal.{name})
-display.SweepDisplay.__call__ = _signal
-"""
 
 
 @pytest.mark.slow
