@@ -15,14 +15,14 @@ import jax.numpy as jnp
 from brax.envs.base import State
 
 from envs.base import MjxEnv
-from predilect_jax.config.envs import HalfCheetahConfig  # noqa: F401  (re-exported)
+from predilect_jax.config.envs import ENVS, HalfCheetahConfig  # noqa: F401  (re-exported)
 
 
 class HalfCheetah(MjxEnv):
     xml_file = "half_cheetah.xml"
     n_frames = 5
-    feature_names = ("x_velocity", "control_effort")
-    feature_directions = (1, -1)  # faster forward is better; less effort is better
+    feature_names = ENVS["halfcheetah"].features  # the floor's registry (config.envs.ENVS)
+    feature_directions = ENVS["halfcheetah"].directions
 
     def __init__(self, config: HalfCheetahConfig = HalfCheetahConfig()):
         super().__init__(config)

@@ -16,14 +16,14 @@ import mujoco
 from brax.envs.base import State
 
 from envs.base import MjxEnv
-from predilect_jax.config.envs import ReacherConfig  # noqa: F401  (re-exported)
+from predilect_jax.config.envs import ENVS, ReacherConfig  # noqa: F401  (re-exported)
 
 
 class Reacher(MjxEnv):
     xml_file = "reacher.xml"
     n_frames = 2
-    feature_names = ("fingertip_distance", "control_effort")
-    feature_directions = (-1, -1)  # closer is better; less effort is better
+    feature_names = ENVS["reacher"].features  # the floor's registry (config.envs.ENVS)
+    feature_directions = ENVS["reacher"].directions
 
     def __init__(self, config: ReacherConfig = ReacherConfig()):
         super().__init__(config)

@@ -32,7 +32,7 @@ import jax.numpy as jnp
 from brax.envs.base import State
 
 from envs.base import JaxEnv
-from predilect_jax.config.envs import SocialNavConfig  # noqa: F401  (re-exported)
+from predilect_jax.config.envs import ENVS, SocialNavConfig  # noqa: F401  (re-exported)
 
 
 @jax.tree_util.register_pytree_node_class
@@ -107,8 +107,8 @@ def wall_force(pos, radius, length, width, a, b):
 
 
 class SocialNav(JaxEnv):
-    feature_names = ("goal_distance", "human_distance", "speed")
-    feature_directions = (-1, 1, 0)  # closer to the star is better; farther from humans; speed: neither
+    feature_names = ENVS["social_nav"].features  # the floor's registry (config.envs.ENVS)
+    feature_directions = ENVS["social_nav"].directions
     # per-step info entries the trainer logs (mean per update): the gain (Fig. 7a), stars
     # collected, humans touched and wall contact in that step
     logged_info = ("social_gain", "goal_collected", "human_contacts", "wall_contact")

@@ -17,7 +17,7 @@ import jax.numpy as jnp
 from brax.envs.base import State
 
 from envs.base import JaxEnv
-from predilect_jax.config.envs import TargetConfig  # noqa: F401  (re-exported)
+from predilect_jax.config.envs import ENVS, TargetConfig  # noqa: F401  (re-exported)
 
 
 @jax.tree_util.register_pytree_node_class
@@ -38,8 +38,8 @@ class TargetPipeline:
 
 
 class Target(JaxEnv):
-    feature_names = ("target_error",)
-    feature_directions = (-1,)  # smaller error is better
+    feature_names = ENVS["target"].features  # the floor's registry (config.envs.ENVS)
+    feature_directions = ENVS["target"].directions
 
     def __init__(self, config: TargetConfig = TargetConfig()):
         config.validate()

@@ -17,14 +17,14 @@ import mujoco
 from brax.envs.base import State
 
 from envs.base import MjxEnv
-from predilect_jax.config.envs import Walker2dConfig  # noqa: F401  (re-exported)
+from predilect_jax.config.envs import ENVS, Walker2dConfig  # noqa: F401  (re-exported)
 
 
 class Walker2d(MjxEnv):
     xml_file = "walker2d.xml"
     n_frames = 4
-    feature_names = ("x_velocity", "torso_height", "control_effort")
-    feature_directions = (1, 1, -1)  # faster; upright (a low torso means falling); less effort
+    feature_names = ENVS["walker2d"].features  # the floor's registry (config.envs.ENVS)
+    feature_directions = ENVS["walker2d"].directions
 
     def __init__(self, config: Walker2dConfig = Walker2dConfig()):
         super().__init__(config)

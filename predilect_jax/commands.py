@@ -7,8 +7,9 @@ import os
 import sys
 from pathlib import Path
 
-from predilect_jax.cli import (UsageError, _check_out, build_parser, run_settings,
-                           setting_flag)
+from predilect_jax.argtypes import UsageError, _check_out
+from predilect_jax.parser import build_parser
+from predilect_jax.run_options import run_settings, setting_flag
 from predilect_jax.config import TRUE_REWARD
 from predilect_jax.config.fields import config_fields
 
@@ -97,7 +98,7 @@ def cmd_train(args) -> int:
 def _sweep_args() -> tuple[str, ...]:
     """The options a sweep records in sweep.json ("args") and reads back on resume: every run
     setting (by its option's dest), the generated config flags and the sweep's own options."""
-    from predilect_jax.cli import RUN_SETTINGS
+    from predilect_jax.run_options import RUN_SETTINGS
 
     build_parser()  # declares the run settings
     return ("env", "preset", "seeds", "seed", "methods", "queries", "checkpoint_every",

@@ -15,21 +15,7 @@ from typing import Any
 import numpy as np
 
 
-def _jsonable(x: Any) -> Any:
-    if dataclasses.is_dataclass(x):
-        return {f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (np.generic,)):
-        return x.item()
-    return x
-
-
-def json_form(x: Any) -> Any:
-    """``x`` as it reads back from a JSON file (tuples become lists, keys strings)."""
-    return json.loads(json.dumps(_jsonable(x)))
+from predilect_jax.config.base import _jsonable, json_form  # noqa: E402,F401  (their home)
 
 
 _PACKAGE_ROOT = Path(__file__).resolve().parents[1]

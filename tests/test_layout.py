@@ -30,7 +30,7 @@ def test_no_env_module_imports_the_language_layer():
         assert "predilect_jax.language" not in p.read_text(), p.name
 
 
-def test_a_sweep_builds_its_env_once(monkeypatch):
+def test_a_sweep_builds_no_env_to_read_env_facts(monkeypatch):
     import envs
     from predilect_jax.config import TrainConfig
     from predilect_jax.config.experiment import env_feature_names
@@ -43,7 +43,8 @@ def test_a_sweep_builds_its_env_once(monkeypatch):
     cfg = TrainConfig.from_preset("target", "smoke")
     for q in (10, 20, 30):
         DynamicParams.from_config(cfg, method="predilect", queries=q)
-    assert len(made) == 1
+    assert made == []  # features, episode lengths: the floor's registry (config.envs.ENVS)
+    assert envs.make("target").feature_names == env_feature_names("target")
 
 
 def test_every_config_dataclass_is_defined_in_the_floor():
@@ -62,3 +63,83 @@ def test_every_config_dataclass_is_defined_in_the_floor():
                 if isinstance(node, ast.ClassDef) and node.name.endswith("Config"):
                     raise AssertionError(f"{p.relative_to(ROOT)} defines {node.name}")
     assert dataclasses.is_dataclass(envs.config_class("social_nav"))
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """module -> the project modules it imports, at load time or inside a function (``from
+    pkg import mod`` counts as importing ``mod``; ``from pkg import name`` as ``pkg``)."""
+    import ast
+
+    mods = {}
+    for d in ("predilect_jax", "envs"):
+        for p in (ROOT / d).rglob("*.py"):
+            parts = list(p.relative_to(ROOT).with_suffix("").parts)
+            mods[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = p
+
+    def target(name):
+        while name and name not in mods:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    edges = {m: set() for m in mods}
+    for m, p in mods.items():
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                subs = [f"{node.module}.{a.name}" for a in node.names]
+                names = [n for n in subs if n in mods] + (
+                    [node.module] if any(n not in mods for n in subs) else [])
+            else:
+                continue
+            edges[m] |= {t for n in names if (t := target(n)) and t != m}
+    return edges
+
+
+def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in edges[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return sorted(out)
+
+
+def test_the_import_graph_has_no_circles_but_two_known_ones():
+    """The config floor and the envs, and the CLI and its commands, import each other no more
+    (the floor holds the env registry; the parser lives below the entry point). The two
+    language circles left are known: a task's declared words and the cache's base class."""
+    edges = _import_graph()
+    assert not any(e.startswith("envs") for m in edges if m.startswith("predilect_jax.config")
+                   for e in edges[m])
+    assert [m for m, e in edges.items() if "predilect_jax.cli" in e] == []
+    assert _cycles(edges) == [
+        ["predilect_jax.language.backends", "predilect_jax.language.cache"],
+        ["predilect_jax.language.registry", "predilect_jax.language.tasks"]]
+
+
+def test_the_cycle_finder_finds_a_circle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []

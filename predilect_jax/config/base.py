@@ -4,6 +4,7 @@ the dynamic settings (highlight forms, explainer modes and noise profiles). Plai
 from __future__ import annotations
 
 import dataclasses
+import json
 from typing import Any
 
 
@@ -94,3 +95,21 @@ def mode_code(name: str) -> int:
         raise ConfigError(f"unknown explainer mode {name!r}; allowed: "
                           f"{', '.join(EXPLAINER_MODES)}")
     return EXPLAINER_MODES.index(name)
+
+
+def _jsonable(x: Any) -> Any:
+    if dataclasses.is_dataclass(x):
+        return {f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if hasattr(x, "item") and getattr(x, "shape", None) == ():  # a numpy scalar
+        return x.item()
+    return x
+
+
+def json_form(x: Any) -> Any:
+    """``x`` (dataclasses, tuples, numpy scalars) as it reads back from a JSON file (tuples
+    become lists, keys strings)."""
+    return json.loads(json.dumps(_jsonable(x)))

@@ -154,3 +154,66 @@ class TargetConfig:
             raise ConfigError(f"TargetConfig.target_range = {self.target_range!r}: must be <= 1")
         if self.fail_error < 0:
             raise ConfigError(f"TargetConfig.fail_error = {self.fail_error!r}: must be >= 0")
+
+
+# --- the registry of env facts ---------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class EnvFacts:
+    """What the rest of the code knows of an env without building it.
+
+    config: its config class (defined in this module). module, cls: where its implementation
+    lives (``envs.make`` imports it). features: the per-step metrics it exposes, in order;
+    directions: per feature, +1 higher is better, -1 lower, 0 neither."""
+
+    config: type
+    module: str
+    cls: str
+    features: tuple[str, ...]
+    directions: tuple[int, ...]
+
+    @property
+    def is_mjx(self) -> bool:
+        return issubclass(self.config, MjxEnvConfig)
+
+
+ENVS: dict[str, EnvFacts] = {
+    "target": EnvFacts(TargetConfig, "envs.target", "Target", ("target_error",), (-1,)),
+    # closer is better; less effort is better
+    "reacher": EnvFacts(ReacherConfig, "envs.reacher", "Reacher",
+                        ("fingertip_distance", "control_effort"), (-1, -1)),
+    # faster forward is better; less effort is better
+    "halfcheetah": EnvFacts(HalfCheetahConfig, "envs.halfcheetah", "HalfCheetah",
+                            ("x_velocity", "control_effort"), (1, -1)),
+    # faster; upright (a low torso means falling); less effort
+    "walker2d": EnvFacts(Walker2dConfig, "envs.walker2d", "Walker2d",
+                         ("x_velocity", "torso_height", "control_effort"), (1, 1, -1)),
+    # closer to the star is better; farther from humans; speed: neither
+    "social_nav": EnvFacts(SocialNavConfig, "envs.social_nav", "SocialNav",
+                           ("goal_distance", "human_distance", "speed"), (-1, 1, 0)),
+}
+
+
+def env_names() -> list[str]:
+    """Registered environment names."""
+    return sorted(ENVS)
+
+
+def env_facts(name: str) -> EnvFacts:
+    """The facts of env ``name``; ConfigError naming the registered ones if it is unknown."""
+    if name not in ENVS:
+        raise ConfigError(f"unknown env {name!r}; allowed: {', '.join(env_names())}")
+    return ENVS[name]
+
+
+def mjx_names() -> list[str]:
+    """Registered names of the MJX environments."""
+    return [n for n in env_names() if ENVS[n].is_mjx]
+
+
+def require_mjx(name: str, option: str) -> None:
+    """Raises ``ConfigError`` naming ``option`` (e.g. ``"--ls-iterations 4"``) and the MJX envs
+    when ``name`` is not one: for options that only MJX envs have."""
+    if not env_facts(name).is_mjx:
+        raise ConfigError(f"{option}: {name} is not an MJX env; allowed with: "
+                          f"{', '.join(mjx_names())}")

@@ -1,7 +1,7 @@
 """``TrainConfig``: the static description of an experiment, its checks, and how a recorded one
-is rebuilt. Env facts (names, episode lengths, feature counts) and the presets' tables are read
-when a config is checked or built from a preset, not when this module loads: envs import the
-config floor, never the reverse at load time."""
+is rebuilt. Env facts (names, episode lengths, features) come from the floor's registry
+(``config.envs.ENVS``) and the presets' tables from ``config.presets``: the floor imports
+nothing above it, and the envs import the floor."""
 
 from __future__ import annotations
 
@@ -14,16 +14,16 @@ import numpy as np
 
 from predilect_jax.config.base import (ALPHA, EXPLAINER_NOISE, LAMBDA, METHODS, TRUE_REWARD,
                                        ConfigError, form_code, mode_code)
+from predilect_jax.config.envs import env_facts, require_mjx
 from predilect_jax.config.learning import PPOConfig, PrefConfig
 
 
 @functools.lru_cache(maxsize=64)
 def env_feature_names(env: str, overrides: tuple[tuple[str, Any], ...] = ()) -> tuple[str, ...]:
-    """The feature columns of env ``env`` (with config ``overrides``), read from one instance
-    per (env, overrides) for the whole process: a sweep of many runs builds its env once."""
-    import envs  # the env registry (envs import this floor, never the reverse at load)
-
-    return tuple(envs.make(env, **dict(overrides)).feature_names)
+    """The feature columns of env ``env``, from the floor's registry (``config.envs.ENVS``):
+    no env is built to read them."""
+    del overrides  # an env's features do not depend on its settings
+    return env_facts(env).features
 
 
 MAX_STEPS = 2**31 - 1  # env steps per run; the update and session counters inside are int32
@@ -113,7 +113,7 @@ class TrainConfig:
 
     @classmethod
     def from_preset(cls, env: str, preset: str = "smoke", **changes) -> TrainConfig:
-        from predilect_jax import presets
+        import predilect_jax.config.presets as presets
 
         p = presets.get(preset, env)
         base = cls(env=env, ppo=p.ppo, pref=p.pref, total_steps=p.total_steps,
@@ -130,16 +130,14 @@ class TrainConfig:
         ``env_overrides``). ``explain_features`` takes names, "paper" or "all"
         (``presets.explain_features``). ``queries`` defaults to 400 or ``max_queries`` if
         smaller; ``updates_per_chunk``, unless set, gives about 20 chunks a run."""
-        from predilect_jax import presets
+        import predilect_jax.config.presets as presets
 
         cfg = cls.from_preset(env, preset, method=method)
         for path, value in settings.items():
             if path == "explain_features":
                 value = presets.explain_features(env, value)
             if path.startswith("env."):
-                import envs  # the env registry (envs import this floor, never the reverse)
-
-                envs.require_mjx(env, f"{path.removeprefix('env.')} = {value}")
+                require_mjx(env, f"{path.removeprefix('env.')} = {value}")
             cfg = _with_path(cfg, path, value)
         if queries is not None and queries > cfg.pref.max_queries:
             raise ConfigError(f"queries = {queries}: must be in [1, max_queries = "
@@ -158,7 +156,7 @@ class TrainConfig:
         """The config a sweep folder recorded (``sweep.json``'s "train"), rebuilt exactly; fields
         added since it was recorded take their defaults, or, where the default changed how a
         run behaves (``RECORDED_BEFORE``), what runs did before the field existed."""
-        from predilect_jax.results import json_form
+        from predilect_jax.config.base import json_form
 
         d = {k: dict(v) if isinstance(v, dict) else v for k, v in d.items()}
         for (part, name), before in RECORDED_BEFORE.items():
@@ -219,10 +217,7 @@ class TrainConfig:
             self.pref, eval_every=recorded.pref.eval_every))
 
     def validate(self) -> None:
-        import envs  # the env registry (envs import this floor, never the reverse at load)
-
-        if self.env not in envs.names():
-            raise ConfigError(f"unknown env {self.env!r}; allowed: {', '.join(envs.names())}")
+        env_facts(self.env)  # a ConfigError naming the registered envs if unknown
         if self.method not in METHODS:
             raise ConfigError(f"unknown method {self.method!r}; allowed: {', '.join(METHODS)}")
         if not 0 < self.total_steps <= MAX_STEPS:
@@ -231,7 +226,7 @@ class TrainConfig:
             raise ConfigError(f"updates_per_chunk = {self.updates_per_chunk!r}: must be > 0")
         self.ppo.validate()
         episode_length = dict(self.env_overrides).get(
-            "episode_length", envs.config_class(self.env)().episode_length)
+            "episode_length", env_facts(self.env).config().episode_length)
         self.pref.validate(episode_length)
         check_budget(self.queries, self.pref.max_queries)
         check_error_rate(self.error_rate)
@@ -252,7 +247,7 @@ class TrainConfig:
                               f"values for env {self.env!r}")
 
     def resolved_thresholds(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        from predilect_jax import presets
+        import predilect_jax.config.presets as presets
 
         if self.thresholds is not None:
             return self.thresholds

@@ -109,26 +109,33 @@ def social_nav_frames(states, config=None, scale: int = 40,
 
 
 def save_video(frames, path, fps: int = 10) -> None:
-    """Writes frames ``[T, H, W, 3]`` to ``path``: .gif or .webp with Pillow; .mp4 / .webm need
-    ``imageio`` with its ffmpeg plugin (``pip install imageio[ffmpeg]``)."""
+    """Writes frames ``[T, H, W, 3]`` to ``path``: .gif or .webp with Pillow; .mp4 (H.264) or
+    .webm (VP9) with PyAV, whose wheels carry FFmpeg (even width and height for H.264)."""
     from pathlib import Path
 
     from PIL import Image
 
     path = Path(path)
     ext = path.suffix.lower()
+    frames = np.asarray(frames, np.uint8)
     if ext in (".gif", ".webp"):
-        imgs = [Image.fromarray(np.asarray(f, np.uint8)) for f in frames]
+        imgs = [Image.fromarray(f) for f in frames]
         imgs[0].save(path, save_all=True, append_images=imgs[1:], duration=int(1000 / fps),
                      loop=0)
         return
     if ext in (".mp4", ".webm"):
-        try:
-            import imageio.v3 as iio
-        except ImportError:
-            raise RuntimeError(f"writing {ext} needs imageio with ffmpeg (pip install "
-                               "'imageio[ffmpeg]'); .gif and .webp work without it") from None
-        iio.imwrite(path, np.asarray(frames, np.uint8), fps=fps)
+        import av
+
+        h, w = frames.shape[1] // 2 * 2, frames.shape[2] // 2 * 2
+        with av.open(str(path), "w") as out:
+            stream = out.add_stream("libx264" if ext == ".mp4" else "libvpx-vp9", rate=fps)
+            stream.codec_context.width, stream.codec_context.height = w, h
+            stream.codec_context.pix_fmt = "yuv420p"
+            for f in frames:
+                frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(f[:h, :w]),
+                                                   format="rgb24")
+                out.mux(stream.encode(frame))
+            out.mux(stream.encode())
         return
     raise ConfigError(f"video file {str(path)!r}: unknown extension {ext!r}; allowed: .gif, "
-                     ".webp, .mp4, .webm")
+                      ".webp, .mp4, .webm")
