@@ -168,27 +168,34 @@ def test_a_corrupt_checkpoint_is_named_and_the_one_before_used(sn_folder, tmp_pa
         for p in step.rglob("*"):
             if p.is_file():
                 p.write_bytes(b"")
-    err = _error(capsys, ["evaluate", str(folder), "--run", "baseline-q10-s0"])
-    assert "no usable checkpoint in" in err and "the files stay where they are" in err
+    assert main(["evaluate", str(folder), "--run", "baseline-q10-s0"]) == 2
+    *skipped, err = capsys.readouterr().err.strip().splitlines()  # each step named, then one line
+    assert len(skipped) == len(steps) and all("checkpoint skipped" in x for x in skipped)
+    assert err.startswith("predilect: error: no usable checkpoint in")
+    assert "the files stay where they are" in err
     assert victim.exists()  # nothing is moved or deleted by a reader
 
 
 @pytest.mark.slow
 def test_reacher_evaluate_and_video(tmp_path, capsys):
     import os
+    import subprocess
+    import sys
 
     folder = _sweep(tmp_path, "reacher", "--methods", "predilect,ppo-true", "--queries", "10",
                     "--seeds", "1", "--steps", "8000")
-    capsys.readouterr()
     mp4 = tmp_path / "r.mp4"
-    status = main(["evaluate", str(folder), "--episodes", "4", "--video", str(mp4),
-                   "--side-by-side"])
-    cap = capsys.readouterr()
-    if status == 2 and "could not open an OpenGL context" in cap.err:
-        pytest.skip("no OpenGL platform for MuJoCo here (MUJOCO_GL="
-                    f"{os.environ.get('MUJOCO_GL')}): {cap.err.strip()[-200:]}")
-    assert status == 0, cap.err
-    assert "predilect-q10-s0" in cap.out and "ppo-true-q0-s0" in cap.out
+    # a process of its own: MuJoCo reads MUJOCO_GL when first imported, and this one has
+    # imported it already; the command's default (egl) applies where the variable is unset
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    got = subprocess.run([sys.executable, "-m", "predilect_jax.cli", "evaluate", str(folder),
+                          "--episodes", "4", "--video", str(mp4), "--side-by-side"],
+                         capture_output=True, text=True, env=env,
+                         cwd=Path(__file__).parents[1])
+    if got.returncode == 2 and "could not open an OpenGL context" in got.stderr:
+        pytest.skip(f"no EGL here for MuJoCo's offscreen renderer: {got.stderr.strip()[-200:]}")
+    assert got.returncode == 0, got.stderr
+    assert "predilect-q10-s0" in got.stdout and "ppo-true-q0-s0" in got.stdout
     _check_video(mp4, 50, 774, 274)  # Reacher's 50 steps; two 384x240 views and their text
 
 
@@ -239,3 +246,12 @@ def test_bad_runs_videos_and_envs_are_one_line(tmp_path, capsys):
 
     with pytest.raises(Exception, match="run 'x' is not in"):
         predilect_jax.load(folder, run="x")
+
+
+@pytest.mark.slow
+def test_the_readme_example_runs(sn_folder, capsys):
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    (block,) = [b.split("```")[0] for b in text.split("```python\n")[1:]
+                if "predilect_jax.load(" in b.split("```")[0]]
+    exec(block.replace("runs/social_nav-sweep-20261220-071738", str(sn_folder)), {})
+    assert "social_nav 20" in capsys.readouterr().out  # the env and the checkpoint step

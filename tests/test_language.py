@@ -42,7 +42,7 @@ def test_every_env_declares_language_features_for_its_feature_tensor():
     for name in envs.names():
         lang = task_language(name)
         cls = getattr(__import__(envs.module_name(name), fromlist=["x"]),
-                      envs._REGISTRY[name][1])
+                      envs.env_facts(name).cls)
         for f in lang.features:
             i = list(cls.feature_names).index(f.feature)
             assert f.direction == cls.feature_directions[i], (name, f.name)
