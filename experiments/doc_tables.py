@@ -1,0 +1,197 @@
+"""The results tables of README.md and docs/, generated from the committed result files.
+
+Each table sits between two markers in its markdown file::
+
+    <!-- generated: NAME (experiments/doc_tables.py) -->
+    | ... |
+    <!-- end generated -->
+
+    .venv/bin/python experiments/doc_tables.py            # rewrites every marked table
+    .venv/bin/python experiments/doc_tables.py --check    # exit 1, naming the tables that differ
+
+``tests/test_doc_tables.py`` runs the check, so a table cannot disagree with its files. A
+multiplier is bold where it is at least 1.5 with its whole 95% interval above 1 (the
+query-efficiency criterion); ">=" marks a lower bound (PREDILECT above the largest baseline
+budget run), "<=" an upper one (below the smallest).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+from typing import Callable
+
+ROOT = Path(__file__).resolve().parents[1]
+QE = Path("experiments/results/query-efficiency")
+DOCS = ("README.md", "docs/benchmarks.md", "docs/design.md", "docs/feedback.md")
+BUDGETS = (10, 25, 50, 100)
+MARK = re.compile(r"<!-- generated: (?P<name>[\w-]+) \(experiments/doc_tables.py\) -->\n"
+                  r"(?P<body>.*?)<!-- end generated -->", re.S)
+
+
+def _json(root: Path, rel: str):
+    return json.loads((root / rel).read_text())
+
+
+def _multipliers(root: Path, folder: str, score: str = "final true return",
+                 method: str = "predilect") -> dict[int, dict]:
+    return {r["queries"]: r for r in _json(root, QE / "multipliers.json")
+            if r["folder"] == folder and r["score"] == score and r["method"] == method}
+
+
+def _rl(root: Path, folder: str) -> dict[tuple[str, int], dict]:
+    return {(r["method"], r["queries"]): r for r in _json(root, QE / "summary.json")
+            if r["folder"] == folder}
+
+
+def mult(r: dict | None) -> str:
+    """A multiplier row as "2.39 [1.00, 3.75]", bold where >= 1.5 with the interval above 1."""
+    if r is None:
+        return ""
+    lo, hi = r["multiplier_ci95"]
+    mark = {"above": ">= ", "below": "<= "}.get(r["bound"], "")
+    text = f"{mark}{r['multiplier']:.2f} [{lo:.2f}, {hi:.2f}]"
+    return f"**{text}**" if r["multiplier"] >= 1.5 and lo > 1.0 else text
+
+
+def _pm(x: float | None, ci: float | None, sign: bool = False) -> str:
+    if x is None:
+        return "-"
+    return (f"{x:+.2f}" if sign else f"{x:.2f}") + ("" if ci is None else f" ± {ci:.2f}")
+
+
+def _row(label: str, cells) -> str:
+    return f"| {label} | " + " | ".join(cells) + " |"
+
+
+def _header(first: str, budgets=BUDGETS) -> list[str]:
+    return [f"| {first} | {budgets[0]} queries | " + " | ".join(str(q) for q in budgets[1:])
+            + " |", "|---|" + "---|" * len(budgets)]
+
+
+def _seeds(folder: str, seeds: int) -> str:
+    first = int(folder.rsplit("-s", 1)[1])
+    return f"{first}-{first + seeds - 1}"
+
+
+def qe_target_linear(root: Path) -> str:
+    """target, linear head: both methods' final returns, the paired difference and the
+    multiplier on seeds 100-119, and the multiplier on fresh seeds 120-139."""
+    rl = _rl(root, "rl-target-linear-s100")
+    m, fresh = (_multipliers(root, "rl-target-linear-s100"),
+                _multipliers(root, "rl-target-linear-s120"))
+    seeds = rl[("baseline", BUDGETS[0])]["seeds"]
+    top = max(next(iter(fresh.values()))["baseline_budgets"])
+    lines = _header(f"final true return, {seeds} seeds")
+    lines.append(_row("baseline", [_pm(rl[("baseline", q)]["score"],
+                                       rl[("baseline", q)]["score_ci95"]) for q in BUDGETS]))
+    lines.append(_row("PREDILECT", [_pm(rl[("predilect", q)]["score"],
+                                        rl[("predilect", q)]["score_ci95"]) for q in BUDGETS]))
+    lines.append(_row("PREDILECT - baseline, paired by seed", [
+        _pm(rl[("predilect", q)]["paired_difference"],
+            rl[("predilect", q)]["paired_difference_ci95"], sign=True) for q in BUDGETS]))
+    lines.append(_row("**effective query multiplier** [95%]", [mult(m.get(q)) for q in BUDGETS]))
+    lines.append(_row(f"multiplier on fresh seeds {_seeds('rl-target-linear-s120', seeds)} "
+                      f"(baseline to {top})", [mult(fresh.get(q)) for q in BUDGETS]))
+    return "\n".join(lines)
+
+
+def qe_target_tanh(root: Path) -> str:
+    """target, the paper's tanh head: the multiplier on seeds 0-19 and on fresh seeds 20-39."""
+    lines = _header("multiplier [95%]")
+    for folder, label in (("rl-target-s0", "seeds"), ("rl-target-s20", "fresh seeds")):
+        m = _multipliers(root, folder)
+        seeds = next(iter(m.values()))["seeds"]
+        lines.append(_row(f"{label} {_seeds(folder, seeds)}", [mult(m.get(q)) for q in BUDGETS]))
+    return "\n".join(lines)
+
+
+def qe_target_bench(root: Path) -> str:
+    """target's reward bench: per-step Pearson of learned and true reward, tanh and linear."""
+    def pearson(folder: str) -> dict[tuple[str, int], float]:
+        return {(r["method"], r["queries"]): r["pearson"]
+                for r in _json(root, QE / folder / "target-reward-bench" / "summary.json")}
+    tanh, linear = pearson("bench"), pearson("bench-linear")
+    lines = _header("per-step Pearson with the true reward")
+    for label, table, method in (("baseline", tanh, "baseline"),
+                                 ("PREDILECT (defaults)", tanh, "predilect"),
+                                 ("oracle highlights", tanh, "oracle"),
+                                 ("baseline, linear reward head", linear, "baseline"),
+                                 ("PREDILECT, linear reward head", linear, "predilect")):
+        lines.append(_row(label, [f"{table[(method, q)]:.2f}" for q in BUDGETS]))
+    return "\n".join(lines)
+
+
+def qe_social_reacher(root: Path) -> str:
+    """social_nav and Reacher: PREDILECT's multiplier on the bench and in RL."""
+    bench = lambda env, score: _multipliers(  # noqa: E731
+        root, f"bench-gpu/{env}-reward-bench", score)
+    rows = [("bench, held-out accuracy, social_nav", bench("social_nav", "accuracy")),
+            ("bench, per-step Pearson, social_nav", bench("social_nav", "pearson")),
+            ("bench, held-out accuracy, Reacher", bench("reacher", "accuracy"))]
+    for folder in ("rl-social_nav-s0", "rl-social_nav-s20"):
+        m = _multipliers(root, folder)
+        rows.append((f"RL, social_nav, seeds {_seeds(folder, next(iter(m.values()))['seeds'])}",
+                     m))
+    lines = _header("PREDILECT's multiplier [95%]")
+    lines += [_row(label, [mult(m.get(q)) for q in BUDGETS]) for label, m in rows]
+    return "\n".join(lines)
+
+
+TABLES: dict[str, Callable[[Path], str]] = {
+    "qe-target-linear": qe_target_linear,
+    "qe-target-tanh": qe_target_tanh,
+    "qe-target-bench": qe_target_bench,
+    "qe-social-reacher": qe_social_reacher,
+}
+
+
+def regions(text: str) -> list[tuple[str, str]]:
+    """(name, body) of every generated table in a markdown text."""
+    return [(m["name"], m["body"]) for m in MARK.finditer(text)]
+
+
+def render(text: str, root: Path = ROOT) -> str:
+    """``text`` with every generated table made anew from the files under ``root``."""
+    def one(m):
+        name = m["name"]
+        if name not in TABLES:
+            raise KeyError(f"unknown generated table {name!r}; known: {', '.join(TABLES)}")
+        return (f"<!-- generated: {name} (experiments/doc_tables.py) -->\n"
+                f"{TABLES[name](root)}\n<!-- end generated -->")
+    return MARK.sub(one, text)
+
+
+def stale(root: Path = ROOT, docs=DOCS) -> list[str]:
+    """"FILE: NAME" of every generated table that differs from what its files give."""
+    out = []
+    for doc in docs:
+        text = (root / doc).read_text()
+        fresh = dict(regions(render(text, root)))
+        out += [f"{doc}: {name}" for name, body in regions(text) if fresh[name] != body]
+    return out
+
+
+def main(argv: list[str]) -> int:
+    if argv == ["--check"]:
+        bad = stale()
+        for b in bad:
+            print(f"stale: {b} (run: python experiments/doc_tables.py)")
+        return 1 if bad else 0
+    if argv:
+        print("usage: doc_tables.py [--check]", file=sys.stderr)
+        return 2
+    for doc in DOCS:
+        path = ROOT / doc
+        text = path.read_text()
+        new = render(text)
+        if new != text:
+            path.write_text(new)
+            print(f"rewrote {doc}: {', '.join(n for n, _ in regions(text))}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
