@@ -2,7 +2,7 @@
 language rule tests."""
 
 from predilect_jax.language.offline import explain_offline
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 
 
 def read(text: str, task: str) -> set[tuple[str, str, str]]:

@@ -20,7 +20,7 @@ from predilect_jax.language.backends import (MAX_REPLY_BYTES, OpenAIBackend, Rep
 from predilect_jax.language.cache import CachedBackend
 from predilect_jax.language.evaluate import evaluate
 from predilect_jax.language.parse import SENTIMENTS, VALUES, Triple, parse
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 
 SOCIAL = task_language("social_nav")
 GOOD_TEXT = "[feature: speed, sentiment: negative, value: low]"

@@ -11,7 +11,7 @@ from predilect_jax.feedback import study
 from predilect_jax.feedback.store import AnswerStore
 from predilect_jax.language.backends import make_backend
 from predilect_jax.language.evaluate import evaluate
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 
 
 @pytest.mark.parametrize("task, name, feature", [

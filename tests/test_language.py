@@ -16,7 +16,7 @@ from predilect_jax.language.backends import OfflineBackend, OpenAIBackend
 from predilect_jax.language.cache import CachedBackend
 from predilect_jax.language.parse import SENTIMENTS, VALUES, Triple, format_triples, parse
 from predilect_jax.language.prompt import build_prompt
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 
 ROOT = Path(__file__).resolve().parents[1]
 SOCIAL = task_language("social_nav")

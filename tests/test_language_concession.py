@@ -4,7 +4,7 @@ both videos in one clause."""
 
 from offline_reading import read
 
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 from predilect_jax.language.text import _clauses, _compiled, normalise
 
 

@@ -4,7 +4,7 @@ descriptions of what happened), wishes, "not once", repeated words and labels wi
 import pytest
 from offline_reading import read
 
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 
 
 @pytest.mark.parametrize("task,text,triple", [

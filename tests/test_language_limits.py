@@ -16,7 +16,7 @@ from predilect_jax.language.evaluate import evaluate
 from predilect_jax.language.limits import MAX_TEXT_CHARS
 from predilect_jax.language.offline import explain_offline
 from predilect_jax.language.parse import SENTIMENTS, VALUES
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 
 SOCIAL = task_language("social_nav")
 TASKS = [task_language(e) for e in ("social_nav", "reacher", "halfcheetah")]

@@ -4,7 +4,7 @@ clause endings, spelling, bare names and the reason for a choice."""
 import pytest
 from offline_reading import read
 
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 
 
 # --- videos named by label ------------------------------------------------------------------

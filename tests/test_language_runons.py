@@ -97,7 +97,7 @@ def test_words_of_the_ninth_round(text, task, expected):
 
 
 def test_proxemic_distance_and_standoff_are_names_of_the_distance_to_people():
-    from predilect_jax.language.registry import task_language
+    from predilect_jax.language.tasks import task_language
     task = task_language("social_nav")
     feature = task.feature("distance to human")
     assert {"proxemic distance", "standoff", "separation"} <= set(feature.synonyms)
@@ -141,7 +141,7 @@ def test_words_of_the_ninth_round_for_each_task(text, task, expected):
     ("it ran up the hill", "halfcheetah"),
 ])
 def test_ordinary_words_are_not_corrected_into_cue_words(text, task):
-    from predilect_jax.language.registry import task_language
+    from predilect_jax.language.tasks import task_language
     from predilect_jax.language.text import _compiled, _targets, normalise
     language = task_language(task)
     _, vocab, prefixes = _compiled(language)

@@ -127,17 +127,17 @@ def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
     return sorted(out)
 
 
-def test_the_import_graph_has_no_circles_but_two_known_ones():
-    """The config floor and the envs, and the CLI and its commands, import each other no more
-    (the floor holds the env registry; the parser lives below the entry point). The two
-    language circles left are known: a task's declared words and the cache's base class."""
+def test_the_import_graph_has_no_circles():
+    """No two modules import each other, directly or round a circle, at load time or inside a
+    function: the config floor holds the env registry (envs read it, the config never reads
+    envs), the parser lives below the entry point (nothing imports ``cli``), a task's words and
+    their lookup live together (``language.tasks``), the backends' base class has its own
+    module (``language.backend``)."""
     edges = _import_graph()
     assert not any(e.startswith("envs") for m in edges if m.startswith("predilect_jax.config")
                    for e in edges[m])
     assert [m for m, e in edges.items() if "predilect_jax.cli" in e] == []
-    assert _cycles(edges) == [
-        ["predilect_jax.language.backends", "predilect_jax.language.cache"],
-        ["predilect_jax.language.registry", "predilect_jax.language.tasks"]]
+    assert _cycles(edges) == []
 
 
 def test_the_cycle_finder_finds_a_circle():

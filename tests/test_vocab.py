@@ -8,7 +8,7 @@ import pytest
 from predilect_jax import cli
 from predilect_jax.language.backends import make_backend
 from predilect_jax.language.cache import CachedBackend
-from predilect_jax.language.registry import task_language
+from predilect_jax.language.tasks import task_language
 from predilect_jax.language.vocab import VocabError, load_vocab, use_vocab
 
 MORE_WORDS = """

@@ -61,7 +61,7 @@ def explanation_arrays(triples: list[Triple], feature_names: list[str], task
 def build_queries(query_dir: str | Path, rows: list[dict], backend, none: str = "tie"
                   ) -> tuple[QueryBuffer, list[dict]]:
     """(query buffer ``[M]`` of the answers, one record per answer with its triples)."""
-    from predilect_jax.language.registry import task_language
+    from predilect_jax.language.tasks import task_language
 
     if none not in NONE_MODES:
         raise ConfigError(f"none = {none!r}: allowed: {', '.join(NONE_MODES)}")
@@ -261,7 +261,7 @@ def report(answers: str | Path, query_dir: str | Path | None = None,
     }
     if labels is not None:
         from predilect_jax.language.evaluate import Scores
-        from predilect_jax.language.registry import task_language
+        from predilect_jax.language.tasks import task_language
 
         if query_dir is None or backend is None:
             raise ConfigError("labels need the query folder (its task) and a language backend")

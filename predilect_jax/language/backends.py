@@ -31,6 +31,8 @@ import urllib.request
 from collections.abc import Callable
 from typing import Any
 
+from predilect_jax.language.backend import Backend  # noqa: F401  (the base, re-exported)
+from predilect_jax.language.cache import CachedBackend  # noqa: F401  (re-exported)
 from predilect_jax.language.limits import too_long
 from predilect_jax.language.offline import explain_offline
 from predilect_jax.language.parse import Triple, parse
@@ -38,17 +40,6 @@ from predilect_jax.language.prompt import build_prompt
 from predilect_jax.language.registry import TaskLanguage
 
 BACKENDS = ("offline", "openai")
-
-
-class Backend:
-    name = "backend"
-
-    def settings(self) -> dict[str, Any]:
-        """What, besides the prompt, determines the answer (part of the cache key)."""
-        return {"backend": self.name}
-
-    def explain(self, text: str, task: TaskLanguage) -> tuple[list[Triple], dict[str, Any]]:
-        raise NotImplementedError
 
 
 class OfflineBackend(Backend):
@@ -344,15 +335,4 @@ def make_backend(name: str, cache_dir: str | os.PathLike | None = None, **kwargs
     b = OfflineBackend() if name == "offline" else OpenAIBackend(**kwargs)
     if not cache_dir:
         return b
-    from predilect_jax.language.cache import CachedBackend
-
     return CachedBackend(b, cache_dir)
-
-
-def __getattr__(name: str):
-    """``CachedBackend`` lives in ``language.cache``; importing it from here still works."""
-    if name == "CachedBackend":
-        from predilect_jax.language.cache import CachedBackend
-
-        return CachedBackend
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from predilect_jax.language.backends import Backend
+from predilect_jax.language.backend import Backend
 from predilect_jax.language.parse import Triple
 from predilect_jax.language.prompt import build_prompt
 from predilect_jax.language.registry import TaskLanguage

@@ -31,7 +31,7 @@ def _backend(args):
 def cmd_explain(args) -> int:
     import json
 
-    from predilect_jax.language.registry import task_language
+    from predilect_jax.language.tasks import task_language
 
     try:
         task = task_language(args.env)

@@ -23,7 +23,8 @@ from typing import Any, Iterable
 from predilect_jax.language.backends import Backend
 from predilect_jax.language.limits import too_long
 from predilect_jax.language.parse import SENTIMENTS, VALUES, Triple
-from predilect_jax.language.registry import TaskLanguage, task_language
+from predilect_jax.language.registry import TaskLanguage
+from predilect_jax.language.tasks import task_language
 
 
 class LineError(ValueError):

@@ -1,6 +1,6 @@
 """Language features of each task: what the model is shown, and what the offline rules read.
 
-``language.tasks`` declares each task's ``TaskLanguage``; ``task_language(name)`` returns it,
+``language.tasks`` declares each task's ``TaskLanguage``; ``tasks.task_language(name)`` returns it,
 with a vocabulary file's words (``language.vocab``) where one is loaded. Each
 ``LanguageFeature`` names the env feature (a column of the per-step feature tensor) it stands
 for; envs know nothing of language.
@@ -140,30 +140,3 @@ def _singular(w: str) -> str:
     if len(w) > 3 and w.endswith("s") and not w.endswith(("ss", "us", "is")):
         return w[:-1]
     return w
-
-
-# tasks as a vocabulary file changed or declared them (``language.vocab.use_vocab``)
-OVERRIDES: dict[str, TaskLanguage] = {}
-
-
-def declared_language(task: str) -> TaskLanguage:
-    """Task ``task``'s language as ``language.tasks`` declares it."""
-    from predilect_jax.language.tasks import TASKS
-
-    if task not in TASKS:
-        raise KeyError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
-    return TASKS[task]
-
-
-def task_language(task: str) -> TaskLanguage:
-    """Task ``task``'s language: as its env declares it, with a loaded vocabulary file's words
-    (``language.vocab``); a task the vocabulary declares needs no env."""
-    if task in OVERRIDES:
-        return OVERRIDES[task]
-    try:
-        return declared_language(task)
-    except KeyError as e:
-        if OVERRIDES and str(e.args[0]).startswith("unknown task"):
-            raise KeyError(f"{e.args[0]}, or from the vocabulary file: "
-                           f"{', '.join(OVERRIDES)}") from None
-        raise

@@ -1,7 +1,7 @@
 """The words of each task: its context for the prompt and, per env feature, the names, cue
 phrases and preferred direction the language layer reads (``LanguageFeature``). Envs declare
 only their feature columns (``feature_names``, ``feature_directions``); the language of a task
-lives here, and ``registry.task_language`` reads ``TASKS``.
+lives here, and ``task_language`` returns a task's, with a loaded vocabulary file's words.
 """
 
 from __future__ import annotations
@@ -365,3 +365,28 @@ def _target() -> TaskLanguage:
 
 TASKS: dict[str, TaskLanguage] = {t.task: t for t in (
     _social_nav(), _reacher(), _halfcheetah(), _walker2d(), _target())}
+
+
+# tasks as a vocabulary file changed or declared them (``language.vocab.use_vocab``)
+OVERRIDES: dict[str, TaskLanguage] = {}
+
+
+def declared_language(task: str) -> TaskLanguage:
+    """Task ``task``'s language as ``language.tasks`` declares it."""
+    if task not in TASKS:
+        raise KeyError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
+    return TASKS[task]
+
+
+def task_language(task: str) -> TaskLanguage:
+    """Task ``task``'s language: as its env declares it, with a loaded vocabulary file's words
+    (``language.vocab``); a task the vocabulary declares needs no env."""
+    if task in OVERRIDES:
+        return OVERRIDES[task]
+    try:
+        return declared_language(task)
+    except KeyError as e:
+        if OVERRIDES and str(e.args[0]).startswith("unknown task"):
+            raise KeyError(f"{e.args[0]}, or from the vocabulary file: "
+                           f"{', '.join(OVERRIDES)}") from None
+        raise

@@ -142,16 +142,16 @@ def apply_vocab(base: TaskLanguage | None, task: str, body: dict[str, Any],
 def use_vocab(vocab: dict[str, dict[str, Any]] | None, source: str = "vocab") -> None:
     """Makes ``task_language`` answer with ``vocab`` applied (None: as declared by the envs).
     Checks every task at once, so a bad file fails before any work."""
-    from predilect_jax.language import registry
+    from predilect_jax.language import tasks
 
-    registry.OVERRIDES.clear()
+    tasks.OVERRIDES.clear()
     if not vocab:
         return
     built = {}
     for task, body in vocab.items():
         try:
-            base = registry.declared_language(task)
+            base = tasks.declared_language(task)
         except KeyError:
             base = None
         built[task] = apply_vocab(base, task, body, source)
-    registry.OVERRIDES.update(built)
+    tasks.OVERRIDES.update(built)
