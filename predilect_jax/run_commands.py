@@ -76,6 +76,8 @@ def cmd_evaluate(args) -> int:
                                else runs.load_export(folder).config.env)
     loaded = ([runs.load_export(folder)] if is_export
               else runs.load_runs(folder, wanted, report=_report))
+    _report(f"evaluating {len(loaded)} run(s), {args.episodes} episodes each (the first call "
+            "compiles)")
     rows = evaluate.evaluate_runs(loaded, args.episodes, args.seed, args.deterministic)
     how = "mean action" if args.deterministic else "sampled actions"
     if not args.quiet:

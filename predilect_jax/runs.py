@@ -225,7 +225,7 @@ def load_runs(folder: str | Path, wanted: list[str] | None = None,
     """Every run of ``wanted`` (default: all) of a sweep folder, in grid order; a
     ConfigError for a run name not in it, or a run no checkpoint holds."""
     folder = Path(folder)
-    _, cfg, specs = _folder_meta(folder)
+    meta, cfg, specs = _folder_meta(folder)
     if wanted is not None:
         check_runs(folder, wanted)
     by_name = {s.name: s for s in specs}
@@ -240,6 +240,10 @@ def load_runs(folder: str | Path, wanted: list[str] | None = None,
     order = [s.name for s in specs if wanted is None or s.name in wanted]
     missing = [r for r in order if r not in found]
     if missing and (wanted is not None or not found):
+        if meta.get("merged_from"):
+            parts = ", ".join(p["folder"] for p in meta["merged_from"])
+            raise ConfigError(f"{folder}: a merged folder keeps no checkpoints; load run "
+                              f"{missing[0]!r} from the part that ran it ({parts})")
         raise ConfigError(f"{folder}: no checkpoint holds run {missing[0]!r} (checkpoints/ "
                           "is empty or was not kept; a run checkpoints every "
                           "--checkpoint-every chunks and at its end)")

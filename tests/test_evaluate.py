@@ -242,6 +242,12 @@ def test_bad_runs_videos_and_envs_are_one_line(tmp_path, capsys):
     assert f"{folder}: no checkpoint holds run 'baseline-q10-s0'" in err
     err = _error(capsys, ["export", str(folder), "--out", str(tmp_path / "x")])
     assert "has 2 runs: choose one with --run NAME (baseline-q10-s0, baseline-q10-s1)" in err
+    meta = json.loads((folder / "sweep.json").read_text())
+    meta["merged_from"] = [{"folder": "part-a"}, {"folder": "part-b"}]
+    (folder / "sweep.json").write_text(json.dumps(meta))
+    err = _error(capsys, ["evaluate", str(folder), "--run", "baseline-q10-s1"])
+    assert err.endswith("a merged folder keeps no checkpoints; load run 'baseline-q10-s1' "
+                        "from the part that ran it (part-a, part-b)")
     import predilect_jax
 
     with pytest.raises(Exception, match="run 'x' is not in"):
