@@ -67,3 +67,20 @@ def test_update_profile_benchmark_times_every_part():
             "10 updates, measured every 10"} <= set(times), times
     assert all(t > 0 for t in times.values())
     assert "at every 10th" in p.stdout and "env steps/s" in p.stdout
+
+
+def test_record_keeps_the_raw_output_and_its_tables(tmp_path):
+    out = tmp_path / "r.json"
+    code = ("print('device: cpu'); print('| env | steps/s |'); print('|---|---|'); "
+            "print('| target | 1,234 |'); print('| social_nav | 5 |'); print('done')")
+    p = run_benchmark("record.py", str(out), "--", sys.executable, "-c", code)
+    assert "| target | 1,234 |" in p.stdout  # passed through
+    rec = json.loads(out.read_text())
+    assert rec["exit_status"] == 0 and rec["command"].endswith(code)
+    assert rec["tables"] == [[{"env": "target", "steps/s": "1,234"},
+                              {"env": "social_nav", "steps/s": "5"}]]
+    assert rec["stdout"].startswith("device: cpu") and rec["git_commit"]
+    bad = subprocess.run([sys.executable, "benchmarks/record.py", str(out), "--",
+                          sys.executable, "-c", "import sys; sys.exit(3)"], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert bad.returncode == 3 and json.loads(out.read_text())["exit_status"] == 3
