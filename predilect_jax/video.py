@@ -19,9 +19,15 @@ BAND = 34  # pixels of the text band above each frame
 
 
 def check_renderable(env: str) -> None:
+    """ConfigError unless env ``env`` can be drawn here: it has a renderer and, for the MuJoCo
+    envs, an OpenGL platform opens (checked at once, before any rollout)."""
     if env not in RENDERABLE:
         raise ConfigError(f"--video: env {env!r} has no renderer; allowed: "
                           f"{', '.join(RENDERABLE)}")
+    if env != "social_nav":
+        from predilect_jax.feedback.render import check_gl
+
+        check_gl()
 
 
 def episode(run: Run, seed: int = 0, deterministic: bool = False) -> dict[str, np.ndarray]:

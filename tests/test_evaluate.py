@@ -261,3 +261,19 @@ def test_the_readme_example_runs(sn_folder, capsys):
                 if "predilect_jax.load(" in b.split("```")[0]]
     exec(block.replace("runs/social_nav-sweep-20261220-071738", str(sn_folder)), {})
     assert "social_nav 20" in capsys.readouterr().out  # the env and the checkpoint step
+
+
+def test_no_opengl_platform_is_one_line_before_any_work(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    folder = _fake_sweep(tmp_path, "reacher")  # no checkpoint: the check comes first
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    got = subprocess.run([sys.executable, "-m", "predilect_jax.cli", "evaluate", str(folder),
+                          "--video", str(tmp_path / "v.mp4")], capture_output=True, text=True,
+                         env={**env, "MUJOCO_GL": "glfw"}, cwd=Path(__file__).parents[1])
+    assert got.returncode == 2, got.stderr
+    (line,) = got.stderr.strip().splitlines()
+    assert "MuJoCo could not open an OpenGL context with MUJOCO_GL=glfw" in line
+    assert "Debian's libegl1" in line and "libosmesa6" in line

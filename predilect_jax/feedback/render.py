@@ -24,6 +24,32 @@ def frames(env_name: str, env: Any, states: Any, scale: int = 24) -> np.ndarray:
     return mujoco_frames(env, np.asarray(states.qpos), height=10 * scale, width=16 * scale)
 
 
+def check_gl() -> None:
+    """Opens (and closes) MuJoCo's offscreen renderer on an empty model: the ConfigError of
+    ``mujoco_frames`` now, before any work, where no OpenGL platform is found."""
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    _renderer(model, 8, 8).close()
+
+
+def _renderer(model: Any, height: int, width: int):
+    import warnings
+
+    import mujoco
+
+    try:
+        with warnings.catch_warnings():  # glfw warns of each step that failed: one line below
+            warnings.simplefilter("ignore")
+            return mujoco.Renderer(model, height=height, width=width)
+    except Exception as e:  # noqa: BLE001  (platform errors come in several types)
+        gl = os.environ.get("MUJOCO_GL", "(unset: glfw, which needs a display)")
+        raise ConfigError(
+            f"MuJoCo could not open an OpenGL context with MUJOCO_GL={gl} ({type(e).__name__}: "
+            f"{e}); set MUJOCO_GL=egl (needs libEGL, e.g. Debian's libegl1) or MUJOCO_GL=osmesa "
+            "(needs libOSMesa, e.g. Debian's libosmesa6) before starting") from None
+
+
 def mujoco_frames(env: Any, qpos: np.ndarray, height: int = 240, width: int = 384) -> np.ndarray:
     """Frames of an MJX env's positions ``qpos`` ``[T, nq]``: the model's tracking camera when it
     has one (HalfCheetah, Walker2d), else a view from above (Reacher)."""
@@ -31,14 +57,7 @@ def mujoco_frames(env: Any, qpos: np.ndarray, height: int = 240, width: int = 38
 
     model = env.mj_model
     data = mujoco.MjData(model)
-    try:
-        renderer = mujoco.Renderer(model, height=height, width=width)
-    except Exception as e:  # noqa: BLE001  (platform errors come in several types)
-        gl = os.environ.get("MUJOCO_GL", "(unset: glfw, which needs a display)")
-        raise ConfigError(
-            f"MuJoCo could not open an OpenGL context with MUJOCO_GL={gl} ({type(e).__name__}: "
-            f"{e}); set MUJOCO_GL=egl (needs libEGL, e.g. Debian's libegl1) or MUJOCO_GL=osmesa "
-            "(needs libOSMesa) before starting") from None
+    renderer = _renderer(model, height, width)
     camera: Any = -1
     if model.ncam > 0:
         camera = 0
