@@ -140,7 +140,53 @@ def qe_social_reacher(root: Path) -> str:
     return "\n".join(lines)
 
 
+def _recorded(root: Path, name: str) -> list[list[dict[str, str]]]:
+    """The parsed tables of a ``benchmarks/record.py`` output."""
+    return _json(root, f"benchmarks/results/{name}.json")["tables"]
+
+
+def bench_env_throughput_cpu(root: Path) -> str:
+    """CPU env steps/s of social_nav and target at 256 envs."""
+    (rows,) = _recorded(root, "env_throughput-social_nav-cpu")
+    lines = ["| env | parallel envs | env steps/s |", "|---|---|---|"]
+    for r in rows:
+        name = r["env"] if r["env"] != "target" else "target (baseline: the wrapper's own cost)"
+        lines.append(f"| {name} | {r['parallel envs']} | {r['env steps/s']} |")
+    return "\n".join(lines)
+
+
+def bench_reward_steps_cpu(root: Path) -> str:
+    """Full-batch against bucketed reward-model steps on the CPU."""
+    (rows,) = _recorded(root, "reward_steps-target-cpu")
+    cols = ("budget", "full-batch steps s", "bucketed steps s", "speed-up",
+            "largest parameter difference")
+    return "\n".join(["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+                     + ["| " + " | ".join(r[c] for c in cols) + " |" for r in rows])
+
+
+def bench_ls_cap_physics(root: Path) -> str:
+    """What the line-search cap of 4 changes in 100 random-action steps, per MJX env, beside
+    a 1e-6 change of the initial joint velocities."""
+    def sci(x: str) -> str:
+        v = float(x)
+        return "0" if v == 0 else f"{v:.1e}".replace("e-0", "e-")
+    lines = ["| env | mean abs diff of the 100-step return | largest | mean abs obs diff at "
+             "step 10 |", "|---|---|---|---|"]
+    for env in ("halfcheetah", "walker2d", "reacher"):
+        (rows,) = _recorded(root, f"ls_cap_check-{env}-cpu")
+        by = {r["run"]: r for r in rows}
+        for run, label in (("cap 4", f"{env}, cap 4"), ("model's cap, qvel + 1e-6",
+                           f"{env}, cap 50 with every initial joint velocity moved by 1e-6")):
+            r = by[run]
+            lines.append(f"| {label} | {r['mean abs return diff']} | {r['largest']} | "
+                         f"{sci(r['mean abs obs diff at step 10'])} |")
+    return "\n".join(lines)
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
+    "bench-env-throughput-cpu": bench_env_throughput_cpu,
+    "bench-reward-steps-cpu": bench_reward_steps_cpu,
+    "bench-ls-cap-physics": bench_ls_cap_physics,
     "qe-target-linear": qe_target_linear,
     "qe-target-tanh": qe_target_tanh,
     "qe-target-bench": qe_target_bench,

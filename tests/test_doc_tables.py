@@ -30,6 +30,7 @@ def _copy(tmp_path, dt):
         shutil.copy(ROOT / doc, tmp_path / doc)
     shutil.copytree(ROOT / dt.QE, tmp_path / dt.QE,
                     ignore=shutil.ignore_patterns("*.png", "*.svg", "*.csv", "*.jsonl", "*.log"))
+    shutil.copytree(ROOT / "benchmarks" / "results", tmp_path / "benchmarks" / "results")
     return tmp_path
 
 
@@ -52,6 +53,12 @@ def test_a_changed_result_or_a_changed_table_is_caught(tmp_path):
                                                   "highlights | 0.19", 1))
     assert dt.stale(root) == ["README.md: qe-target-bench"]
     assert dt.render(readme.read_text(), root) == text  # regenerating mends it
+    readme.write_text(text)
+    raw = root / "benchmarks" / "results" / "env_throughput-social_nav-cpu.json"
+    rec = json.loads(raw.read_text())
+    rec["tables"][0][0]["env steps/s"] = "1"
+    raw.write_text(json.dumps(rec))
+    assert dt.stale(root) == ["docs/benchmarks.md: bench-env-throughput-cpu"]
 
 
 def test_bold_marks_the_criterion():
