@@ -55,10 +55,8 @@ def main():
     p.add_argument("--env", default="social_nav")
     p.add_argument("--batch", default="256,4096")
     p.add_argument("--steps", type=int, default=200)
-    p.add_argument("--json", default=None, metavar="FILE",
-                   help="also write the rows, the device and the versions as JSON")
     p.add_argument("--repeat", type=int, default=1,
-                   help="time each row this many times and report each and the best")
+                   help="time each row this many times and print the best")
     p.add_argument("--ls-iterations", default="",
                    help="comma-separated line-search caps to repeat the MJX row with (0: the model's)")
     a = p.parse_args()
@@ -73,23 +71,11 @@ def main():
     print(f"device: {jax.devices()[0].device_kind}")
     print("| env | line-search cap | parallel envs | env steps/s |")
     print("|---|---|---|---|")
-    rows = []
     for b in [int(x) for x in a.batch.split(",")]:
         for name, cap in [(a.env, c) for c in (caps or [None])] + [("target", None)]:
             label = "model's" if cap is None else str(cap)
-            times = [rate(name, b, a.steps, cap) for _ in range(max(1, a.repeat))]
-            rows.append({"env": name, "ls_iterations": cap, "parallel_envs": b,
-                         "steps": a.steps, "env_steps_per_second": max(times),
-                         "each": times})
-            print(f"| {name} | {label} | {b} | {max(times):,.0f} |", flush=True)
-    if a.json:
-        from predilect_jax import results
-
-        results.write_json(Path(a.json), {
-            "command": "python benchmarks/env_throughput.py " + " ".join(sys.argv[1:]),
-            "date": time.strftime("%Y-%m-%d"), "device": jax.devices()[0].device_kind,
-            "environment": results.environment_info(), "git_commit": results.git_commit(),
-            "rows": rows})
+            best = max(rate(name, b, a.steps, cap) for _ in range(max(1, a.repeat)))
+            print(f"| {name} | {label} | {b} | {best:,.0f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -20,7 +20,9 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from predilect_jax.results import git_commit, git_dirty  # noqa: E402
 
 
 def tables(text: str) -> list[list[dict[str, str]]]:
@@ -38,14 +40,6 @@ def tables(text: str) -> list[list[dict[str, str]]]:
             out.append(rows)
         rows, header = [], None
     return out
-
-
-def _git(*args: str) -> str | None:
-    try:
-        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
 
 
 def main(argv: list[str]) -> int:
@@ -66,7 +60,7 @@ def main(argv: list[str]) -> int:
         "command": " ".join(command), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
                     "python": platform.python_version()},
-        "git_commit": _git("rev-parse", "HEAD"), "git_dirty": bool(_git("status", "--porcelain")),
+        "git_commit": git_commit(), "git_dirty": git_dirty(),
         "exit_status": proc.returncode, "wall_seconds": round(time.time() - t0, 1),
         "tables": tables(stdout), "stdout": stdout, "stderr": stderr[-20000:],
     }

@@ -16,16 +16,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from predilect_jax import results
-from predilect_jax.runs import Run
+from predilect_jax.runs import Run, compiled_rollout
 from predilect_jax.summary import ci95, read_run
 
 GROUP = 32  # runs per compiled evaluation (the last group padded)
-
-
-def _stacked(runs: list[Run]):
-    return jax.tree.map(lambda *x: jnp.stack(x),
-                        *[(r.policy_params, r.policy_obs_stats, r.reward_params,
-                           r.reward_obs_stats) for r in runs])
 
 
 def rollouts(runs: list[Run], episodes: int, seed: int = 0,
@@ -34,22 +28,15 @@ def rollouts(runs: list[Run], episodes: int, seed: int = 0,
     one program (one folder). Groups of ``GROUP`` runs are vmapped in one compiled call."""
     if not runs:
         return []
-    head = runs[0]
     key = jax.random.PRNGKey(seed)
-
-    def one(params):
-        pp, ps, rp, rs = params
-        r = head.replace(policy_params=pp, policy_obs_stats=ps, reward_params=rp,
-                         reward_obs_stats=rs)
-        return r.rollout(key, episodes, deterministic=deterministic)
-
     size = min(GROUP, len(runs))
-    fn = jax.jit(jax.vmap(one))
+    fn = compiled_rollout(runs[0].program, episodes, deterministic, vmapped=True)
     out = []
     for i in range(0, len(runs), size):
         part = runs[i:i + size]
         padded = part + [part[-1]] * (size - len(part))
-        got = jax.device_get(fn(_stacked(padded)))
+        stacked = jax.tree.map(lambda *x: jnp.stack(x), *[r.params for r in padded])
+        got = jax.device_get(fn(key, stacked))
         out += [{k: np.asarray(v[j]) for k, v in got.items()} for j in range(len(part))]
     return out
 

@@ -3,5 +3,4 @@ configs are built from them there. Importable from here as before."""
 
 from predilect_jax.config.presets import *  # noqa: F401,F403
 from predilect_jax.config.presets import (  # noqa: F401  (names star-import leaves out)
-    _LITERAL, _PAPER, _SMOKE, _TABLES, LITERAL_HIGHLIGHTS, MJX_PHYSICS, PAPER_FEATURES, PRESETS,
-    THRESHOLDS, Preset, explain_features, get)
+    _LITERAL, _PAPER, _SMOKE, _TABLES)

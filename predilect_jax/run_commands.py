@@ -58,11 +58,11 @@ def cmd_evaluate(args) -> int:
     _setup_jax_cache()
     from predilect_jax import evaluate, results, runs
 
-    is_export = not (folder / "sweep.json").is_file()
-    names = [runs.load_export(folder).name] if is_export else runs.run_names(folder)
+    exported = None if (folder / "sweep.json").is_file() else runs.load_export(folder)
+    names = [exported.name] if exported else runs.run_names(folder)
     wanted = list(dict.fromkeys(args.run)) if args.run else None
     if wanted:
-        if is_export:
+        if exported:
             bad = [r for r in wanted if r not in names]
             if bad:
                 raise UsageError(f"run {bad[0]!r} is not in {folder}; it holds {names[0]!r} only")
@@ -72,10 +72,9 @@ def cmd_evaluate(args) -> int:
         _check_video(args, wanted, names)
         from predilect_jax import video
 
-        video.check_renderable(runs._folder_meta(folder)[0]["env"] if not is_export
-                               else runs.load_export(folder).config.env)
-    loaded = ([runs.load_export(folder)] if is_export
-              else runs.load_runs(folder, wanted, report=_report))
+        video.check_renderable(exported.config.env if exported
+                               else runs._folder_meta(folder)[0]["env"])
+    loaded = [exported] if exported else runs.load_runs(folder, wanted, report=_report)
     _report(f"evaluating {len(loaded)} run(s), {args.episodes} episodes each (the first call "
             "compiles)")
     rows = evaluate.evaluate_runs(loaded, args.episodes, args.seed, args.deterministic)

@@ -19,6 +19,7 @@ Export folder (``export``)::
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from pathlib import Path
@@ -71,6 +72,13 @@ class Run:
     def info(self) -> dict[str, Any]:
         """``source`` as a dict."""
         return dict(self.source)
+
+    @property
+    def params(self) -> tuple:
+        """(policy params, policy obs stats, reward params, reward obs stats): what
+        ``compiled_rollout`` takes."""
+        return (self.policy_params, self.policy_obs_stats, self.reward_params,
+                self.reward_obs_stats)
 
     @property
     def learns_reward(self) -> bool:
@@ -141,6 +149,21 @@ class Run:
         if record:
             out["steps"] = {k: v for k, v in steps.items() if k != "features"}
         return out
+
+
+@functools.lru_cache(maxsize=32)
+def compiled_rollout(program: TrainProgram, episodes: int, deterministic: bool = False,
+                     record: bool = False, vmapped: bool = False):
+    """``Run.rollout`` as a jitted function of ``(key, run.params)``, built once per program
+    and settings: a ``Run``'s name and source are static fields, so jitting a ``Run`` itself
+    compiles anew for every run. ``vmapped``: over a leading run axis of the params."""
+    def one(key, params):
+        pp, ps, rp, rs = params
+        run = Run(name="", spec=None, config=program.config, program=program, source=(),
+                  policy_params=pp, policy_obs_stats=ps, reward_params=rp, reward_obs_stats=rs)
+        return run.rollout(key, episodes, deterministic=deterministic, record=record)
+
+    return jax.jit(jax.vmap(one, in_axes=(None, 0)) if vmapped else one)
 
 
 def render_state(env, pipeline_state):

@@ -41,7 +41,7 @@ from predilect_jax.faults import DiskFullError, StopOnSignal, is_disk_full
 from predilect_jax.grid import RunSpec, grid_params
 from predilect_jax.metrics_log import RunMetrics
 from predilect_jax.config import ConfigError
-from predilect_jax.summary import read_meta, summarize
+from predilect_jax.summary import summarize
 from predilect_jax.train import TrainConfig, TrainProgram, make_train, vmap_chunk
 
 
@@ -283,35 +283,12 @@ def load_run_state(folder: str | Path, run: str | None = None):
     """(program, train state) of one run of a sweep folder, from its newest good checkpoint.
 
     ``run``: a run name such as ``ppo-true-q0-s0`` (default: the grid's first run). The state
-    is that run's slice of its batch, on the default device.
-    """
-    folder = Path(folder)
-    meta = read_meta(folder)
-    cfg = TrainConfig.from_json(meta["train"])
-    specs = [RunSpec(**s) for s in meta["grid"]]
-    names = [s.name for s in specs]
-    run = run or names[0]
-    if run not in names:
-        raise ConfigError(f"run {run!r} is not in {folder}; runs: {', '.join(names)}")
-    timing = json.loads((folder / "timing.json").read_text()) if (
-        folder / "timing.json").exists() else {}
-    for bdir in sorted((folder / "checkpoints").glob("batch-*")):
-        ck = Checkpoints(bdir, writer=False)  # a sweep may be writing it now
-        steps = ck.steps()
-        if not steps:
-            continue
-        runs = json.loads((ck.manifests / f"{steps[-1]}.json").read_text())["meta"]["runs"]
-        if run not in runs:
-            continue
-        size = timing.get(bdir.name, {}).get("padded_to", len(runs))
-        batch = [specs[names.index(r)] for r in runs]
-        dyn, keys = grid_params(cfg, batch + [batch[-1]] * (size - len(batch)))
-        prog = make_train(cfg)
-        template = jax.eval_shape(jax.vmap(prog.init), keys, dyn)
-        restored = ck.restore_latest(template)
-        if restored is None:
-            continue
-        _, state = restored
+    is that run's slice of its batch, on the default device (``runs.restore_batches``)."""
+    from predilect_jax.runs import check_runs, restore_batches, run_names
+
+    run = run or run_names(folder)[0]
+    check_runs(folder, [run])
+    for prog, runs, _, state in restore_batches(folder, [run]):
         i = runs.index(run)
         return prog, jax.tree.map(lambda x: jnp.asarray(x[i]), state)
     raise ConfigError(f"{folder}: no checkpoint holds run {run!r}")

@@ -12,7 +12,7 @@ import jax
 import numpy as np
 
 from predilect_jax.config import ConfigError
-from predilect_jax.runs import Run
+from predilect_jax.runs import Run, compiled_rollout
 
 RENDERABLE = ("halfcheetah", "reacher", "social_nav", "walker2d")
 BAND = 34  # pixels of the text band above each frame
@@ -33,8 +33,8 @@ def check_renderable(env: str) -> None:
 def episode(run: Run, seed: int = 0, deterministic: bool = False) -> dict[str, np.ndarray]:
     """One episode of ``run`` (the first of ``Run.rollout``'s with key ``PRNGKey(seed)``): its
     per-step ``true_reward``, ``learned_reward`` ``[T]`` and render states, cut at its end."""
-    got = jax.device_get(jax.jit(lambda r: r.rollout(
-        jax.random.PRNGKey(seed), 1, deterministic=deterministic, record=True))(run))
+    fn = compiled_rollout(run.program, 1, deterministic, record=True)
+    got = jax.device_get(fn(jax.random.PRNGKey(seed), run.params))
     n = max(1, int(got["length"][0]))
     steps = got["steps"]
     return {"true_reward": np.asarray(steps["true_reward"][:n, 0]),
