@@ -9,6 +9,10 @@ Each table sits between two markers in its markdown file::
     .venv/bin/python experiments/doc_tables.py            # rewrites every marked table
     .venv/bin/python experiments/doc_tables.py --check    # exit 1, naming the tables that differ
 
+The tables of this module are the README's and docs/'s query-efficiency and benchmark tables;
+``doc_tables_*.py`` beside it add their own (each defines ``TABLES`` and the ``DOCS`` it
+fills), and every one is written and checked by this command.
+
 ``tests/test_doc_tables.py`` runs the check, so a table cannot disagree with its files. A
 multiplier is bold where it is at least 1.5 with its whole 95% interval above 1 (the
 query-efficiency criterion); ">=" marks a lower bound (PREDILECT above the largest baseline
@@ -17,6 +21,7 @@ budget run), "<=" an upper one (below the smallest).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import re
 import sys
@@ -192,6 +197,24 @@ TABLES: dict[str, Callable[[Path], str]] = {
     "qe-target-bench": qe_target_bench,
     "qe-social-reacher": qe_social_reacher,
 }
+
+
+def _plugins() -> tuple[str, ...]:
+    """Merge the ``TABLES`` and ``DOCS`` of every ``doc_tables_*.py`` beside this file."""
+    docs = list(DOCS)
+    for path in sorted(Path(__file__).resolve().parent.glob("doc_tables_*.py")):
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        clash = set(mod.TABLES) & set(TABLES)
+        if clash:
+            raise KeyError(f"{path.name} redefines tables {sorted(clash)}")
+        TABLES.update(mod.TABLES)
+        docs += [d for d in mod.DOCS if d not in docs]
+    return tuple(docs)
+
+
+DOCS = _plugins()
 
 
 def regions(text: str) -> list[tuple[str, str]]:
