@@ -1,17 +1,23 @@
 #!/usr/bin/env bash
 # Measures the CPU figures docs/benchmarks.md quotes, each through benchmarks/record.py into
 # benchmarks/results/NAME-cpu.json (command, machine, commit, stdout and its tables). Run it on
-# the 2-core CPU with nothing else running (about 20 minutes):
+# the 2-core CPU with nothing else running (about 20 minutes for the benchmarks):
 #
 #   bash benchmarks/cpu_raw_outputs.sh [NAME ...]
 #
 # NAME: env_throughput-social_nav, env_throughput-halfcheetah-ls, vmap_runs-halfcheetah-ls,
 # ls_cap_check-halfcheetah, ls_cap_check-walker2d, ls_cap_check-reacher, reward_steps-target
-# (default: all).
+# (default: these), and the experiments docs/design.md quotes: feature_stats-halfcheetah,
+# feature_stats-reacher, feature_stats-walker2d (the explainer thresholds), reward_check-reacher,
+# reward_check-reacher-raw, reward_check-halfcheetah, reward_check-halfcheetah-raw (the reward
+# model on the initial policy's segments, standardised and raw inputs); "all" runs every one.
 set -u
 py=${PY:-.venv/bin/python}
 export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-$PWD/.cache/jax}
-names=${*:-env_throughput-social_nav env_throughput-halfcheetah-ls vmap_runs-halfcheetah-ls ls_cap_check-halfcheetah ls_cap_check-walker2d ls_cap_check-reacher reward_steps-target}
+bench="env_throughput-social_nav env_throughput-halfcheetah-ls vmap_runs-halfcheetah-ls ls_cap_check-halfcheetah ls_cap_check-walker2d ls_cap_check-reacher reward_steps-target"
+expts="feature_stats-halfcheetah feature_stats-reacher feature_stats-walker2d reward_check-reacher reward_check-reacher-raw reward_check-halfcheetah reward_check-halfcheetah-raw"
+names=${*:-$bench}
+[ "$names" = all ] && names="$bench $expts"
 for name in $names; do
   case $name in
     env_throughput-social_nav) cmd=(benchmarks/env_throughput.py --env social_nav --batch 256 --steps 200 --repeat 3) ;;
@@ -21,6 +27,13 @@ for name in $names; do
     ls_cap_check-walker2d) cmd=(experiments/ls_cap_check.py --env walker2d) ;;
     ls_cap_check-reacher) cmd=(experiments/ls_cap_check.py --env reacher --caps 4,8) ;;
     reward_steps-target) cmd=(benchmarks/reward_steps.py --env target --budgets 10,100 --runs 4) ;;
+    feature_stats-halfcheetah) cmd=(experiments/feature_stats.py --env halfcheetah --steps 40000 --reports 2) ;;
+    feature_stats-reacher) cmd=(experiments/feature_stats.py --env reacher --steps 100000 --reports 5) ;;
+    feature_stats-walker2d) cmd=(experiments/feature_stats.py --env walker2d --steps 40000 --reports 2) ;;
+    reward_check-reacher) cmd=(experiments/reacher_reward_check.py --env reacher --policy init) ;;
+    reward_check-reacher-raw) cmd=(experiments/reacher_reward_check.py --env reacher --policy init --raw-obs) ;;
+    reward_check-halfcheetah) cmd=(experiments/reacher_reward_check.py --env halfcheetah --policy init) ;;
+    reward_check-halfcheetah-raw) cmd=(experiments/reacher_reward_check.py --env halfcheetah --policy init --raw-obs) ;;
     *) echo "unknown $name"; continue ;;
   esac
   start=$(date +%s)

@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.record import tables as _md_tables  # noqa: E402
 
 DOCS = ("README.md", "docs/design.md", "docs/benchmarks.md", "docs/reliability.md",
-        "docs/feedback.md")
+        "docs/feedback.md", "experiments/results/reacher-obs-norm-cpu/README.md")
 RESULTS = Path("experiments/results")
 
 
@@ -165,7 +165,62 @@ def bench_paper_grids_100(root: Path) -> str:
     return "\n".join(lines)
 
 
+def feedback_study_sim(root: Path) -> str:
+    """The scripted labelling study: each method's reward model on held-out study pairs and
+    on current-policy pairs, and the final true return (``feedback_study.py``'s table)."""
+    lines = ["| method | answers | seeds | held-out study pairs: accuracy (per seed) | correlation "
+             "of predicted and true segment returns | current-policy pairs: accuracy, first 10% "
+             "of updates | last 10% | final true return |", "|---|---|---|---|---|---|---|---|"]
+    for method in ("predilect", "baseline"):
+        (folder,) = sorted((root / RESULTS / "feedback-study-sim").glob(f"study-{method}-*"))
+        (summ,) = json.loads((folder / "summary.json").read_text())
+        held = list(json.loads((folder / "heldout.json").read_text())["runs"].values())
+        def mean(key: str) -> float:
+            return sum(h[key] for h in held) / len(held)
+        lines.append(
+            f"| {method} | {summ['queries']} | {summ['seeds']} | {mean('accuracy'):.3f} ("
+            + ", ".join(f"{h['accuracy']:.2f}" for h in held) + f") | "
+            f"{mean('return_correlation'):.2f} | {mean('accuracy_first10'):.3f} | "
+            f"{mean('accuracy_last10'):.3f} | {summ['final_return_mean']:.2f} |")
+    return "\n".join(lines)
+
+
+def design_social_nav_tuning(root: Path) -> str:
+    """PPO on social navigation's true reward under the settings the defaults came from."""
+    rec = json.loads((root / RESULTS / "social_nav-tuning-cpu" / "output.json").read_text())
+    (rows,) = rec["tables"]
+    lines = ["| progress weight | gamma | log std init | final returns | mean |",
+             "|---|---|---|---|---|"]
+    for r in rows:
+        gamma = r["gamma"] + (" (paper)" if r["gamma"] == "0.99" else "")
+        lines.append(f"| {r['progress weight']} | {gamma} | {r['log std init']} | "
+                     f"{r['final returns']} | {r['mean']} |")
+    return "\n".join(lines)
+
+
+def reward_check(root: Path, name: str) -> dict[str, float]:
+    """The last epoch's line of a recorded ``reacher_reward_check.py`` run, as numbers."""
+    text = json.loads((root / f"benchmarks/results/{name}-cpu.json").read_text())["stdout"]
+    last = [ln for ln in text.splitlines() if ln.startswith("epoch ")][-1].split()
+    return {"epochs": int(last[1]), **{k: float(v) for k, v in zip(last[2::2], last[3::2])}}
+
+
+def reacher_offline_fit(root: Path) -> str:
+    """The reward model fitted offline to 400 pairs of Reacher's initial policy."""
+    fits = [(label, reward_check(root, name)) for label, name in (
+        ("raw (`--raw-obs`)", "reward_check-reacher-raw"),
+        ("standardised (default)", "reward_check-reacher"))]
+    (epochs,) = {r["epochs"] for _, r in fits}
+    lines = [f"| reward-model input | train accuracy ({epochs} epochs) | test accuracy, 2000 "
+             "fresh pairs | per-step corr. with minus the control cost |", "|---|---|---|---|"]
+    for label, r in fits:
+        lines.append(f"| {label} | {r['train_acc']:.2f} | {r['acc']:.2f} | "
+                     f"{r['corr_-ctrl']:+.2f} |")
+    return "\n".join(lines)
+
+
 TABLES = {
+    "reacher-offline-fit": reacher_offline_fit,
     "bench-paper-sweeps-5seeds": bench_paper_sweeps_5seeds,
     "bench-paper-grid-reacher": bench_paper_grid_reacher,
     "bench-paper-grids-100": bench_paper_grids_100,
