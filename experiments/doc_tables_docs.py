@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.record import tables as _md_tables  # noqa: E402
 
 DOCS = ("README.md", "docs/design.md", "docs/benchmarks.md", "docs/reliability.md",
-        "docs/feedback.md", "experiments/results/reacher-obs-norm-cpu/README.md")
+        "docs/feedback.md")
 RESULTS = Path("experiments/results")
 
 
@@ -198,29 +198,7 @@ def design_social_nav_tuning(root: Path) -> str:
     return "\n".join(lines)
 
 
-def reward_check(root: Path, name: str) -> dict[str, float]:
-    """The last epoch's line of a recorded ``reacher_reward_check.py`` run, as numbers."""
-    text = json.loads((root / f"benchmarks/results/{name}-cpu.json").read_text())["stdout"]
-    last = [ln for ln in text.splitlines() if ln.startswith("epoch ")][-1].split()
-    return {"epochs": int(last[1]), **{k: float(v) for k, v in zip(last[2::2], last[3::2])}}
-
-
-def reacher_offline_fit(root: Path) -> str:
-    """The reward model fitted offline to 400 pairs of Reacher's initial policy."""
-    fits = [(label, reward_check(root, name)) for label, name in (
-        ("raw (`--raw-obs`)", "reward_check-reacher-raw"),
-        ("standardised (default)", "reward_check-reacher"))]
-    (epochs,) = {r["epochs"] for _, r in fits}
-    lines = [f"| reward-model input | train accuracy ({epochs} epochs) | test accuracy, 2000 "
-             "fresh pairs | per-step corr. with minus the control cost |", "|---|---|---|---|"]
-    for label, r in fits:
-        lines.append(f"| {label} | {r['train_acc']:.2f} | {r['acc']:.2f} | "
-                     f"{r['corr_-ctrl']:+.2f} |")
-    return "\n".join(lines)
-
-
 TABLES = {
-    "reacher-offline-fit": reacher_offline_fit,
     "bench-paper-sweeps-5seeds": bench_paper_sweeps_5seeds,
     "bench-paper-grid-reacher": bench_paper_grid_reacher,
     "bench-paper-grids-100": bench_paper_grids_100,

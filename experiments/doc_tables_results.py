@@ -1,6 +1,7 @@
 """The results tables of experiments/results/*/README.md (all but query-efficiency's, which
 are doc_tables_results_qe.py's), generated from each folder's committed files: the sweeps'
-``summary.json`` and ``reacher-reward-variants-cpu/output.txt``. Loaded by
+``summary.json``, ``reacher-reward-variants-cpu/output.txt`` and the recorded offline fits
+``benchmarks/results/reward_check-reacher*-cpu.json``. Loaded by
 experiments/doc_tables.py, which writes and checks them.
 
 Some tables have columns computed from the runs' per-update metrics (``runs/*/metrics.csv``),
@@ -224,7 +225,29 @@ def _cpu3(folder: str, tag: str, groups: tuple, cols: list[str]):
                           + KEPT[f"{tag} {m}"]) for m, q in groups])
 
 
+def reward_check(root: Path, name: str) -> dict[str, float]:
+    """The last epoch's line of a recorded ``reacher_reward_check.py`` run, as numbers."""
+    text = json.loads((root / f"benchmarks/results/{name}-cpu.json").read_text())["stdout"]
+    last = [ln for ln in text.splitlines() if ln.startswith("epoch ")][-1].split()
+    return {"epochs": int(last[1]), **{k: float(v) for k, v in zip(last[2::2], last[3::2])}}
+
+
+def reacher_offline_fit(root: Path) -> str:
+    """The reward model fitted offline to 400 pairs of Reacher's initial policy."""
+    fits = [(label, reward_check(root, name)) for label, name in (
+        ("raw (`--raw-obs`)", "reward_check-reacher-raw"),
+        ("standardised (default)", "reward_check-reacher"))]
+    (epochs,) = {r["epochs"] for _, r in fits}
+    lines = [f"| reward-model input | train accuracy ({epochs} epochs) | test accuracy, 2000 "
+             "fresh pairs | per-step corr. with minus the control cost |", "|---|---|---|---|"]
+    for label, r in fits:
+        lines.append(f"| {label} | {r['train_acc']:.2f} | {r['acc']:.2f} | "
+                     f"{r['corr_-ctrl']:+.2f} |")
+    return "\n".join(lines)
+
+
 TABLES = {
+    "reacher-offline-fit": reacher_offline_fit,
     "halfcheetah-paper-5seeds": paper("halfcheetah-paper-5seeds", 0),
     "halfcheetah-paper": paper("halfcheetah-paper", 0),
     "reacher-paper-5seeds": paper("reacher-paper-5seeds", 1),
