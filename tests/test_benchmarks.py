@@ -84,3 +84,11 @@ def test_record_keeps_the_raw_output_and_its_tables(tmp_path):
                           sys.executable, "-c", "import sys; sys.exit(3)"], cwd=ROOT,
                          capture_output=True, text=True)
     assert bad.returncode == 3 and json.loads(out.read_text())["exit_status"] == 3
+
+
+@pytest.mark.slow
+def test_vmap_branches_benchmark_times_both_ways_with_one_result():
+    p = run_benchmark("vmap_branches.py", "--env", "target", "--preset", "smoke", "--updates", "4")
+    assert "| plain vmap |" in p.stdout and "| named axis |" in p.stdout
+    diff = float(p.stdout.split("states and metrics: ")[1].split()[0])
+    assert diff < 1e-4, p.stdout
