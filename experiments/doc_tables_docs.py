@@ -199,6 +199,7 @@ def design_social_nav_tuning(root: Path) -> str:
 
 
 TABLES = {
+    "feedback-study-sim": feedback_study_sim,
     "bench-paper-sweeps-5seeds": bench_paper_sweeps_5seeds,
     "bench-paper-grid-reacher": bench_paper_grid_reacher,
     "bench-paper-grids-100": bench_paper_grids_100,

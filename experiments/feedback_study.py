@@ -206,6 +206,10 @@ def main():
         summ = res["summary"][0]
         held = [study.pair_accuracy(folder, s.name, heldout, tie=a.tie) for s in specs]
         rows.append((method, folder, first, last, summ, held))
+        (Path(folder) / "heldout.json").write_text(json.dumps({  # what the table below prints
+            "method": method, "heldout_pairs": held[0]["pairs"],
+            "runs": {s.name: {**h, "accuracy_first10": float(f), "accuracy_last10": float(la)}
+                     for s, h, f, la in zip(specs, held, first, last)}}, indent=2) + "\n")
     print("| method | answers | seeds | held-out study pairs: accuracy | return correlation | "
           "current-policy pairs: accuracy, first 10% of updates | last 10% | final true return |")
     print("|---|---|---|---|---|---|---|---|")

@@ -17,7 +17,7 @@ def test_docs_tables_are_registered_and_current():
     dt = _doc_tables()
     for name in ("readme-paper-grids", "design-selection-reacher", "reliability-feedback-load",
                  "bench-update-profile-cpu", "bench-paper-sweeps-5seeds",
-                 "bench-paper-grid-reacher", "bench-paper-grids-100"):
+                 "bench-paper-grid-reacher", "bench-paper-grids-100", "feedback-study-sim"):
         assert name in dt.TABLES
     assert dt.stale() == []
 
@@ -54,6 +54,11 @@ def test_a_changed_file_names_its_table(tmp_path):
     profile.write_text(profile.read_text().replace("| 75.9 | 6% |", "| 79.5 | 6% |"))
     assert stale_docs(root) == ["docs/benchmarks.md: bench-update-profile-cpu"]
     shutil.copy(ROOT / "benchmarks/results/update_profile-social_nav-cpu.txt", profile)
+
+    (held,) = (res / "feedback-study-sim").glob("study-baseline-*/heldout.json")
+    _edit_json(held, lambda h: next(iter(h["runs"].values())).update(accuracy=0.99))
+    assert stale_docs(root) == ["docs/feedback.md: feedback-study-sim"]
+    shutil.copy(ROOT / held.relative_to(root), held)
 
     load = root / "benchmarks" / "results" / "feedback_load-cpu.json"
     _edit_json(load, lambda r: r.update(lost=1))
