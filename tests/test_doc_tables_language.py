@@ -6,7 +6,6 @@ output where their code is the recorded commit's."""
 import importlib.util
 import json
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -85,19 +84,13 @@ def _newest():
     return RESULTS / "heldout-7-31214b0.json", [ROOT / s for s in sets]
 
 
+@pytest.mark.slow
 def test_the_current_rules_reproduce_the_newest_recording():
+    """The code has changed since the newest recording's commit (the 2,000-character cap,
+    modules moved) but no score has: the working tree's rules give that file exactly. A rules
+    change that moves a score fails here; it needs a new recording and table in
+    docs/language.md (experiments/language_eval_outputs.sh)."""
     recorded, data = _newest()
-    commit = recorded.stem.rsplit("-", 1)[1]
-    try:
-        same = subprocess.run(["git", "-C", str(ROOT), "diff", "--quiet", commit, "HEAD", "--",
-                               "predilect_jax/language"], capture_output=True, timeout=60)
-    except (OSError, subprocess.TimeoutExpired) as e:
-        pytest.skip(f"git is not usable here: {e}")
-    if same.returncode == 1:
-        pytest.skip(f"the rules of predilect_jax/language differ between {commit}, which "
-                    f"{recorded.name} was recorded with, and HEAD")
-    if same.returncode != 0:
-        pytest.skip(f"commit {commit} is not in this checkout: {same.stderr.decode().strip()}")
     from predilect_jax.language.backends import make_backend
     from predilect_jax.language.evaluate import evaluate
 
