@@ -10,12 +10,15 @@
 # (default: these), and the experiments docs/design.md quotes: feature_stats-halfcheetah,
 # feature_stats-reacher, feature_stats-walker2d (the explainer thresholds), reward_check-reacher,
 # reward_check-reacher-raw, reward_check-halfcheetah, reward_check-halfcheetah-raw (the reward
-# model on the initial policy's segments, standardised and raw inputs); "all" runs every one.
+# model on the initial policy's segments, standardised and raw inputs), reward_check-social_nav-
+# mix-100 and -1000 (social navigation's reward model on a greedy/random policy mix, 100 and
+# 1,000 labels), vmap_branches-social_nav (the shared branch predicates under vmap, about 11
+# minutes); "all" runs every one.
 set -u
 py=${PY:-.venv/bin/python}
 export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-$PWD/.cache/jax}
 bench="env_throughput-social_nav env_throughput-halfcheetah-ls vmap_runs-halfcheetah-ls ls_cap_check-halfcheetah ls_cap_check-walker2d ls_cap_check-reacher reward_steps-target"
-expts="feature_stats-halfcheetah feature_stats-reacher feature_stats-walker2d reward_check-reacher reward_check-reacher-raw reward_check-halfcheetah reward_check-halfcheetah-raw"
+expts="feature_stats-halfcheetah feature_stats-reacher feature_stats-walker2d reward_check-reacher reward_check-reacher-raw reward_check-halfcheetah reward_check-halfcheetah-raw reward_check-social_nav-mix-100 reward_check-social_nav-mix-1000 vmap_branches-social_nav"
 names=${*:-$bench}
 [ "$names" = all ] && names="$bench $expts"
 for name in $names; do
@@ -34,6 +37,9 @@ for name in $names; do
     reward_check-reacher-raw) cmd=(experiments/reacher_reward_check.py --env reacher --policy init --raw-obs) ;;
     reward_check-halfcheetah) cmd=(experiments/reacher_reward_check.py --env halfcheetah --policy init) ;;
     reward_check-halfcheetah-raw) cmd=(experiments/reacher_reward_check.py --env halfcheetah --policy init --raw-obs) ;;
+    reward_check-social_nav-mix-100) cmd=(experiments/reacher_reward_check.py --env social_nav --policy mix --labels 100) ;;
+    reward_check-social_nav-mix-1000) cmd=(experiments/reacher_reward_check.py --env social_nav --policy mix --labels 1000) ;;
+    vmap_branches-social_nav) cmd=(benchmarks/vmap_branches.py --env social_nav --runs 2 --updates 5) ;;
     *) echo "unknown $name"; continue ;;
   esac
   start=$(date +%s)

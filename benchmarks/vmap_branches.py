@@ -2,16 +2,19 @@
 
   python benchmarks/vmap_branches.py [--env social_nav] [--runs 2] [--updates 5]
 
-A ``lax.cond`` whose predicate differs between vmapped runs becomes a select that runs both
-branches for every run. The training program names its run axis and ORs the predicates of the
-reward-model step and of the auto-reset over it (``TrainProgram.any_run``), so a branch no run
-needs is skipped. ppo-true runs never train their reward model, so the feedback sessions'
-reward-model steps are pure waste when they run. Each row: ``--runs`` ppo-true runs (paper
-preset, distinct seeds), the first chunk of ``--updates`` updates (which holds the first
-feedback session) compiled and run once, then timed from the same initial state; "named axis"
-is ``train.vmap_chunk`` (the trainer's), "plain vmap" is ``jax.vmap`` of the same chunk with
-no axis name (every per-run predicate stays per run). Results: docs/design.md, "Branches
-under vmap".
+A ``lax.cond`` or ``lax.switch`` whose predicate or index differs between vmapped runs becomes
+a select that runs every branch for every run. The training program names its run axis and
+makes those predicates the same for all runs over it (``TrainProgram.any_run``, a ``psum``;
+the reward-model step's row bucket, a ``pmax``), so a branch no run needs is skipped: the
+reward-model SGD step on an empty batch, the auto-reset when no env is done, and every row
+bucket but the one that holds the labelled queries. ppo-true runs never train their reward
+model, so the feedback sessions' reward-model steps are pure waste when they run. Each row:
+``--runs`` ppo-true runs (paper preset, distinct seeds), the first chunk of ``--updates``
+updates (which holds the first feedback session), compiled and run once, then timed from the
+same initial state; "named axis" is ``train.vmap_chunk`` (the trainer's), "plain vmap" is
+``jax.vmap`` of the same chunk with no axis name (every predicate and bucket index per run).
+Both must give the same chunk, and the script says whether they do, bit for bit. Results:
+docs/design.md, "Branches under vmap".
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
 
 from predilect_jax.train import (DynamicParams, TrainConfig, make_train, stack_params,  # noqa: E402
                                  vmap_chunk)
@@ -46,6 +50,7 @@ def main():
     dyn = stack_params([DynamicParams.from_config(cfg)] * a.runs)
     init = jax.jit(jax.vmap(prog.init))
     keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(a.runs))
+    jax.block_until_ready(init(keys, dyn))  # compiled once, outside both rows' times
     print(f"device: {jax.devices()[0].device_kind}; env {a.env}, preset {a.preset}, {a.runs} "
           f"ppo-true runs, {a.updates} updates per chunk (first session at update "
           f"{first_session})", flush=True)
@@ -62,10 +67,12 @@ def main():
         rows.append((name, (time.perf_counter() - t0) / a.updates, first))
         print(f"{name}: {rows[-1][1]:.3f} s per update", flush=True)
     # The shared predicates skip work, never change a result: both ways give the same chunk.
-    diff = max(float(jnp.nanmax(jnp.abs(jnp.asarray(x, jnp.float32) - jnp.asarray(y, jnp.float32)),
-                                 initial=0.0))
-               for x, y in zip(jax.tree.leaves(outs[0]), jax.tree.leaves(outs[1])))
-    print(f"largest difference between the two ways' states and metrics: {diff:.2e}")
+    pairs = list(zip(jax.tree.leaves(outs[0]), jax.tree.leaves(outs[1])))
+    same = all(np.array_equal(np.asarray(x), np.asarray(y), equal_nan=True) for x, y in pairs)
+    diff = max(float(np.nanmax(np.abs(np.asarray(x, np.float64) - np.asarray(y, np.float64)),
+                                initial=0.0)) for x, y in pairs)
+    print(f"the two ways' states and metrics are bitwise equal: {'yes' if same else 'no'} "
+          f"(largest difference {diff:.2e})")
     print()
     print("| branch predicates | s per update | ratio | first chunk, compilation included, s |")
     print("|---|---|---|---|")

@@ -126,7 +126,7 @@ def _parts_table(root: Path, folder: str, env: str, hows: list[str], digits: int
     if len(parts) == 1:
         return [_sweep_row(env, t["runs"], t["env_steps"], t["wall_seconds"], hows[0], digits)]
     rows = [_sweep_row(f"{env}, part {k + 1}", t["runs"], p["env_steps"], p["wall_seconds"],
-                       how, digits) for k, (p, how) in enumerate(zip(parts, hows))]
+                       how, digits) for k, (p, how) in enumerate(zip(parts, hows, strict=True))]
     return rows + [_sweep_row(f"{env}, total", t["runs"], t["env_steps"], t["wall_seconds"],
                               "", digits)]
 
@@ -152,9 +152,9 @@ def bench_paper_grid_reacher(root: Path) -> str:
 
 
 def bench_paper_grids_100(root: Path) -> str:
-    """The paper grids of 2026-12-16, one device command per env, with their line-search cap."""
-    lines = ["| env | runs | line-search cap | env steps (all runs) | sweep wall time | env steps/s |",
-             "|---|---|---|---|---|---|"]
+    """The paper grids of 2026-12-16, one command per env, with their line-search cap."""
+    lines = ["| env | runs | line-search cap | env steps (all runs) | sweep wall time | env "
+             "steps/s |", "|---|---|---|---|---|---|"]
     for env, folder in (("halfcheetah", "halfcheetah-paper"), ("reacher", "reacher-paper-norm")):
         t = _timing(root, folder)
         sweep = json.loads((root / RESULTS / folder / "sweep.json").read_text())
@@ -189,17 +189,18 @@ def design_social_nav_tuning(root: Path) -> str:
     """PPO on social navigation's true reward under the settings the defaults came from."""
     rec = json.loads((root / RESULTS / "social_nav-tuning-cpu" / "output.json").read_text())
     (rows,) = rec["tables"]
-    lines = ["| progress weight | gamma | log std init | final returns | mean |",
-             "|---|---|---|---|---|"]
+    lines = ["| progress weight | gamma | log std init | final returns | mean | stars per 1000 "
+             "steps |", "|---|---|---|---|---|---|"]
     for r in rows:
         gamma = r["gamma"] + (" (paper)" if r["gamma"] == "0.99" else "")
         lines.append(f"| {r['progress weight']} | {gamma} | {r['log std init']} | "
-                     f"{r['final returns']} | {r['mean']} |")
+                     f"{r['final returns']} | {r['mean']} | {r['stars per 1000 steps']} |")
     return "\n".join(lines)
 
 
 TABLES = {
     "feedback-study-sim": feedback_study_sim,
+    "design-social-nav-tuning": design_social_nav_tuning,
     "bench-paper-sweeps-5seeds": bench_paper_sweeps_5seeds,
     "bench-paper-grid-reacher": bench_paper_grid_reacher,
     "bench-paper-grids-100": bench_paper_grids_100,

@@ -57,6 +57,11 @@ KEPT = {
                     "1.43 +- 0.30"],
     "confirm human_distance": ["**2.44 +- 0.34**", "**3.6 +- 2.5**", "0.4 +- 0.7",
                                "150 +- 106", "1.18 +- 0.45"],
+    # The same columns for the comparison rows: the baseline's stars and wall contacts are
+    # the means of "budget 100" above; PPO's contacts, stars and wall contacts are the ranges
+    # of social_nav-ppo-true's 3 seeds, its distance and gain social_nav-h2-cpu's ppo-true.
+    "confirm budget baseline": ["", "", "1.7", "109", ""],
+    "confirm ppo-true": ["1.83", "8-14", "19-22", "1-13", "0.50"],
 }
 
 
@@ -188,11 +193,11 @@ def h2_confirm(root: Path) -> str:
         [["all three", ret["all"]] + KEPT["confirm all"],
          ["distance to people only", ret["human_distance"]] + KEPT["confirm human_distance"],
          ["baseline, 100 queries (`../social_nav-budget-cpu/`, 3 seeds)",
-          mci(2)(_get(root, "social_nav-budget-cpu", "baseline", 100)), "", "", "1.7", "109",
-          ""],
-         ["PPO, true reward (`../social_nav-ppo-true/`, 3 seeds)",
-          mci(2)(_get(root, "social_nav-ppo-true", "ppo-true")), "1.83", "8-14", "19-22",
-          "1-13", "0.50"]])
+          mci(2)(_get(root, "social_nav-budget-cpu", "baseline", 100))]
+         + KEPT["confirm budget baseline"],
+         ["PPO, true reward (`../social_nav-ppo-true/`, 3 seeds; distance and gain from "
+          "`../social_nav-h2-cpu/`'s 5 seeds)",
+          mci(2)(_get(root, "social_nav-ppo-true", "ppo-true"))] + KEPT["confirm ppo-true"]])
 
 
 def h2_norm(root: Path) -> str:

@@ -10,8 +10,7 @@ folder's committed files (loaded by experiments/doc_tables.py, which writes and 
 - the selection rule's step 1: the mean Spearman over budgets 10-100 of
   ``bench/`` (tanh head) and ``bench-linear/`` (linear head).
 
-The GPU-attempt tables of that README are a log of device calls, not results, and stay
-hand-written.
+The README's note of the GPU runs still to do is not a result and stays hand-written.
 """
 
 from __future__ import annotations
@@ -33,14 +32,14 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
 
 
 def _mult(r: dict | None, bold: bool = False) -> str:
-    """"2.39 [1.00, 3.75]", ">=" for a lower bound, "<=" for an upper one; with ``bold``, a
-    multiplier inside the measured budgets whose whole interval is above 1 is bold."""
+    """"2.39 [1.00, 3.75]", ">=" for a lower bound, "<=" for an upper one; with ``bold``, the
+    query-efficiency criterion (as ``doc_tables.mult``): at least 1.5, whole interval above 1."""
     if r is None:
         return "-"
     lo, hi = r["multiplier_ci95"]
     text = ({"above": ">= ", "below": "<= "}.get(r["bound"], "")
             + f"{r['multiplier']:.2f} [{lo:.2f}, {hi:.2f}]")
-    crit = bold and r["bound"] == "inside" and lo > 1.0
+    crit = bold and r["multiplier"] >= 1.5 and lo > 1.0
     return f"**{text}**" if crit else text
 
 
@@ -94,8 +93,12 @@ def rl_head_spearman(root: Path) -> str:
     rows = []
     for head, folder in (("tanh", "bench"), ("linear", "bench-linear")):
         s = _json(root, QE / folder / "target-reward-bench" / "summary.json")
-        mean = lambda m: sum(r["spearman"] for r in s if r["method"] == m  # noqa: E731
-                             and r["queries"] in (10, 25, 50, 100)) / 4
+        def mean(method: str) -> float:
+            per_budget = [[r["spearman"] for r in s if r["method"] == method
+                           and r["queries"] == q] for q in (10, 25, 50, 100)]
+            if any(len(x) != 1 for x in per_budget):
+                raise ValueError(f"{folder}: not one {method} row per budget 10-100")
+            return sum(x[0] for x in per_budget) / len(per_budget)
         rows.append([head, f"{mean('baseline'):.3f}", f"{mean('predilect'):.3f}"])
     return _table(["head", "baseline", "PREDILECT"], rows)
 

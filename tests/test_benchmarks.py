@@ -90,5 +90,4 @@ def test_record_keeps_the_raw_output_and_its_tables(tmp_path):
 def test_vmap_branches_benchmark_times_both_ways_with_one_result():
     p = run_benchmark("vmap_branches.py", "--env", "target", "--preset", "smoke", "--updates", "4")
     assert "| plain vmap |" in p.stdout and "| named axis |" in p.stdout
-    diff = float(p.stdout.split("states and metrics: ")[1].split()[0])
-    assert diff < 1e-4, p.stdout
+    assert "states and metrics are bitwise equal: yes" in p.stdout, p.stdout

@@ -70,3 +70,20 @@ def test_bold_marks_the_criterion():
     assert dt.mult({**row, "multiplier": 1.4}) == "1.40 [1.49, 2.73]"
     assert dt.mult({**row, "bound": "above"}) == "**>= 1.82 [1.49, 2.73]**"
     assert dt.mult({**row, "bound": "below", "multiplier": 1.0}) == "<= 1.00 [1.49, 2.73]"
+
+
+def test_every_marker_is_one_the_generator_reads():
+    """A marker the generator's pattern does not match (a typo, a missing path) would leave its
+    table unchecked without a word: every opening and closing marker must pair into a region."""
+    import re
+
+    opening = re.compile(r"^<!-- generated:", re.M)
+    closing = re.compile(r"^<!-- end generated", re.M)
+    dt = _doc_tables()
+    for doc in dt.DOCS:
+        text = (ROOT / doc).read_text()
+        n = len(dt.regions(text))
+        assert len(opening.findall(text)) == n, doc
+        assert len(closing.findall(text)) == n, doc
+    bad = "<!-- generated: x -->\n| a |\n<!-- end generated -->\n"
+    assert dt.regions(bad) == [] and len(opening.findall(bad)) == 1

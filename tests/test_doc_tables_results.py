@@ -132,7 +132,12 @@ def test_bold_marks_the_best_settings():
                     ["| PREDILECT-200", "bounded-scaled", "comparative", "all"]]
     qe = _load("doc_tables_results_qe")
     row = {"multiplier": 1.4, "multiplier_ci95": [1.23, 1.63], "bound": "inside"}
-    assert qe._mult(row, bold=True) == "**1.40 [1.23, 1.63]**"
-    assert qe._mult(row) == "1.40 [1.23, 1.63]"
-    assert qe._mult({**row, "bound": "above"}, bold=True) == ">= 1.40 [1.23, 1.63]"
-    assert qe._mult({**row, "multiplier_ci95": [1.0, 1.63]}, bold=True) == "1.40 [1.00, 1.63]"
+    assert qe._mult(row, bold=True) == "1.40 [1.23, 1.63]"  # below 1.5: not the criterion
+    big = {**row, "multiplier": 1.81}
+    assert qe._mult(big, bold=True) == "**1.81 [1.23, 1.63]**"
+    assert qe._mult(big) == "1.81 [1.23, 1.63]"
+    assert qe._mult({**big, "bound": "above"}, bold=True) == "**>= 1.81 [1.23, 1.63]**"
+    assert qe._mult({**big, "multiplier_ci95": [1.0, 1.63]}, bold=True) == "1.81 [1.00, 1.63]"
+    dt = _load("doc_tables")  # one rule for the README's tables and these
+    for r in (row, big, {**big, "bound": "above"}, {**big, "multiplier_ci95": [1.0, 1.63]}):
+        assert qe._mult(r, bold=True) == dt.mult(r)
