@@ -9,12 +9,23 @@ from pathlib import Path
 ROOT = Path(__file__).parents[1]
 
 
-def _doc_tables():
-    spec = importlib.util.spec_from_file_location("doc_tables", ROOT / "experiments" /
-                                                  "doc_tables.py")
+def _load(name: str):
+    """``experiments/NAME.py`` as a module (experiments/ is not a package)."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def _doc_tables():
+    return _load("doc_tables")
+
+
+def _edit_json(path, change):
+    """Rewrite a JSON file with ``change`` applied to its data in place."""
+    data = json.loads(path.read_text())
+    change(data)
+    path.write_text(json.dumps(data))
 
 
 def test_every_generated_table_agrees_with_its_files():
@@ -25,6 +36,7 @@ def test_every_generated_table_agrees_with_its_files():
 
 
 def _copy(tmp_path, dt):
+    """The docs and the result files (not plots, metrics or logs) under ``tmp_path``."""
     for doc in dt.DOCS:
         (tmp_path / doc).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / doc, tmp_path / doc)

@@ -4,13 +4,7 @@
 import json
 import shutil
 
-from test_doc_tables import ROOT, _copy, _doc_tables
-
-
-def _edit_json(path, change):
-    data = json.loads(path.read_text())
-    change(data)
-    path.write_text(json.dumps(data))
+from test_doc_tables import ROOT, _copy, _doc_tables, _edit_json
 
 
 def test_docs_tables_are_registered():

@@ -4,13 +4,14 @@ the figures its prose quotes (PROSE below): a number changed in a recorded file 
 fails here; the newest recording is the current rules' output where their code is the recorded
 commit's."""
 
-import importlib.util
 import json
 import re
 import shutil
 from pathlib import Path
 
 import pytest
+
+from test_doc_tables import _load
 
 ROOT = Path(__file__).parents[1]
 DOC = "docs/language.md"
@@ -104,13 +105,6 @@ def _prose_errors(root):
         if [sa[m] for m in FOUR] != [sb[m] for m in FOUR]:
             errors.append(f"{a} and {b} differ")
     return errors
-
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _copy(tmp_path):

@@ -2,38 +2,15 @@
 (experiments/doc_tables_results.py and doc_tables_results_qe.py, written and checked by
 experiments/doc_tables.py): a number changed on either side fails here."""
 
-import importlib.util
 import json
 import shutil
 from pathlib import Path
 
+from test_doc_tables import _copy, _edit_json, _load
+
 ROOT = Path(__file__).parents[1]
 RES = Path("experiments") / "results"
 QE = RES / "query-efficiency"
-
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "experiments" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def _copy(tmp_path, dt):
-    """The docs and the result files (not plots, metrics or logs) under ``tmp_path``."""
-    for doc in dt.DOCS:
-        (tmp_path / doc).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(ROOT / doc, tmp_path / doc)
-    shutil.copytree(ROOT / RES, tmp_path / RES, dirs_exist_ok=True,
-                    ignore=shutil.ignore_patterns("*.png", "*.svg", "*.csv", "*.jsonl", "*.log"))
-    shutil.copytree(ROOT / "benchmarks" / "results", tmp_path / "benchmarks" / "results")
-    return tmp_path
-
-
-def _edit_json(path, change):
-    data = json.loads(path.read_text())
-    change(data)
-    path.write_text(json.dumps(data))
 
 
 def _row(rows, **key):
