@@ -64,18 +64,15 @@ def profile(cfg: TrainConfig, runs: int, budget: int, reps: int) -> list[tuple[s
     epochs = jnp.int32(cfg.pref.epochs)
     state = vm(lambda s, d: prog.feedback_session(s, d, epochs))(state, dyn)
 
-    def reward_params(s, d):
-        return (s.reward_params, s.reward_obs_stats, d.use_learned_reward)
-
-    _, _, traj = vm(lambda s, d: prog.ppo.update(s.ppo, d.ppo, reward_params(s, d)))(state, dyn)
+    _, _, traj = vm(lambda s, d: prog.ppo.update(s.ppo, d.ppo, prog.ppo_reward(s, d)))(state, dyn)
     steps = lambda t: segments.Segments(t.obs, t.action, t.true_reward, t.features,  # noqa: E731
                                         t.restart)
     parts = {
         "update (no session)": (vm(lambda s, d: prog.update(s, d, jnp.int32(0))),
                                 (state, dyn)),
-        "  PPO update": (vm(lambda s, d: prog.ppo.update(s.ppo, d.ppo, reward_params(s, d))[:2]),
+        "  PPO update": (vm(lambda s, d: prog.ppo.update(s.ppo, d.ppo, prog.ppo_reward(s, d))[:2]),
                          (state, dyn)),
-        "    rollout": (vm(lambda s, d: prog.ppo.rollout(s.ppo, reward_params(s, d))[1]),
+        "    rollout": (vm(lambda s, d: prog.ppo.rollout(s.ppo, prog.ppo_reward(s, d))[1]),
                         (state, dyn)),
         "  segment buffer": (vm(lambda s, t: segments.add_steps(s.segments, s.rng, steps(t),
                                                                 cfg.pref.max_gap)),

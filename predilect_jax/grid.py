@@ -73,6 +73,21 @@ def _choice(options):
     return parse
 
 
+def _switch(axis, text):
+    """``0``/``1`` (also ``off``/``on``) -> 0.0 / 1.0."""
+    table = {"0": 0.0, "off": 0.0, "1": 1.0, "on": 1.0}
+    if text not in table:
+        raise ConfigError(f"--grid {axis}={text}: allowed: 0, 1 (or off, on)")
+    return table[text]
+
+
+def _whole(axis, text):
+    """A whole number >= 0."""
+    if not text.isdigit():
+        raise ConfigError(f"--grid {axis}={text}: must be a whole number >= 0")
+    return int(text)
+
+
 def _features(axis, text):
     """``paper``, ``all`` or env feature names joined by ``+`` (checked against the env when
     the grid's params are built: ``check_settings``)."""
@@ -119,11 +134,19 @@ def _grid_axes() -> dict[str, GridAxis]:
         "error_rate": GridAxis(_number(0.0, 1.0), LEARNED_METHODS, lambda v: {"error_rate": v}),
         "features": GridAxis(_features, HIGHLIGHT_METHODS,
                              lambda v: {"explain_features": v}),
+        # the few-label techniques (PrefConfig says what each does)
+        "reward_norm": GridAxis(_switch, LEARNED_METHODS, lambda v: {"reward_norm": v}),
+        "label_noise": GridAxis(_number(0.0, 0.99), LEARNED_METHODS,
+                                lambda v: {"label_noise": v}),
+        "bootstrap": GridAxis(_switch, LEARNED_METHODS, lambda v: {"bootstrap": v}),
+        "recent_segments": GridAxis(_whole, LEARNED_METHODS,
+                                    lambda v: {"recent_segments": v}),
     }
 
 
 GRID_AXIS_NAMES = ("alpha", "alpha_plus", "alpha_minus", "lambda", "highlight_form",
-                   "explainer", "explainer_noise", "error_rate", "features")
+                   "explainer", "explainer_noise", "error_rate", "features", "reward_norm",
+                   "label_noise", "bootstrap", "recent_segments")
 
 
 def parse_grid(entries: list[str] | None) -> dict[str, list[Any]]:

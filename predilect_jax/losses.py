@@ -28,6 +28,31 @@ def preference_cross_entropy(return_1: jax.Array, return_2: jax.Array, label: ja
     return -(label * jax.nn.log_sigmoid(z) + (1.0 - label) * jax.nn.log_sigmoid(-z))
 
 
+def noisy_preference_cross_entropy(return_1: jax.Array, return_2: jax.Array, label: jax.Array,
+                                   noise: jax.Array | float) -> jax.Array:
+    """``preference_cross_entropy`` under a teacher who answers at random with probability
+    ``noise`` (eps, in [0, 1)): P(1 > 2) = eps / 2 + (1 - eps) sigmoid(z) (Christiano et al.
+    2017). At eps = 0 it is ``preference_cross_entropy`` exactly (values and gradients); for
+    eps > 0 a contradicted label costs at most -log(eps / 2), so a wrong answer cannot pull the
+    reward model without bound.
+
+    Args:
+      return_1, return_2, label: as ``preference_cross_entropy``, ``[...]``.
+      noise: eps, a scalar or broadcastable to ``[...]``.
+    """
+    z = bradley_terry_logit(return_1, return_2)
+    plain = -(label * jax.nn.log_sigmoid(z) + (1.0 - label) * jax.nn.log_sigmoid(-z))
+    eps = jnp.asarray(noise, z.dtype)
+    some = eps > 0
+    safe = jnp.where(some, eps, 0.5)  # no log(0) on the branch not taken
+    floor = jnp.log(safe / 2.0)
+    keep = jnp.log1p(-safe)
+    log_p1 = jnp.logaddexp(floor, keep + jax.nn.log_sigmoid(z))
+    log_p2 = jnp.logaddexp(floor, keep + jax.nn.log_sigmoid(-z))
+    noisy = -(label * log_p1 + (1.0 - label) * log_p2)
+    return jnp.where(some, noisy, plain)
+
+
 def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
     """Mean of ``x`` over entries where ``mask`` is true (0 if none)."""
     mask = mask.astype(x.dtype)

@@ -53,7 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "one compilation for the whole grid): alpha, alpha_plus, alpha_minus, "
                         "lambda, highlight_form, explainer, explainer_noise, error_rate, "
                         "features (paper: the paper's explained features, all: every env "
-                        "feature, or names joined by +, e.g. human_distance+speed)")
+                        "feature, or names joined by +, e.g. human_distance+speed); the "
+                        "few-label techniques reward_norm (0/1), label_noise (eps), bootstrap "
+                        "(0/1), recent_segments (N, 0: all)")
     w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every", 1_000_000),
                    default=5,
                    help="chunks between checkpoints (default: 5; always at the end)")

@@ -131,7 +131,7 @@ def make_pools(prog: TrainProgram, rng: jax.Array, fractions=(0.0, 0.1, 0.25, 0.
     dyn = DynamicParams.from_config(cfg, method="ppo-true")
     k_init, k_levels = jax.random.split(rng)
     state = jax.jit(prog.init)(k_init, dyn)
-    rp = (state.reward_params, state.reward_obs_stats, dyn.use_learned_reward)
+    rp = prog.ppo_reward(state, dyn)
     update = jax.jit(lambda s: prog.ppo.update(s, dyn.ppo, rp)[0])
     collect = jax.jit(lambda k, s, rnd: _collect(prog, k, s, capacity, rnd),
                       static_argnums=2)

@@ -46,14 +46,15 @@ def train_reward(prog, state: TrainState, dyn: DynamicParams, epochs) -> TrainSt
     q = state.queries
     if p.reward_obs_norm:
         state = state.replace(reward_obs_stats=labelled_obs_stats(q, state.reward_obs_stats))
-    grad = jax.grad(lambda prm, b: prog.reward_loss(prm, state.reward_obs_stats, b, dyn))
+    grad = jax.grad(lambda prm, b, w: prog.reward_loss(prm, state.reward_obs_stats, b, dyn, w))
     n_valid = q.valid.sum()
+    weights = state.label_weight  # [K, M] or None
 
     def step_on(size):
         def do(c, ix, is_real):
             batch = jax.tree.map(lambda a: a[ix[:size]], q)
             batch = batch.replace(valid=batch.valid & is_real[:size])
-            g = grad(c[0], batch)
+            g = grad(c[0], batch, None if weights is None else weights[:, ix[:size]])
             upd, o2 = tx.update(g, c[1], c[0])
             return optax.apply_updates(c[0], upd), o2
         return do
@@ -85,3 +86,21 @@ def train_reward(prog, state: TrainState, dyn: DynamicParams, epochs) -> TrainSt
     params, opt_state, rng = jax.lax.fori_loop(
         0, epochs, epoch, (state.reward_params, state.reward_opt_state, state.rng))
     return state.replace(reward_params=params, reward_opt_state=opt_state, rng=rng)
+
+
+def normalise_reward(prog, state: TrainState, dyn: DynamicParams) -> TrainState:
+    """With ``dyn.reward_norm``: each member's shift and scale set to the mean and std of
+    its per-step reward over the segments the buffer holds (the policy's recent steps),
+    so that PPO sees mean 0 and std 1; shift 0 and scale 1 otherwise."""
+    buf = state.segments
+    capacity = buf.stored.true_reward.shape[1]
+    held = (jnp.arange(capacity)[None, :] < buf.count[:, None]).astype(jnp.float32)  # [B, C]
+    r = prog.rewards(state.reward_params, state.reward_obs_stats, buf.stored.obs,
+                     buf.stored.action)  # [K, B, C, L]
+    w = jnp.broadcast_to(held[None, :, :, None], r.shape)
+    n = jnp.maximum(w.sum((1, 2, 3)), 1.0)
+    mean = (r * w).sum((1, 2, 3)) / n
+    std = jnp.sqrt(((r - mean[:, None, None, None]) ** 2 * w).sum((1, 2, 3)) / n)
+    on = dyn.reward_norm > 0
+    return state.replace(reward_shift=jnp.where(on, mean, 0.0),
+                         reward_scale=jnp.where(on, jnp.maximum(std, 1e-6), 1.0))

@@ -105,20 +105,27 @@ def num_stored(buf: SegmentBuffer) -> jax.Array:
     return jnp.minimum(buf.count, capacity).sum()
 
 
-def sample(buf: SegmentBuffer, rng: jax.Array, n: int) -> tuple[Segments, jax.Array]:
-    """``n`` segments drawn uniformly from the completed ones.
+def sample(buf: SegmentBuffer, rng: jax.Array, n: int,
+           recent: jax.Array | int = 0) -> tuple[Segments, jax.Array]:
+    """``n`` segments drawn uniformly from the completed ones; with ``recent`` > 0 (a per-run
+    value), from each env's ``recent`` newest ones only.
 
     Returns the segments (leading ``[n]``) and ``valid`` ``[n]`` (False if the chosen env had
     no completed segment yet).
     """
     num_envs, capacity = buf.stored.true_reward.shape[:2]
     held = jnp.minimum(buf.count, capacity)  # [B]
+    recent = jnp.asarray(recent).astype(jnp.int32)
+    newest = recent > 0
+    held = jnp.where(newest, jnp.minimum(held, recent), held)
     # draw a flat index over all held segments, weighting envs by how many they hold
     cum = jnp.cumsum(held)
     total = cum[-1]
     flat = jax.random.randint(jax.random.split(rng)[0], (n,), 0, jnp.maximum(total, 1))
     env = jnp.searchsorted(cum, flat, side="right")
     env = jnp.minimum(env, num_envs - 1)
-    slot = flat - (cum[env] - held[env])
+    slot = flat - (cum[env] - held[env])  # the j-th held one
+    # the newest first (count - 1, count - 2, ... in ring order) where only recent ones count
+    slot = jnp.where(newest, (buf.count[env] - 1 - slot) % capacity, slot)
     segs = jax.tree.map(lambda x: x[env, slot], buf.stored)
     return segs, jnp.full((n,), total > 0)

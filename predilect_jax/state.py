@@ -14,7 +14,7 @@ from flax import struct
 
 from predilect_jax import highlights, presets, segments, teacher
 from predilect_jax.config import (ConfigError, TrainConfig, check_budget, check_error_rate,
-                                  method as method_row)
+                                  check_label_noise, check_recent_segments, method as method_row)
 from predilect_jax.highlights import Explanation
 from predilect_jax.normalize import RunningStats
 from predilect_jax.ppo import PPOParams, PPOState
@@ -29,6 +29,8 @@ class DynamicParams:
       choice of these, so methods share one compiled program.
     highlight_lambda: discount of highlight windows.
     highlight_form: ``highlights.FORMS`` code of L+ and L-.
+    reward_norm, label_noise, bootstrap, recent_segments: the few-label techniques of
+      ``PrefConfig`` (1.0 / 0.0 for the switches; ``recent_segments`` a whole number).
     """
 
     ppo: PPOParams
@@ -42,6 +44,10 @@ class DynamicParams:
     alpha_minus: jax.Array
     highlight_lambda: jax.Array
     highlight_form: jax.Array
+    reward_norm: jax.Array
+    label_noise: jax.Array
+    bootstrap: jax.Array
+    recent_segments: jax.Array
 
     @classmethod
     def from_config(cls, cfg: TrainConfig, method: str | None = None, queries: int | None = None,
@@ -89,7 +95,15 @@ class DynamicParams:
             highlight_lambda=f(cfg.highlight_lambda),
             highlight_form=jnp.asarray(highlights.form_code(highlight_form or cfg.highlight_form),
                                        jnp.int32),
+            reward_norm=f(float(cfg.pref.reward_norm)),
+            label_noise=f(cfg.pref.label_noise),
+            bootstrap=f(float(cfg.pref.bootstrap)),
+            recent_segments=f(cfg.pref.recent_segments),
         )
+        if "label_noise" in changes:
+            check_label_noise(changes["label_noise"])
+        if "recent_segments" in changes:
+            check_recent_segments(changes["recent_segments"])
         return out.replace(**{k: jax.tree.map(f, v) for k, v in changes.items()})
 
 
@@ -136,6 +150,14 @@ class TrainState:
     learned_episode_return: jax.Array  # [B] learned-reward return of the last finished episode
     loss_diagnostics: dict[str, jax.Array]  # TrainProgram.loss_diagnostics after the last session
     rng: jax.Array
+    # [K] per member: the shift and scale PPO's reward is normalised by (pref.reward_norm;
+    # 0 and 1 when off), renewed at every session. None where only the reward model is
+    # trained (the reward bench).
+    reward_shift: Any = None
+    reward_scale: Any = None
+    # [K, M] bootstrap weight of each member on each query slot (pref.bootstrap; 1 when off);
+    # None: every query weighs 1.
+    label_weight: Any = None
 
 
 def pick_preferred(x: jax.Array, label: jax.Array) -> jax.Array:

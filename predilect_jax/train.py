@@ -29,7 +29,8 @@ import envs
 from envs.wrappers import wrap
 from predilect_jax import highlights, reward_training, segments, teacher
 from predilect_jax.highlights import Explanation
-from predilect_jax.losses import masked_mean, preference_cross_entropy
+from predilect_jax.losses import (masked_mean, noisy_preference_cross_entropy,
+                                  preference_cross_entropy)
 from predilect_jax.config import (  # noqa: F401  (TrainConfig and its checks: re-exported)
     MAX_STEPS, RECORDED_BEFORE, ConfigError, PPOConfig, PrefConfig, TrainConfig, check_budget,
     check_error_rate)
@@ -98,6 +99,14 @@ class TrainProgram:
             learned_episode_return=jnp.zeros(b),
             loss_diagnostics={k: jnp.full((), jnp.nan) for k in LOSS_DIAGNOSTICS},
             rng=k_run,
+            reward_shift=jnp.zeros(p.ensemble),
+            reward_scale=jnp.ones(p.ensemble),
+            # a key of its own (folded, not split), so the other draws stay as they were
+            label_weight=jnp.where(
+                dyn.bootstrap > 0,
+                jax.random.poisson(jax.random.fold_in(rng, 7), 1.0,
+                                   (p.ensemble, p.max_queries)).astype(jnp.float32),
+                jnp.ones((p.ensemble, p.max_queries))),
         )
 
     # ------------------------------------------------------------------------------------------
@@ -120,25 +129,32 @@ class TrainProgram:
         return self.segment_returns(state.reward_params, state.reward_obs_stats, segs)
 
     def reward_loss_parts(self, params, obs_stats: RunningStats, batch: QueryBuffer,
-                          dyn: DynamicParams) -> tuple[jax.Array, jax.Array, jax.Array]:
-        """(L_CE, L+, L-) of each ensemble member, ``[K]`` each, unweighted."""
+                          dyn: DynamicParams, weight: jax.Array | None = None,
+                          ) -> tuple[jax.Array, jax.Array, jax.Array]:
+        """(L_CE, L+, L-) of each ensemble member, ``[K]`` each, unweighted by alpha.
+        ``weight`` ``[K, b]``: each member's weight on each query of L_CE (the bootstrap's;
+        None: 1). L_CE allows for ``dyn.label_noise`` random answers."""
         rewards = self.rewards(params, obs_stats, batch.pairs.obs,
                                batch.pairs.action)  # [K, b, 2, T]
         h = batch.highlights(self.config.pref.highlight_length, dyn.highlight_lambda)
+        if weight is None:
+            weight = jnp.ones(rewards.shape[:2])
 
-        def member(r):  # r [b, 2, T]
-            ce = masked_mean(preference_cross_entropy(r.sum(-1)[:, 0], r.sum(-1)[:, 1],
-                                                      batch.label), batch.valid)
+        def member(r, w):  # r [b, 2, T], w [b]
+            per = noisy_preference_cross_entropy(r.sum(-1)[:, 0], r.sum(-1)[:, 1],
+                                                 batch.label, dyn.label_noise)
+            m = batch.valid * w
+            ce = (per * m).sum() / jnp.maximum(m.sum(), 1.0)
             l_plus, l_minus = highlights.highlight_losses(pick_preferred(r, batch.label), h,
                                                           dyn.highlight_form)
             return ce, l_plus, l_minus
 
-        return jax.vmap(member)(rewards)
+        return jax.vmap(member)(rewards, weight)
 
     def reward_loss(self, params, obs_stats: RunningStats, batch: QueryBuffer,
-                    dyn: DynamicParams) -> jax.Array:
+                    dyn: DynamicParams, weight: jax.Array | None = None) -> jax.Array:
         """eq. 7 summed over ensemble members: ce_weight L_CE + alpha+ L+ + alpha- L-."""
-        ce, l_plus, l_minus = self.reward_loss_parts(params, obs_stats, batch, dyn)
+        ce, l_plus, l_minus = self.reward_loss_parts(params, obs_stats, batch, dyn, weight)
         return (dyn.ce_weight * ce + dyn.alpha_plus * l_plus + dyn.alpha_minus * l_minus).sum()
 
     def max_over_runs(self, x: jax.Array) -> jax.Array:
@@ -154,7 +170,7 @@ class TrainProgram:
         p = self.config.pref
         s = p.queries_per_session_max
         rng, k_seg, k_teach, k_expl = jax.random.split(state.rng, 4)
-        segs, ok = segments.sample(state.segments, k_seg, 2 * s)
+        segs, ok = segments.sample(state.segments, k_seg, 2 * s, dyn.recent_segments)
         pairs = jax.tree.map(lambda x: jnp.stack([x[:s], x[s:]], axis=1), segs)  # [S, 2, L, ...]
         label, answered = teacher.answer(k_teach, pairs.true_reward[:, 0],
                                          pairs.true_reward[:, 1], dyn.teacher)
@@ -184,13 +200,23 @@ class TrainProgram:
         rng, k_pre, k_post = jax.random.split(state.rng, 3)
         before = self.loss_diagnostics(state, dyn, k_pre, among=new)
         state = self.train_reward(state.replace(rng=rng), dyn, epochs)
+        state = reward_training.normalise_reward(self, state, dyn)
         after = self.loss_diagnostics(state, dyn, k_post)
         return state.replace(loss_diagnostics={**after, "grad_cosine": before["grad_cosine"]})
 
     # ------------------------------------------------------------------------------------------
+    def ppo_reward(self, state: TrainState, dyn: DynamicParams):
+        """What ``learned_reward_fn`` reads as PPO's ``reward_params``."""
+        return (state.reward_params, state.reward_obs_stats, dyn.use_learned_reward,
+                state.reward_shift, state.reward_scale)
+
     def learned_reward_fn(self, reward_params, obs, action, next_obs, true_reward):
-        params, obs_stats, use_learned = reward_params
-        learned = self.rewards(params, obs_stats, obs, action).mean(0)
+        """The mean over members of each member's reward, normalised by its shift and scale
+        (``reward_training.normalise_reward``), or the true reward where ``use_learned`` is 0."""
+        params, obs_stats, use_learned, shift, scale = reward_params
+        r = self.rewards(params, obs_stats, obs, action)  # [K, ...]
+        lead = (-1,) + (1,) * (r.ndim - 1)
+        learned = ((r - shift.reshape(lead)) / scale.reshape(lead)).mean(0)
         return jnp.where(use_learned > 0, learned, true_reward)
 
     def evaluate(self, state: TrainState, rng: jax.Array, traj,
@@ -272,9 +298,8 @@ class TrainProgram:
 
     def update(self, state: TrainState, dyn: DynamicParams, u: jax.Array):
         """One PPO update (index ``u``, unbatched) and, if scheduled, a feedback session."""
-        ppo_state, metrics, traj = self.ppo.update(
-            state.ppo, dyn.ppo,
-            (state.reward_params, state.reward_obs_stats, dyn.use_learned_reward))
+        ppo_state, metrics, traj = self.ppo.update(state.ppo, dyn.ppo,
+                                                   self.ppo_reward(state, dyn))
         rng, k_seg, k_eval = jax.random.split(state.rng, 3)
         steps = segments.Segments(traj.obs, traj.action, traj.true_reward, traj.features,
                                   traj.restart)

@@ -87,8 +87,7 @@ def test_segments_continue_across_restarts_and_mark_them():
     # 10-step segments on 4-step episodes, written straight into a buffer
     buf = segments.init_buffer(16, 4, 10, 2, 1, 1)
     ppo_state, _, traj = jax.jit(prog.ppo.update)(state.ppo, dyn.ppo,
-                                                  (state.reward_params, state.reward_obs_stats,
-                                                   dyn.use_learned_reward))
+                                                  prog.ppo_reward(state, dyn))
     steps = segments.Segments(traj.obs, traj.action, traj.true_reward, traj.features, traj.restart)
     buf = segments.add_steps(buf, jax.random.PRNGKey(1), steps, max_gap=0)
     assert int(buf.count.sum()) == 16  # 16 steps per env, one complete segment each
@@ -154,8 +153,9 @@ def test_reward_input_decides_whether_actions_change_the_reward(reward_input, se
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
     cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_input=reward_input))
     prog = make_train(cfg)
-    state = jax.jit(prog.init)(jax.random.PRNGKey(0), DynamicParams.from_config(cfg))
-    params = (state.reward_params, state.reward_obs_stats, 1.0)
+    dyn = DynamicParams.from_config(cfg)
+    state = jax.jit(prog.init)(jax.random.PRNGKey(0), dyn)
+    params = prog.ppo_reward(state, dyn)
     k1, k2, k3 = jax.random.split(jax.random.PRNGKey(1), 3)
     obs = jax.random.normal(k1, (64, prog.env.observation_size))
     a1, a2 = (jax.random.uniform(k, (64, prog.env.action_size), minval=-1, maxval=1)
@@ -275,6 +275,7 @@ def test_dynamic_values_do_not_recompile(small_program):
         dict(queries=20, method="predilect"),
         dict(queries=20, method="llm-only", explainer_noise="llm"),
         dict(queries=20, method="predilect", alpha_plus=0.5, highlight_lambda=0.5),
+        dict(queries=20, reward_norm=1.0, label_noise=0.1, bootstrap=1.0, recent_segments=2),
     ]
     for seed, v in enumerate(variants):
         dyn = stack_params([DynamicParams.from_config(cfg, **v)] * 2)

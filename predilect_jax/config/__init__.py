@@ -17,12 +17,13 @@ from predilect_jax.config.envs import (HalfCheetahConfig, MjxEnvConfig, ReacherC
 from predilect_jax.config.experiment import (MAX_STEPS, MEASUREMENT_ONLY, RECORDED_BEFORE,
                                              TrainConfig, check_budget, check_error_rate,
                                              training_form)
-from predilect_jax.config.learning import PPOConfig, PrefConfig
+from predilect_jax.config.learning import (PPOConfig, PrefConfig, check_label_noise,
+                                           check_recent_segments)
 
 __all__ = ["ACTIVATION_NAMES", "ALPHA", "EXPLAINER_MODES", "EXPLAINER_NOISE", "FORMS",
            "HIGHLIGHT_METHODS", "LAMBDA", "LEARNED_METHODS", "MAX_STEPS", "MEASUREMENT_ONLY",
            "METHOD_TABLE",
            "METHODS", "RECORDED_BEFORE", "REWARD_INPUTS", "REWARD_OUTPUTS", "TRUE_REWARD", "ConfigError", "Method",
            "PPOConfig", "PrefConfig", "TrainConfig", "check_budget", "check_error_rate",
-           "check_positive", "form_code", "method", "mode_code", "training_form", "HalfCheetahConfig",
+           "check_label_noise", "check_positive", "check_recent_segments", "form_code", "method", "mode_code", "training_form", "HalfCheetahConfig",
            "MjxEnvConfig", "ReacherConfig", "SocialNavConfig", "TargetConfig", "Walker2dConfig"]

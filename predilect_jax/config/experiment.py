@@ -199,12 +199,19 @@ class TrainConfig:
         return self.updates_per_chunk * self.ppo.batch_size
 
     def session_schedule(self) -> list[tuple[int, int]]:
-        """(update index, epochs) of each feedback session that falls inside the run."""
+        """(update index, epochs) of each feedback session that falls inside the run: the first
+        once every env has completed a segment, the next ``pref.session_interval`` env steps
+        apart, or with ``pref.session_spread`` evenly up to 3/4 of the run (at least one
+        update apart)."""
         p, batch = self.pref, self.ppo.batch_size
         first = (p.segment_length + p.max_gap) * self.ppo.num_envs
+        interval = p.session_interval
+        if p.session_spread:
+            interval = max(batch, (0.75 * self.num_updates * batch - first)
+                           / max(1, p.num_sessions - 1))
         out = []
         for s in range(p.num_sessions):
-            u = max(0, math.ceil((first + s * p.session_interval) / batch) - 1)
+            u = max(0, math.ceil((first + s * interval) / batch) - 1)
             if u < self.num_updates:
                 out.append((u, p.initial_epochs if s == 0 else p.epochs))
         return out

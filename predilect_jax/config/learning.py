@@ -125,6 +125,25 @@ class PrefConfig:
         of the labelled segments' observations, renewed at every feedback session (clipped to
         +-10). Off, raw observations go in: Reacher's joint velocities (std about 30) then
         swamp the rest and the control cost is not learned (experiments/reacher_reward_check.py).
+
+      The field's techniques for few labels (docs/ceiling.md), each off by default. The first
+      four are defaults of dynamic values (``DynamicParams``; ``--grid`` axes of the same
+      names), so one compiled sweep compares them:
+      reward_norm: after every session, each member's reward is shifted and scaled to mean 0
+        and std 1 over the segments the buffer holds (the policy's recent behaviour), as PPO
+        sees it (Christiano et al. 2017 normalise to a fixed std). The reward model's own
+        loss and the logged correlations see the raw outputs.
+      label_noise: share eps of random answers the preference likelihood allows for:
+        P(1 > 2) = eps / 2 + (1 - eps) sigmoid(R1 - R2) (Christiano et al. 2017: 0.1). A
+        confidently contradicted label then costs at most -log(eps / 2).
+      bootstrap: each ensemble member weighs each labelled query by its own Poisson(1) draw
+        (a bootstrap resample of the labels), drawn once per run; the highlight terms are not
+        resampled.
+      recent_segments: queries come from each env's newest N completed segments only (QPA's
+        query-policy alignment); 0: from all it holds (``segment_capacity``).
+      session_spread (static): the sessions spaced evenly from the first to 3/4 of the run
+        instead of ``session_interval`` env steps apart (which ends them at 200k of 500k
+        steps on social_nav).
     """
 
     segment_length: int = 50
@@ -144,6 +163,11 @@ class PrefConfig:
     reward_input: str = "obs-action"
     reward_output: str = "tanh"
     reward_obs_norm: bool = True
+    reward_norm: bool = False
+    label_noise: float = 0.0
+    bootstrap: bool = False
+    recent_segments: int = 0
+    session_spread: bool = False
 
     @property
     def queries_per_session_max(self) -> int:
@@ -158,6 +182,8 @@ class PrefConfig:
                 raise ConfigError(f"pref.{name} = {v!r}: must be > 0")
         if self.max_gap < 0:
             raise ConfigError(f"pref.max_gap = {self.max_gap!r}: must be >= 0")
+        check_label_noise(self.label_noise, "pref.label_noise")
+        check_recent_segments(self.recent_segments, "pref.recent_segments")
         if self.segment_length > episode_length:
             raise ConfigError(
                 f"pref.segment_length = {self.segment_length}: longer than an episode "
@@ -176,3 +202,16 @@ class PrefConfig:
                               f"{', '.join(REWARD_OUTPUTS)}")
         if any(h <= 0 for h in self.reward_hidden):
             raise ConfigError("pref.reward_hidden: layer sizes must be > 0")
+
+
+def check_label_noise(value, name: str = "label_noise") -> None:
+    """``value`` must be in [0, 1): at 1 the likelihood no longer depends on the rewards."""
+    if not 0.0 <= value < 1.0:
+        raise ConfigError(f"{name} = {value!r}: must be in [0, 1)")
+
+
+def check_recent_segments(value, name: str = "recent_segments") -> None:
+    """``value``: a whole number of segments, >= 0 (0: all that are held)."""
+    if not (float(value).is_integer() and value >= 0):
+        raise ConfigError(f"{name} = {value!r}: must be a whole number >= 0 (0: every held "
+                          "segment)")
