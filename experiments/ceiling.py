@@ -1,0 +1,215 @@
+"""The ceiling table: how much of the way from random actions (0) to PPO on the true reward (1)
+the learned-reward policies get (experiments/results/ceiling/README.md).
+
+    python experiments/ceiling.py random FOLDER...   # random actions of each sweep folder's
+                                                     # env and seeds -> FOLDER/random.json
+    python experiments/ceiling.py                    # summary.json and selection.json
+    python experiments/ceiling.py --check            # exit 1 if either is not current
+
+A sweep folder under experiments/results/ceiling/ holds baseline and predilect runs and
+ppo-true with the same seeds and steps (``experiments/ceiling_gpu.sh``). A run's normalised
+final return is (final - random) / (ppo_true - random), with random and ppo_true the means
+over the folder's seeds; its 95% interval is a percentile bootstrap over seeds (the two
+anchors held fixed). ``selection.json`` applies the folder README's declared rule: a
+setting's score is its mean normalised return over baseline and predilect at every budget.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+CEILING = Path("experiments/results/ceiling")
+AXES = ("reward_norm", "label_noise", "bootstrap", "recent_segments")
+BOOT = 2000  # bootstrap resamples
+MARGIN = 0.05  # the rule's least gain of the chosen setting over the defaults
+EPISODES_FRACTION = 0.1  # random actions run for the span the final return averages over
+
+
+# --- random actions --------------------------------------------------------------------------
+
+def random_returns(folder: Path) -> dict:
+    """Mean true return of finished episodes under uniform random actions in [-1, 1], per seed
+    of the sweep in ``folder``: the sweep's env (with its overrides) and number of parallel
+    envs, for the last ``EPISODES_FRACTION`` of its steps per env (at least two episodes)."""
+    import jax
+    import jax.numpy as jnp
+
+    import envs
+    from envs.wrappers import wrap
+    from predilect_jax.config import TrainConfig
+
+    sweep = json.loads((folder / "sweep.json").read_text())
+    cfg = TrainConfig.from_json(sweep["train"])
+    seeds = list(range(sweep["args"]["seed"], sweep["args"]["seed"] + sweep["args"]["seeds"]))
+    env = envs.make(cfg.env, **dict(cfg.env_overrides))
+    benv = wrap(env)
+    n = cfg.ppo.num_envs
+    episode = dict(cfg.env_overrides).get("episode_length", env.config.episode_length)
+    steps = max(2 * episode, math.ceil(EPISODES_FRACTION * sweep["steps_per_run"] / n))
+
+    def one(key):
+        k_reset, k_act = jax.random.split(key)
+
+        def step(state, k):
+            a = jax.random.uniform(k, (n, env.action_size), minval=-1.0, maxval=1.0)
+            nxt = benv.step(state, a)
+            return nxt, (nxt.info["episode_return"], nxt.done)
+
+        _, (ret, done) = jax.lax.scan(step, benv.reset(jax.random.split(k_reset, n)),
+                                      jax.random.split(k_act, steps))
+        return (ret * done).sum() / jnp.maximum(done.sum(), 1), done.sum()
+
+    keys = jax.vmap(jax.random.PRNGKey)(jnp.asarray(seeds, jnp.uint32))
+    means, counts = map(np.asarray, jax.jit(jax.vmap(one))(keys))
+    if (counts == 0).any():
+        raise SystemExit(f"{folder}: no episode ended in {steps} random steps")
+    return {"env": cfg.env, "seeds": seeds, "num_envs": n, "steps_per_env": steps,
+            "return_per_seed": [float(x) for x in means], "return_mean": float(means.mean()),
+            "episodes": int(counts.sum()),
+            "command": f"python experiments/ceiling.py random {folder.as_posix()}"}
+
+
+# --- the table -------------------------------------------------------------------------------
+
+def setting_name(row: dict) -> str:
+    """``defaults`` or the row's technique settings that differ from off, e.g.
+    ``reward_norm=1 label_noise=0.1``."""
+    parts = []
+    for k in AXES:
+        v = row.get(k)
+        if v:  # None (not on the grid) and 0 are off
+            parts.append(f"{k}={v:g}")
+    return " ".join(parts) or "defaults"
+
+
+def _boot_means(per_seed: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    idx = rng.integers(0, len(per_seed), (BOOT, len(per_seed)))
+    return per_seed[idx].mean(1)
+
+
+def folder_rows(root: Path, folder: Path) -> list[dict]:
+    """The ceiling rows of one sweep folder (its ``summary.json``, ``random.json`` and
+    ``sweep.json``)."""
+    summary = json.loads((root / folder / "summary.json").read_text())
+    rnd = json.loads((root / folder / "random.json").read_text())
+    sweep = json.loads((root / folder / "sweep.json").read_text())
+    envinfo = sweep["environment"]
+    commit = envinfo["git_commit"][:7] + ("-dirty" if envinfo.get("git_dirty") else "")
+    true = [r for r in summary if r["method"] == "ppo-true"]
+    if len(true) != 1:
+        raise SystemExit(f"{folder}: needs exactly one ppo-true row, has {len(true)}")
+    lo_anchor, hi_anchor = rnd["return_mean"], true[0]["final_return_mean"]
+    span = hi_anchor - lo_anchor
+    rng = np.random.default_rng(0)
+    out = []
+    for r in summary:
+        if r["method"] == "ppo-true":
+            continue
+        per = np.asarray(r["final_return_per_seed"], float)
+        norm = (per - lo_anchor) / span
+        boot = _boot_means(norm, rng)
+        out.append({
+            "env": r["env"], "method": r["method"], "queries": r["queries"],
+            "seeds": r["seeds"], "steps": r["env_steps"],
+            "normalised": float(norm.mean()),
+            "normalised_ci95": [float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))],
+            "normalised_per_seed": [float(x) for x in norm],
+            "seed_ids": r.get("final_return_seeds"),
+            "final_return": r["final_return_mean"], "random_return": lo_anchor,
+            "ppo_true_return": hi_anchor, "setting": setting_name(r), "commit": commit,
+            "folder": folder.name,
+            "reward_accuracy": r.get("reward_accuracy_last10"),
+            "reward_spearman": r.get("reward_spearman_last10"),
+        })
+    return out
+
+
+def scores(rows: list[dict]) -> dict[str, dict]:
+    """{setting: {"score", "per_seed"}}: the mean normalised return over a setting's cells
+    (methods x budgets), overall and per seed (seeds as the rows list them)."""
+    by: dict[str, list[dict]] = {}
+    for r in rows:
+        by.setdefault(r["setting"], []).append(r)
+    out = {}
+    for name, cells in by.items():
+        per = np.mean([c["normalised_per_seed"] for c in cells], axis=0)
+        out[name] = {"score": float(per.mean()), "per_seed": [float(x) for x in per],
+                     "cells": len(cells)}
+    return out
+
+
+def selection(rows: list[dict]) -> list[dict]:
+    """The declared rule (the folder README) applied per env: on ``sel-ENV`` the best setting
+    and whether it clears the margin; on ``confirm-ENV`` the paired difference of the chosen
+    setting and the defaults, with its 95% bootstrap interval over seeds."""
+    out = []
+    rng = np.random.default_rng(1)
+    for folder in sorted({r["folder"] for r in rows}):
+        mine = [r for r in rows if r["folder"] == folder]
+        sc = scores(mine)
+        base = sc.get("defaults")
+        best = max(sc, key=lambda k: sc[k]["score"])
+        entry = {"folder": folder, "env": mine[0]["env"],
+                 "scores": {k: round(v["score"], 4) for k, v in sc.items()}, "best": best}
+        if folder.startswith("sel-") and base is not None:
+            entry["chosen"] = best if sc[best]["score"] >= base["score"] + MARGIN else "defaults"
+        if folder.startswith("confirm-") and base is not None:
+            other = [k for k in sc if k != "defaults"]
+            if len(other) == 1:
+                d = np.asarray(sc[other[0]]["per_seed"]) - np.asarray(base["per_seed"])
+                boot = _boot_means(d, rng)
+                lo, hi = float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))
+                entry.update(candidate=other[0], difference=float(d.mean()),
+                             difference_ci95=[lo, hi], confirmed=bool(lo > 0))
+        out.append(entry)
+    return out
+
+
+def collect(root: Path) -> tuple[list[dict], list[dict]]:
+    folders = sorted(p.parent.relative_to(root) for p in (root / CEILING).glob("*/summary.json"))
+    rows = [r for f in folders for r in folder_rows(root, f)]
+    return rows, selection(rows)
+
+
+def _dump(x) -> str:
+    return json.dumps(x, indent=1, sort_keys=True) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", nargs="?", default="table", choices=("table", "random"))
+    ap.add_argument("folders", nargs="*", type=Path)
+    ap.add_argument("--check", action="store_true", help="exit 1 if a written file is stale")
+    a = ap.parse_args(argv)
+    if a.what == "random":
+        for f in a.folders:
+            out = random_returns(f)
+            (f / "random.json").write_text(_dump(out))
+            print(f"{f}: random actions {out['return_mean']:.3f} over {out['episodes']} episodes")
+        return 0
+    rows, sel = collect(ROOT)
+    files = {ROOT / CEILING / "summary.json": _dump(rows),
+             ROOT / CEILING / "selection.json": _dump(sel)}
+    stale = [p for p, text in files.items() if not p.exists() or p.read_text() != text]
+    if a.check:
+        for p in stale:
+            print(f"stale: {p.relative_to(ROOT)} (run python experiments/ceiling.py)")
+        return 1 if stale else 0
+    for p, text in files.items():
+        p.write_text(text)
+    for s in sel:
+        print(s)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

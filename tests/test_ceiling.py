@@ -1,0 +1,83 @@
+"""experiments/ceiling.py: normalised returns against their anchors, the declared selection
+rule, and the committed summary being current."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _ceiling():
+    spec = importlib.util.spec_from_file_location("ceiling", ROOT / "experiments/ceiling.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _row(method, queries, finals, **settings):
+    return {"method": method, "queries": queries, "env": "target", "env_steps": 1000,
+            "seeds": len(finals), "final_return_per_seed": finals,
+            "final_return_mean": float(np.mean(finals)), "final_return_seeds": [0, 1, 2, 3],
+            **settings}
+
+
+def _folder(root: Path, name: str, rows: list[dict], random_mean: float) -> Path:
+    f = root / "experiments/results/ceiling" / name
+    f.mkdir(parents=True)
+    (f / "summary.json").write_text(json.dumps(rows))
+    (f / "random.json").write_text(json.dumps({"return_mean": random_mean}))
+    (f / "sweep.json").write_text(json.dumps({"environment": {"git_commit": "abcdef123",
+                                                              "git_dirty": False}}))
+    return f
+
+
+def test_normalised_return_maps_random_to_0_and_ppo_true_to_1(tmp_path):
+    c = _ceiling()
+    rows = [_row("ppo-true", 0, [10.0, 10.0, 10.0, 10.0]),
+            _row("baseline", 25, [2.0, 2.0, 6.0, 6.0], reward_norm=0.0),
+            _row("baseline", 25, [10.0, 10.0, 10.0, 10.0], reward_norm=1.0),
+            _row("predilect", 25, [2.0, 2.0, 2.0, 2.0], reward_norm=0.0)]
+    _folder(tmp_path, "sel-target", rows, random_mean=2.0)
+    out, sel = c.collect(tmp_path)
+    by = {(r["method"], r["setting"]): r for r in out}
+    assert len(out) == 3  # ppo-true is the anchor, not a row
+    assert by[("baseline", "defaults")]["normalised"] == pytest.approx(0.25)
+    assert by[("baseline", "reward_norm=1")]["normalised"] == pytest.approx(1.0)
+    assert by[("predilect", "defaults")]["normalised"] == pytest.approx(0.0)
+    lo, hi = by[("baseline", "defaults")]["normalised_ci95"]
+    assert 0.0 <= lo < 0.25 < hi <= 0.5
+    r = by[("baseline", "defaults")]
+    assert (r["random_return"], r["ppo_true_return"], r["commit"]) == (2.0, 10.0, "abcdef1")
+    # the rule: reward_norm=1 scores 1.0 against the defaults' (0.25 + 0) / 2
+    (s,) = sel
+    assert s["scores"] == {"defaults": pytest.approx(0.125), "reward_norm=1": pytest.approx(1.0)}
+    assert s["chosen"] == "reward_norm=1"
+
+
+def test_selection_keeps_the_defaults_below_the_margin_and_confirms_on_the_interval(tmp_path):
+    c = _ceiling()
+    near = [_row("ppo-true", 0, [10.0] * 4), _row("baseline", 25, [5.0] * 4, label_noise=0.0),
+            _row("baseline", 25, [5.2] * 4, label_noise=0.1)]  # +0.025: below the 0.05 margin
+    _folder(tmp_path, "sel-target", near, random_mean=2.0)
+    worse = [_row("ppo-true", 0, [10.0] * 4),
+             _row("baseline", 25, [5.0, 6.0, 5.0, 6.0], label_noise=0.0),
+             _row("baseline", 25, [4.0, 5.0, 6.0, 4.5], label_noise=0.1)]
+    _folder(tmp_path, "confirm-target", worse, random_mean=2.0)
+    _, sel = c.collect(tmp_path)
+    by = {s["folder"]: s for s in sel}
+    assert by["sel-target"]["best"] == "label_noise=0.1"
+    assert by["sel-target"]["chosen"] == "defaults"
+    conf = by["confirm-target"]
+    assert conf["candidate"] == "label_noise=0.1" and conf["confirmed"] is False
+    assert conf["difference"] == pytest.approx((-1 - 1 + 1 - 1.5) / 4 / 8)
+
+
+def test_committed_ceiling_files_are_current():
+    c = _ceiling()
+    if not any((ROOT / c.CEILING).glob("*/summary.json")):
+        pytest.skip("no ceiling sweep folder is committed yet")
+    assert c.main(["--check"]) == 0, "run python experiments/ceiling.py"
