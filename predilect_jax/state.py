@@ -198,6 +198,43 @@ def highlight_counts(q: QueryBuffer, length: int, lam: jax.Array) -> tuple[jax.A
     return h.positive.sum(), h.negative.sum()
 
 
+def query_metrics(q: QueryBuffer, length: int, lam: jax.Array) -> dict[str, jax.Array]:
+    """The labelled queries with an explanation (count and fraction) and their positive and
+    negative highlight windows (``highlight_counts``)."""
+    labelled = q.valid.sum()
+    explained = (q.valid & (q.explanation.present.any(-1) | q.oracle.present.any(-1))).sum()
+    plus, minus = highlight_counts(q, length, lam)
+    return {"explained_queries": explained,
+            "explained_fraction": jnp.where(labelled > 0, explained / jnp.maximum(labelled, 1),
+                                            jnp.nan),
+            "positive_highlights": plus, "negative_highlights": minus}
+
+
+def event_fractions(key_event, feature_names, q: QueryBuffer,
+                    buf: segments.SegmentBuffer) -> dict[str, jax.Array]:
+    """Coverage of the env's key event (``config.envs.EnvFacts.key_event``): the fraction of
+    labelled query segments (``labelled_event_fraction``) and of the segments the buffer
+    holds, the policy's recent ones (``segment_event_fraction``), with at least one step of
+    it. Empty where the env defines none; NaN where there is no segment to count."""
+    if key_event is None:
+        return {}
+    name, op, threshold = key_event[:3]
+
+    def hit(segs: segments.Segments) -> jax.Array:  # [..., T] per step -> [...] any
+        x = segs.true_reward if name == "true_reward" else \
+            segs.features[..., list(feature_names).index(name)]
+        return ((x > threshold) if op == ">" else (x < threshold)).any(-1)
+
+    def frac(h, mask):
+        return jnp.where(mask.any(), (h * mask).sum() / jnp.maximum(mask.sum(), 1), jnp.nan)
+
+    capacity = buf.stored.true_reward.shape[1]
+    held = jnp.arange(capacity)[None, :] < buf.count[:, None]
+    labelled = jnp.broadcast_to(q.valid[:, None], q.label.shape + (2,))
+    return {"labelled_event_fraction": frac(hit(q.pairs), labelled),
+            "segment_event_fraction": frac(hit(buf.stored), held)}
+
+
 def pearson(x: jax.Array, y: jax.Array) -> jax.Array:
     """Pearson correlation of two flat arrays (0 where one is constant)."""
     xc, yc = x - x.mean(), y - y.mean()

@@ -38,9 +38,11 @@ from predilect_jax.ppo import PPO
 from predilect_jax.normalize import RunningStats
 from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards
 from predilect_jax.reward_training import reward_buckets  # noqa: F401  (re-exported)
+from predilect_jax.config.envs import env_facts
 from predilect_jax.state import (DynamicParams, QueryBuffer, TrainState,  # noqa: F401  (re-exported)
-                                 highlight_counts, labelled_obs_stats, mask_explanation, pearson,
-                                 pick_preferred, preferred, ranks, rejected, stack_params)
+                                 event_fractions, highlight_counts, labelled_obs_stats,
+                                 mask_explanation, pearson, pick_preferred, preferred,
+                                 query_metrics, ranks, rejected, stack_params)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -332,14 +334,10 @@ class TrainProgram:
             metrics[f"feature_{name}"] = traj.features[..., i].mean()
         for name, v in traj.logged.items():
             metrics[name] = v.mean()
-        explained = (state.queries.valid & (state.queries.explanation.present.any(-1)
-                                            | state.queries.oracle.present.any(-1))).sum()
-        metrics["explained_queries"] = explained
-        metrics["explained_fraction"] = jnp.where(
-            metrics["labelled_queries"] > 0,
-            explained / jnp.maximum(metrics["labelled_queries"], 1), jnp.nan)
-        metrics["positive_highlights"], metrics["negative_highlights"] = highlight_counts(
-            state.queries, self.config.pref.highlight_length, dyn.highlight_lambda)
+        metrics.update(query_metrics(state.queries, self.config.pref.highlight_length,
+                                     dyn.highlight_lambda))
+        metrics.update(event_fractions(env_facts(self.config.env).key_event,
+                                       self.env.feature_names, state.queries, state.segments))
         return state, metrics
 
     # ------------------------------------------------------------------------------------------

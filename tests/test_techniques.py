@@ -217,3 +217,33 @@ def test_bad_grid_values_get_one_line(entry, match):
 def test_bad_pref_settings_are_refused(field, value, match):
     with pytest.raises(ConfigError, match=match):
         TrainConfig.from_settings("target", "smoke", {f"pref.{field}": value})
+
+
+# --- coverage of the key event ---------------------------------------------------------------
+
+def test_event_fractions_count_segments_with_one_step_of_the_event():
+    from predilect_jax.config.envs import ENVS
+    from predilect_jax.state import event_fractions
+
+    # four labelled queries of 3-step segments; a star (true reward 0.3) in two segments
+    r = jnp.zeros((4, 2, 3)).at[0, 0, 1].set(0.3).at[2, 1, 2].set(0.3).at[3, 0, 0].set(0.3)
+    valid = jnp.array([True, True, True, False])  # the last one's star must not count
+    obs = jnp.zeros((4, 2, 3, 1))
+    from tests.test_preference import _query_buffer
+    q = _query_buffer(obs, valid)
+    q = q.replace(pairs=q.pairs.replace(true_reward=r))
+    buf = segments.init_buffer(2, 2, 3, 1, 1, 3)
+    buf = buf.replace(count=jnp.array([1, 0]),
+                      stored=buf.stored.replace(true_reward=buf.stored.true_reward.at[0, 0, 1]
+                                                .set(0.5).at[1, 0, 1].set(0.5)))
+    got = event_fractions(ENVS["social_nav"].key_event, ENVS["social_nav"].features, q, buf)
+    assert float(got["labelled_event_fraction"]) == pytest.approx(2 / 6)
+    assert float(got["segment_event_fraction"]) == 1.0  # env 1's slot is not held yet
+    # a feature below its threshold (target: an action within 0.05), and none labelled: NaN
+    feats = jnp.full((4, 2, 3, 1), 0.5).at[1, 1, 0, 0].set(0.01)
+    q2 = q.replace(pairs=q.pairs.replace(features=feats))
+    got = event_fractions(ENVS["target"].key_event, ENVS["target"].features, q2, buf)
+    assert float(got["labelled_event_fraction"]) == pytest.approx(1 / 6)
+    none = event_fractions(ENVS["target"].key_event, ENVS["target"].features,
+                           q2.replace(valid=jnp.zeros(4, bool)), buf)
+    assert np.isnan(float(none["labelled_event_fraction"]))

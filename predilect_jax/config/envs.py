@@ -164,13 +164,17 @@ class EnvFacts:
 
     config: its config class (defined in this module). module, cls: where its implementation
     lives (``envs.make`` imports it). features: the per-step metrics it exposes, in order;
-    directions: per feature, +1 higher is better, -1 lower, 0 neither."""
+    directions: per feature, +1 higher is better, -1 lower, 0 neither. key_event: the step
+    the task is about, as (a feature name or "true_reward", "<" or ">", threshold, words):
+    how often labelled segments contain one is the coverage the runs log
+    (``state.event_fractions``); None: not defined."""
 
     config: type
     module: str
     cls: str
     features: tuple[str, ...]
     directions: tuple[int, ...]
+    key_event: tuple[str, str, float, str] | None = None
 
     @property
     def is_mjx(self) -> bool:
@@ -178,19 +182,24 @@ class EnvFacts:
 
 
 ENVS: dict[str, EnvFacts] = {
-    "target": EnvFacts(TargetConfig, "envs.target", "Target", ("target_error",), (-1,)),
+    "target": EnvFacts(TargetConfig, "envs.target", "Target", ("target_error",), (-1,),
+                       ("target_error", "<", 0.05, "an action within 0.05 of the target")),
     # closer is better; less effort is better
     "reacher": EnvFacts(ReacherConfig, "envs.reacher", "Reacher",
-                        ("fingertip_distance", "control_effort"), (-1, -1)),
+                        ("fingertip_distance", "control_effort"), (-1, -1),
+                        ("fingertip_distance", "<", 0.02, "the fingertip within 2 cm")),
     # faster forward is better; less effort is better
     "halfcheetah": EnvFacts(HalfCheetahConfig, "envs.halfcheetah", "HalfCheetah",
-                            ("x_velocity", "control_effort"), (1, -1)),
+                            ("x_velocity", "control_effort"), (1, -1),
+                            ("x_velocity", ">", 4.0, "running faster than 4 m/s")),
     # faster; upright (a low torso means falling); less effort
     "walker2d": EnvFacts(Walker2dConfig, "envs.walker2d", "Walker2d",
-                         ("x_velocity", "torso_height", "control_effort"), (1, 1, -1)),
+                         ("x_velocity", "torso_height", "control_effort"), (1, 1, -1),
+                         ("x_velocity", ">", 2.0, "walking faster than 2 m/s")),
     # closer to the star is better; farther from humans; speed: neither
     "social_nav": EnvFacts(SocialNavConfig, "envs.social_nav", "SocialNav",
-                           ("goal_distance", "human_distance", "speed"), (-1, 1, 0)),
+                           ("goal_distance", "human_distance", "speed"), (-1, 1, 0),
+                           ("true_reward", ">", 0.2, "a star collected (worth 0.3)")),
 }
 
 
