@@ -3,6 +3,8 @@ the learned-reward policies get (experiments/results/ceiling/README.md).
 
     python experiments/ceiling.py random FOLDER...   # random actions of each sweep folder's
                                                      # env and seeds -> FOLDER/random.json
+    python experiments/ceiling.py diagnose FOLDER... # what caps it, from runs/*/metrics.csv
+                                                     # -> FOLDER/diagnosis.json
     python experiments/ceiling.py                    # summary.json and selection.json
     python experiments/ceiling.py --check            # exit 1 if either is not current
 
@@ -76,6 +78,50 @@ def random_returns(folder: Path) -> dict:
             "return_per_seed": [float(x) for x in means], "return_mean": float(means.mean()),
             "episodes": int(counts.sum()),
             "command": f"python experiments/ceiling.py random {folder.as_posix()}"}
+
+
+# --- the diagnosis ---------------------------------------------------------------------------
+
+PHASES = ((0.0, 0.1), (0.45, 0.55), (0.9, 1.0))  # first 10%, middle, last 10% of updates
+DIAGNOSIS = ("episode_return", "learned_return", "reward_accuracy", "reward_spearman",
+             "reward_correlation", "labelled_event_fraction", "segment_event_fraction")
+
+
+def diagnose(folder: Path) -> dict:
+    """Per group (setting, method, budget; seeds pooled): each ``DIAGNOSIS`` column's mean over
+    ``PHASES`` of training (``experiments/phase_means.py``'s rule), from the runs'
+    ``metrics.csv``; and where in the run the feedback sessions fall."""
+    import re
+
+    from experiments.phase_means import run_phase_means
+    from predilect_jax.results import read_metrics
+
+    sweep = json.loads((folder / "sweep.json").read_text())
+    runs = sorted((folder / "runs").glob("*/metrics.csv"))
+    if not runs:
+        raise SystemExit(f"error: no runs/*/metrics.csv under {folder}")
+    groups: dict[str, list] = {}
+    for path in runs:
+        rows = read_metrics(path)
+        group = re.sub(r"-s\d+(?=-|$)", "", path.parent.name, count=1)
+        groups.setdefault(group, []).append(
+            [run_phase_means(rows, c, list(PHASES)) if c in rows[0] else [np.nan] * len(PHASES)
+             for c in DIAGNOSIS])
+    out = {}
+    for group, per_run in groups.items():
+        with np.errstate(all="ignore"):
+            import warnings
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                mean = np.nanmean(np.asarray(per_run, float), axis=0)  # [columns, phases]
+        out[group] = {"runs": len(per_run), **{
+            c: [None if not np.isfinite(v) else round(float(v), 4) for v in col]
+            for c, col in zip(DIAGNOSIS, mean)}}
+    return {"phases": [list(p) for p in PHASES], "groups": out,
+            "sessions_in_run": sweep.get("sessions_in_run"),
+            "steps_per_run": sweep.get("steps_per_run"),
+            "error_rate": sweep["train"].get("error_rate"),
+            "command": f"python experiments/ceiling.py diagnose {folder.as_posix()}"}
 
 
 # --- the table -------------------------------------------------------------------------------
@@ -186,7 +232,7 @@ def _dump(x) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", default="table", choices=("table", "random"))
+    ap.add_argument("what", nargs="?", default="table", choices=("table", "random", "diagnose"))
     ap.add_argument("folders", nargs="*", type=Path)
     ap.add_argument("--check", action="store_true", help="exit 1 if a written file is stale")
     a = ap.parse_args(argv)
@@ -195,6 +241,11 @@ def main(argv=None) -> int:
             out = random_returns(f)
             (f / "random.json").write_text(_dump(out))
             print(f"{f}: random actions {out['return_mean']:.3f} over {out['episodes']} episodes")
+        return 0
+    if a.what == "diagnose":
+        for f in a.folders:
+            (f / "diagnosis.json").write_text(_dump(diagnose(f)))
+            print(f"{f}: diagnosis.json")
         return 0
     rows, sel = collect(ROOT)
     files = {ROOT / CEILING / "summary.json": _dump(rows),

@@ -126,9 +126,9 @@ class PrefConfig:
         +-10). Off, raw observations go in: Reacher's joint velocities (std about 30) then
         swamp the rest and the control cost is not learned (experiments/reacher_reward_check.py).
 
-      The field's techniques for few labels (docs/ceiling.md), each off by default. The first
-      four are defaults of dynamic values (``DynamicParams``; ``--grid`` axes of the same
-      names), so one compiled sweep compares them:
+      The field's few-label techniques (experiments/results/ceiling/README.md), each off by
+      default. The first four are defaults of dynamic values (``DynamicParams``; ``--grid``
+      axes of the same names), so one compiled sweep compares them:
       reward_norm: after every session, each member's reward is shifted and scaled to mean 0
         and std 1 over the segments the buffer holds (the policy's recent behaviour), as PPO
         sees it (Christiano et al. 2017 normalise to a fixed std). The reward model's own
