@@ -5,6 +5,8 @@ the learned-reward policies get (experiments/results/ceiling/README.md).
                                                      # env and seeds -> FOLDER/random.json
     python experiments/ceiling.py diagnose FOLDER... # what caps it, from runs/*/metrics.csv
                                                      # -> FOLDER/diagnosis.json
+    python experiments/ceiling.py commit FOLDER...   # the commit whose source ran the sweep
+                                                     # -> FOLDER/source.json
     python experiments/ceiling.py                    # summary.json and selection.json
     python experiments/ceiling.py --check            # exit 1 if either is not current
 
@@ -124,6 +126,32 @@ def diagnose(folder: Path) -> dict:
             "command": f"python experiments/ceiling.py diagnose {folder.as_posix()}"}
 
 
+# --- the commit that ran --------------------------------------------------------------------
+
+def find_commit(folder: Path, depth: int = 40) -> dict:
+    """The newest of the last ``depth`` commits whose source digest
+    (``results.source_digest``) is the one ``sweep.json`` recorded: a GPU machine's copy of
+    the tree carries the git metadata of another commit, marked dirty."""
+    import subprocess
+    import tempfile
+
+    from predilect_jax.results import source_digest
+
+    want = json.loads((folder / "sweep.json").read_text())["environment"]["source_sha256"]
+    log = subprocess.run(["git", "log", "--format=%h", f"-n{depth}"], cwd=ROOT, check=True,
+                         capture_output=True, text=True).stdout.split()
+    for c in log:
+        with tempfile.TemporaryDirectory() as tmp:
+            archive = subprocess.run(["git", "archive", c], cwd=ROOT, check=True,
+                                     capture_output=True).stdout
+            subprocess.run(["tar", "x", "-C", tmp], input=archive, check=True)
+            if source_digest(tmp) == want:
+                return {"commit": c, "source_sha256": want,
+                        "how": "the commit whose source digest is sweep.json's",
+                        "command": f"python experiments/ceiling.py commit {folder.as_posix()}"}
+    raise SystemExit(f"{folder}: no commit of the last {depth} has source digest {want[:12]}")
+
+
 # --- the table -------------------------------------------------------------------------------
 
 def setting_name(row: dict) -> str:
@@ -150,6 +178,8 @@ def folder_rows(root: Path, folder: Path) -> list[dict]:
     sweep = json.loads((root / folder / "sweep.json").read_text())
     envinfo = sweep["environment"]
     commit = envinfo["git_commit"][:7] + ("-dirty" if envinfo.get("git_dirty") else "")
+    if (root / folder / "source.json").exists():
+        commit = json.loads((root / folder / "source.json").read_text())["commit"]
     true = [r for r in summary if r["method"] == "ppo-true"]
     if len(true) != 1:
         raise SystemExit(f"{folder}: needs exactly one ppo-true row, has {len(true)}")
@@ -232,7 +262,8 @@ def _dump(x) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", nargs="?", default="table", choices=("table", "random", "diagnose"))
+    ap.add_argument("what", nargs="?", default="table",
+                    choices=("table", "random", "diagnose", "commit"))
     ap.add_argument("folders", nargs="*", type=Path)
     ap.add_argument("--check", action="store_true", help="exit 1 if a written file is stale")
     a = ap.parse_args(argv)
@@ -241,6 +272,12 @@ def main(argv=None) -> int:
             out = random_returns(f)
             (f / "random.json").write_text(_dump(out))
             print(f"{f}: random actions {out['return_mean']:.3f} over {out['episodes']} episodes")
+        return 0
+    if a.what == "commit":
+        for f in a.folders:
+            found = find_commit(f)
+            (f / "source.json").write_text(_dump(found))
+            print(f"{f}: {found['commit']}")
         return 0
     if a.what == "diagnose":
         for f in a.folders:
