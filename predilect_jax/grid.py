@@ -141,12 +141,14 @@ def _grid_axes() -> dict[str, GridAxis]:
         "bootstrap": GridAxis(_switch, LEARNED_METHODS, lambda v: {"bootstrap": v}),
         "recent_segments": GridAxis(_whole, LEARNED_METHODS,
                                     lambda v: {"recent_segments": v}),
+        "explore": GridAxis(_number(0.0, float("inf")), LEARNED_METHODS,
+                            lambda v: {"explore": v}),
     }
 
 
 GRID_AXIS_NAMES = ("alpha", "alpha_plus", "alpha_minus", "lambda", "highlight_form",
                    "explainer", "explainer_noise", "error_rate", "features", "reward_norm",
-                   "label_noise", "bootstrap", "recent_segments")
+                   "label_noise", "bootstrap", "recent_segments", "explore")
 
 
 def parse_grid(entries: list[str] | None) -> dict[str, list[Any]]:

@@ -55,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "features (paper: the paper's explained features, all: every env "
                         "feature, or names joined by +, e.g. human_distance+speed); the "
                         "few-label techniques reward_norm (0/1), label_noise (eps), bootstrap "
-                        "(0/1), recent_segments (N, 0: all)")
+                        "(0/1), recent_segments (N, 0: all), explore (beta)")
     w.add_argument("--checkpoint-every", type=_positive_int("--checkpoint-every", 1_000_000),
                    default=5,
                    help="chunks between checkpoints (default: 5; always at the end)")

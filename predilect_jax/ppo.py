@@ -198,6 +198,9 @@ class PPO:
     env: Any
     cfg: PPOConfig
     reward_fn: RewardFn = true_reward_fn
+    # bonus_fn(reward_params, obs [T, B, O]) -> [T, B], added to the rollout's rewards before
+    # PPO's reward scaling (an exploration bonus over the whole batch); None: none
+    bonus_fn: Callable[[Any, jax.Array], jax.Array] | None = None
 
     @property
     def network(self) -> ActorCritic:
@@ -289,6 +292,8 @@ class PPO:
 
         # Reward scaling by the running std of the discounted return (SB3 VecNormalize).
         rewards = traj.reward
+        if self.bonus_fn is not None:
+            rewards = rewards + self.bonus_fn(reward_params, traj.obs)
         ret_stats, disc = state.return_stats, state.discounted_return
         if cfg.normalize_reward:
             def ret_step(d, x):

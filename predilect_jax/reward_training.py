@@ -104,3 +104,27 @@ def normalise_reward(prog, state: TrainState, dyn: DynamicParams) -> TrainState:
     on = dyn.reward_norm > 0
     return state.replace(reward_shift=jnp.where(on, mean, 0.0),
                          reward_scale=jnp.where(on, jnp.maximum(std, 1e-6), 1.0))
+
+
+def explore_bonus(prog, reward_params, obs: jax.Array) -> jax.Array:
+    """``state_entropy_bonus`` of a rollout's ``obs`` ``[T, B, O]`` at ``pref.explore_k``,
+    times the weight ``TrainProgram.ppo_reward`` passes last in ``reward_params`` (0: none)."""
+    k = min(prog.config.pref.explore_k, obs.shape[0] * obs.shape[1] - 1)
+    return reward_params[-1] * state_entropy_bonus(obs, k)
+
+
+def state_entropy_bonus(obs: jax.Array, k: int) -> jax.Array:
+    """PEBBLE's particle estimate of state entropy on one rollout batch: for each step of
+    ``obs`` ``[T, B, O]``, log(1 + its distance to the ``k``-th nearest other step) among the
+    batch's observations standardised per dimension, z-scored over the batch, ``[T, B]``.
+    Rare states score high, crowded ones low; its mean over the batch is 0."""
+    t, b, o = obs.shape
+    x = obs.reshape(t * b, o)
+    x = (x - x.mean(0)) / (x.std(0) + 1e-6)
+    sq = (x * x).sum(-1)
+    d2 = jnp.maximum(sq[:, None] + sq[None, :] - 2.0 * x @ x.T, 0.0)
+    d2 = jnp.where(jnp.eye(t * b, dtype=bool), jnp.inf, d2)  # not itself
+    kth = -jax.lax.top_k(-d2, k)[0][:, -1]  # the k-th smallest
+    e = jnp.log1p(jnp.sqrt(kth))
+    z = (e - e.mean()) / (e.std() + 1e-6)
+    return z.reshape(t, b)

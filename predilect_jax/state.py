@@ -29,8 +29,8 @@ class DynamicParams:
       choice of these, so methods share one compiled program.
     highlight_lambda: discount of highlight windows.
     highlight_form: ``highlights.FORMS`` code of L+ and L-.
-    reward_norm, label_noise, bootstrap, recent_segments: the few-label techniques of
-      ``PrefConfig`` (1.0 / 0.0 for the switches; ``recent_segments`` a whole number).
+    reward_norm, label_noise, bootstrap, recent_segments, explore: the few-label techniques
+      of ``PrefConfig`` (1.0 / 0.0 for the switches; ``recent_segments`` a whole number).
     """
 
     ppo: PPOParams
@@ -48,6 +48,7 @@ class DynamicParams:
     label_noise: jax.Array
     bootstrap: jax.Array
     recent_segments: jax.Array
+    explore: jax.Array
 
     @classmethod
     def from_config(cls, cfg: TrainConfig, method: str | None = None, queries: int | None = None,
@@ -99,6 +100,7 @@ class DynamicParams:
             label_noise=f(cfg.pref.label_noise),
             bootstrap=f(float(cfg.pref.bootstrap)),
             recent_segments=f(cfg.pref.recent_segments),
+            explore=f(cfg.pref.explore),
         )
         if "label_noise" in changes:
             check_label_noise(changes["label_noise"])
@@ -233,6 +235,12 @@ def event_fractions(key_event, feature_names, q: QueryBuffer,
     labelled = jnp.broadcast_to(q.valid[:, None], q.label.shape + (2,))
     return {"labelled_event_fraction": frac(hit(q.pairs), labelled),
             "segment_event_fraction": frac(hit(buf.stored), held)}
+
+
+def saturation(rewards: jax.Array, output: str) -> jax.Array:
+    """Fraction of ``rewards`` at the tanh head's flat ends (|r| > 0.95); NaN for a linear
+    head, which has none."""
+    return (jnp.abs(rewards) > 0.95).mean() if output == "tanh" else jnp.float32(jnp.nan)
 
 
 def pearson(x: jax.Array, y: jax.Array) -> jax.Array:

@@ -42,7 +42,7 @@ from predilect_jax.config.envs import env_facts
 from predilect_jax.state import (DynamicParams, QueryBuffer, TrainState,  # noqa: F401  (re-exported)
                                  event_fractions, highlight_counts, labelled_obs_stats,
                                  mask_explanation, pearson, pick_preferred, preferred,
-                                 query_metrics, ranks, rejected, stack_params)
+                                 query_metrics, ranks, rejected, saturation, stack_params)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +67,8 @@ class TrainProgram:
 
     def with_run_axis(self, name: str | None) -> TrainProgram:
         prog = dataclasses.replace(self, run_axis=name)
-        ppo = PPO(wrap(self.env, run_axis=name), self.config.ppo, prog.learned_reward_fn)
+        ppo = PPO(wrap(self.env, run_axis=name), self.config.ppo, prog.learned_reward_fn,
+                  prog.explore_bonus)
         return dataclasses.replace(prog, ppo=ppo)
 
     # ------------------------------------------------------------------------------------------
@@ -208,14 +209,22 @@ class TrainProgram:
 
     # ------------------------------------------------------------------------------------------
     def ppo_reward(self, state: TrainState, dyn: DynamicParams):
-        """What ``learned_reward_fn`` reads as PPO's ``reward_params``."""
+        """What ``learned_reward_fn`` and ``explore_bonus`` read as PPO's ``reward_params``:
+        the exploration weight decays linearly from ``dyn.explore`` to 0 at the last session."""
+        last = max([u for u, _ in self.schedule] or [0])
+        fade = jnp.clip(1.0 - state.ppo.updates / max(last, 1), 0.0, 1.0)
         return (state.reward_params, state.reward_obs_stats, dyn.use_learned_reward,
-                state.reward_shift, state.reward_scale)
+                state.reward_shift, state.reward_scale,
+                dyn.explore * fade * dyn.use_learned_reward)
+
+    def explore_bonus(self, reward_params, obs: jax.Array) -> jax.Array:
+        """``reward_training.explore_bonus``: PPO's ``bonus_fn``."""
+        return reward_training.explore_bonus(self, reward_params, obs)
 
     def learned_reward_fn(self, reward_params, obs, action, next_obs, true_reward):
         """The mean over members of each member's reward, normalised by its shift and scale
         (``reward_training.normalise_reward``), or the true reward where ``use_learned`` is 0."""
-        params, obs_stats, use_learned, shift, scale = reward_params
+        params, obs_stats, use_learned, shift, scale, _ = reward_params
         r = self.rewards(params, obs_stats, obs, action)  # [K, ...]
         lead = (-1,) + (1,) * (r.ndim - 1)
         learned = ((r - shift.reshape(lead)) / scale.reshape(lead)).mean(0)
@@ -370,19 +379,11 @@ def make_train(config: TrainConfig) -> TrainProgram:
                       linear_output=config.pref.reward_output == "linear")
     prog = TrainProgram(config=config, env=env, ppo=None, reward_model=model,
                         schedule=tuple(config.session_schedule()))
-    ppo = PPO(wrap(env), config.ppo, prog.learned_reward_fn)
+    ppo = PPO(wrap(env), config.ppo, prog.learned_reward_fn, prog.explore_bonus)
     return dataclasses.replace(prog, ppo=ppo)
 
 
-def saturation(rewards: jax.Array, output: str) -> jax.Array:
-    """Fraction of ``rewards`` at the tanh head's flat ends (|r| > 0.95); NaN for a linear
-    head, which has none."""
-    return (jnp.abs(rewards) > 0.95).mean() if output == "tanh" else jnp.float32(jnp.nan)
-
-
 LOSS_DIAGNOSTICS = ("loss_ce", "loss_plus", "loss_minus", "grad_cosine")
-
-
 RUN_AXIS = "runs"
 
 

@@ -275,7 +275,8 @@ def test_dynamic_values_do_not_recompile(small_program):
         dict(queries=20, method="predilect"),
         dict(queries=20, method="llm-only", explainer_noise="llm"),
         dict(queries=20, method="predilect", alpha_plus=0.5, highlight_lambda=0.5),
-        dict(queries=20, reward_norm=1.0, label_noise=0.1, bootstrap=1.0, recent_segments=2),
+        dict(queries=20, reward_norm=1.0, label_noise=0.1, bootstrap=1.0, recent_segments=2,
+             explore=0.5),
     ]
     for seed, v in enumerate(variants):
         dyn = stack_params([DynamicParams.from_config(cfg, **v)] * 2)

@@ -247,3 +247,47 @@ def test_event_fractions_count_segments_with_one_step_of_the_event():
     none = event_fractions(ENVS["target"].key_event, ENVS["target"].features,
                            q2.replace(valid=jnp.zeros(4, bool)), buf)
     assert np.isnan(float(none["labelled_event_fraction"]))
+
+
+# --- the state-entropy exploration bonus ---------------------------------------------------
+
+def test_state_entropy_bonus_pays_most_for_the_rarest_state():
+    from predilect_jax.reward_training import state_entropy_bonus
+
+    rng = np.random.default_rng(0)
+    crowd = rng.normal(0.0, 0.1, (4, 8, 3))  # [T, B, O], every step near the origin
+    obs = jnp.asarray(crowd).at[2, 5].set(jnp.array([3.0, -3.0, 3.0]))  # one far away
+    bonus = np.asarray(state_entropy_bonus(obs, k=3))
+    assert bonus.shape == (4, 8)
+    assert np.unravel_index(bonus.argmax(), bonus.shape) == (2, 5)
+    np.testing.assert_allclose(bonus.mean(), 0.0, atol=1e-5)
+    assert np.isfinite(bonus).all()
+
+
+def test_explore_weight_fades_to_zero_at_the_last_session_and_is_off_for_ppo_true(filled):
+    cfg, prog, off, _, state = filled
+    on = DynamicParams.from_config(cfg, explore=0.5)
+    last = prog.schedule[-1][0]
+    w = lambda s, d: float(prog.ppo_reward(s, d)[-1])  # noqa: E731
+    at = lambda u: state.replace(ppo=state.ppo.replace(updates=jnp.int32(u)))  # noqa: E731
+    assert w(at(0), on) == pytest.approx(0.5)
+    assert w(at(last // 2), on) == pytest.approx(0.5 * (1 - (last // 2) / last))
+    assert w(at(last), on) == 0.0 and w(at(last + 5), on) == 0.0
+    assert w(at(0), off) == 0.0
+    true = DynamicParams.from_config(cfg, method="ppo-true", explore=0.5)
+    assert w(at(0), true) == 0.0
+    obs = jax.random.normal(jax.random.PRNGKey(0), (4, 8, prog.env.observation_size))
+    zero = prog.explore_bonus(prog.ppo_reward(at(0), off), obs)
+    np.testing.assert_array_equal(zero, np.zeros((4, 8)))
+
+
+def test_explore_changes_the_ppo_update_only_when_on(filled):
+    cfg, prog, off, _, state = filled
+    on = DynamicParams.from_config(cfg, explore=1.0)
+    start = state.replace(ppo=state.ppo.replace(updates=jnp.int32(0)))
+    step = jax.jit(lambda s, d: prog.ppo.update(s.ppo, d.ppo, prog.ppo_reward(s, d))[0].params)
+    p_off, p_on = step(start, off), step(start, on)
+    flat = lambda p: np.concatenate([np.ravel(x) for x in jax.tree.leaves(p)])  # noqa: E731
+    assert not np.allclose(flat(p_off), flat(p_on))
+    again = step(start, DynamicParams.from_config(cfg, explore=0.0))
+    np.testing.assert_array_equal(flat(p_off), flat(again))

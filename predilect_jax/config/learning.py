@@ -141,6 +141,11 @@ class PrefConfig:
         resampled.
       recent_segments: queries come from each env's newest N completed segments only (QPA's
         query-policy alignment); 0: from all it holds (``segment_capacity``).
+      explore: weight beta of a state-entropy bonus on PPO's reward (PEBBLE's, on the
+        rollout batch): each step's log(1 + distance to its ``explore_k``-th nearest
+        neighbour) among the batch's standardised observations, z-scored over the batch,
+        times beta, decaying linearly to 0 at the last feedback session. A dynamic value.
+      explore_k (static): the neighbour the bonus measures the distance to.
       session_spread (static): the sessions spaced evenly from the first to 3/4 of the run
         instead of ``session_interval`` env steps apart (which ends them at 200k of 500k
         steps on social_nav).
@@ -167,6 +172,8 @@ class PrefConfig:
     label_noise: float = 0.0
     bootstrap: bool = False
     recent_segments: int = 0
+    explore: float = 0.0
+    explore_k: int = 5
     session_spread: bool = False
 
     @property
@@ -183,6 +190,10 @@ class PrefConfig:
         if self.max_gap < 0:
             raise ConfigError(f"pref.max_gap = {self.max_gap!r}: must be >= 0")
         check_label_noise(self.label_noise, "pref.label_noise")
+        if not 0.0 <= self.explore < float("inf"):
+            raise ConfigError(f"pref.explore = {self.explore!r}: must be finite and >= 0")
+        if self.explore_k < 1:
+            raise ConfigError(f"pref.explore_k = {self.explore_k!r}: must be >= 1")
         check_recent_segments(self.recent_segments, "pref.recent_segments")
         if self.segment_length > episode_length:
             raise ConfigError(
