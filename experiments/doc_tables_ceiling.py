@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 CEILING = Path("experiments/results/ceiling")
-DOCS = (str(CEILING / "README.md"),)
+DOCS = (str(CEILING / "README.md"), "README.md")
 ENV_ORDER = ("target", "social_nav", "reacher", "halfcheetah", "walker2d")
 
 
@@ -53,6 +53,18 @@ def folder_table(folder: str):
             f"{r0['random_return']:.2f} / {r0['ppo_true_return']:.2f}"] * len(budgets))
         return _table(["setting", "method"] + [f"{q} queries" for q in budgets], body)
     return table
+
+
+def defaults_table(root: Path) -> str:
+    """The defaults' row of every env: baseline and predilect at each budget."""
+    rows = [r for r in _json(root, CEILING / "summary.json") if r["setting"] == "defaults"]
+    budgets = sorted({r["queries"] for r in rows})
+    by = {(r["env"], r["method"], r["queries"]): r for r in rows}
+    envs = [e for e in ENV_ORDER if any(r["env"] == e for r in rows)]
+    body = [[e, f"{by[(e, 'baseline', budgets[0])]['steps'] // 1000}k", m]
+            + [_cell(by.get((e, m, q))) for q in budgets]
+            for e in envs for m in ("baseline", "predilect")]
+    return _table(["env", "steps", "method"] + [f"{q} queries" for q in budgets], body)
 
 
 def selection_table(root: Path) -> str:
@@ -126,7 +138,7 @@ def _folders() -> list[str]:
     return sorted(p.parent.name for p in (root / CEILING).glob("*/summary.json"))
 
 
-TABLES = {"ceiling-selection": selection_table}
+TABLES = {"ceiling-selection": selection_table, "ceiling-defaults": defaults_table}
 for _f in _folders():
     TABLES[f"ceiling-{_f}"] = folder_table(_f)
     TABLES[f"ceiling-diagnosis-{_f}"] = diagnosis_table(_f)
