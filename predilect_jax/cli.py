@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 
 from predilect_jax.argtypes import (  # noqa: F401 - the option types, re-exported
     UsageError, _check_out, _check_out_file, _csv, _float, _int, _positive_int, _sizes)
@@ -55,6 +56,7 @@ def _one_line(e: BaseException) -> tuple[str, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    started = time.time()
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or os.environ.get("PREDILECT_DEBUG", "") not in ("", "0")
     argv = [a for a in argv if a != "--debug"]
@@ -68,6 +70,7 @@ def main(argv: list[str] | None = None) -> int:
             from predilect_jax.language.commands import use_vocab_file
 
             use_vocab_file(args.vocab)
+        args.started = started
         return command(args.command)(args)
     except UsageError as e:
         print(f"predilect: error: {e}", file=sys.stderr)

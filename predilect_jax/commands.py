@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from pathlib import Path
 
 from predilect_jax.argtypes import UsageError, _check_out
@@ -278,6 +279,9 @@ def _sweep(args) -> dict:
         import jax
 
         jax.distributed.initialize()
+    print(f"predilect {args.command}: settings checked; compiling the program (the first "
+          f"progress comes after it: about a minute on a 2-core CPU, less once cached in "
+          f".cache/jax)", file=sys.stderr, flush=True)
     _setup_jax_cache()
     from predilect_jax.display import SweepDisplay
 
@@ -299,7 +303,8 @@ def _sweep(args) -> dict:
                   tensorboard=args.tensorboard)
     with display:
         out = sweep.run()
-    display.final(out["summary"], out["timing"])
+    display.end(out, time.time() - getattr(args, "started", time.time()),
+                plot=not getattr(args, "no_plot", True))
     if args.tensorboard and not args.quiet:
         print(f"TensorBoard: tensorboard --logdir {folder / 'runs'}")
     return {**out, "folder": folder}

@@ -3,6 +3,7 @@ the grid's env steps and a live table of returns per (method, budget)."""
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -91,8 +92,16 @@ class SweepDisplay:
                                    f"{done:,}/{self.total:,} env steps, {rate:,.0f} steps/s; "
                                    f"return {now}")
 
-    def final(self, summary, timing):
-        t = Table(title="sweep summary (final true return, last 10% of updates)")
+    def final(self, summary, timing, stopped: dict | None = None, wall: float | None = None):
+        """The summary table, marked unfinished where the sweep stopped early (``stopped``:
+        the sweep's record of where), and the timing line: training time (chunks run this
+        session) and, given ``wall``, the wall time since the command started."""
+        title = "sweep summary (final true return, last 10% of updates)"
+        if stopped:
+            title = (f"sweep summary, UNFINISHED (chunk {stopped['chunk']} of "
+                     f"{stopped['chunks']} of batch {stopped['batch']} of "
+                     f"{stopped['batches']}; returns so far)")
+        t = Table(title=title)
         for col in ("method", "queries", "seeds", "final return", "95% CI", "AUC"):
             t.add_column(col)
         f = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
@@ -102,7 +111,39 @@ class SweepDisplay:
             t.add_row(row_label(r), str(r["queries"] or "-"), str(r["seeds"]),
                       f(r["final_return_mean"]), "± " + f(r["final_return_ci95"]), f(r["auc"]))
         Console().print(t)
+        wall_total = wall
         wall = sum(v["wall_seconds"] for v in timing.values())
         steps = sum(v["env_steps"] for v in timing.values())
-        print(f"{steps:,} env steps in {wall:.1f} s ({steps / max(wall, 1e-9):,.0f} steps/s); "
-              f"results in {self.folder}")
+        since = "" if wall_total is None else (f"; {wall_total:.0f} s wall since the command "
+                                                f"started (imports and compilation included)")
+        print(f"{steps:,} env steps in {wall:.1f} s of training ({steps / max(wall, 1e-9):,.0f} "
+              f"steps/s){since}; results in {self.folder}")
+
+    def end(self, out: dict, wall: float | None = None, plot: bool = True) -> None:
+        """After the live display has stopped (so nothing here is redrawn away): the summary
+        (``final``), where a stopped sweep stopped and the command that continues it (on
+        stderr), and the folder's plots unless ``plot`` is False."""
+        stopped = out.get("stopped")
+        self.final(out["summary"], out["timing"], stopped, wall)
+        if stopped:
+            kept = (f"the checkpoint after chunk {stopped['checkpoint']} is kept"
+                    if stopped["checkpoint"] else "no chunk of it finished, so no checkpoint "
+                    "was written and resuming starts the batch again")
+            print(f"stopped after chunk {stopped['chunk']} of {stopped['chunks']} of batch "
+                  f"{stopped['batch']} {stopped['why']}; {kept}; continue with: "
+                  f"{results.invoked_as()} sweep --resume {self.folder}", file=sys.stderr)
+        if plot:
+            self.plots()
+
+    def plots(self) -> None:
+        """Draws the folder's plots into FOLDER/plots/ and says where; a plot that cannot be
+        drawn is one line, and the run's results stand."""
+        from predilect_jax import plots
+
+        try:
+            written = plots.plot_sweep(self.folder, self.folder / "plots")
+        except Exception as e:  # a plot is a view of the results, never a reason to fail
+            print(f"plots not drawn ({type(e).__name__}: {e}); try: {results.invoked_as()} "
+                  f"plot {self.folder}", file=sys.stderr)
+            return
+        print(f"plots: {', '.join(str(p) for p in written if p.suffix == '.png')}")

@@ -62,8 +62,8 @@ class StopOnSignal:
             os.kill(os.getpid(), signum)
             return
         self.requested = name
-        self.tell(f"{name}: stopping after the chunk in progress, with a checkpoint (a second "
-                  f"{name} stops at once, keeping the last checkpoint)")
+        self.tell(f"{name}: stopping after the chunk in progress, with a checkpoint if one "
+                  f"finishes (a second {name} stops at once, keeping the last checkpoint)")
 
     def __enter__(self) -> StopOnSignal:
         if threading.current_thread() is threading.main_thread():

@@ -168,13 +168,22 @@ def finals_multipliers(env: str, finals: dict, boot: int = 2000) -> list[dict]:
 
 
 def describe(m: dict) -> str:
-    """One line of a multiplier row."""
+    """A multiplier row as one line in the docs' notation (">=" a lower bound, "<=" an upper
+    one) and one plain sentence of what it means."""
     lo, hi = m["multiplier_ci95"]
     b = m["baseline_budgets"]
     frac = m.get("above_fraction", 0.0)
-    bound = {"above": f" (a lower bound: above the baseline at {b[-1]})",
-             "below": f" (an upper bound: below the baseline at {b[0]})"}.get(m["bound"], "")
-    top = f"{hi:.2f}" if frac < 0.025 else f">={hi:.2f}"  # replicates past the largest budget
-    return (f"{m['method']} at {m['queries']} queries is worth {m['multiplier']:.2f}x its "
-            f"queries{bound}, 95% interval [{lo:.2f}, {top}] over {m['seeds']} seeds paired "
-            f"(baseline budgets {', '.join(map(str, b))})")
+    mark = {"above": ">= ", "below": "<= "}.get(m["bound"], "")
+    top = f"{hi:.2f}" if frac < 0.025 else f">= {hi:.2f}"  # replicates past the largest budget
+    x = m["multiplier"]
+    meaning = {
+        "above": f"it scored above the baseline at its largest budget ({b[-1]}), so one of its "
+                 f"queries was worth at least {x:.2f} baseline queries",
+        "below": f"it scored below the baseline at its smallest budget ({b[0]}), so one of its "
+                 f"queries was worth at most {x:.2f} baseline queries",
+    }.get(m["bound"], f"one of its queries did what {x:.2f} baseline queries did")
+    verdict = ("the interval is above 1: a gain" if lo > 1.0 else
+               "the interval reaches 1: these seeds cannot tell a gain from none")
+    return (f"{m['method']} at {m['queries']} queries is worth {mark}{x:.2f}x its queries, 95% "
+            f"interval [{lo:.2f}, {top}] over {m['seeds']} seeds paired (baseline budgets "
+            f"{', '.join(map(str, b))}): {meaning}; {verdict}")

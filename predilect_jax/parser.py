@@ -9,7 +9,18 @@ import argparse
 
 from predilect_jax.argtypes import UsageError, _csv, _float, _int, _positive_int
 from predilect_jax.config import LEARNED_METHODS, METHOD_TABLE, TRUE_REWARD
+from predilect_jax.config.envs import env_names
 from predilect_jax.run_options import _add_run_options
+
+
+def package_version() -> str:
+    """The installed package's version (pyproject.toml's), or "unknown" outside an install."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("predilect-jax")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -19,6 +30,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="predilect", description="PREDILECT preference-based RL in JAX.")
+    p.add_argument("--version", action="version", version=f"predilect {package_version()}")
     p.add_argument("--debug", action="store_true",
                    help="show the full traceback of an error (also: anywhere on the line, or "
                         "PREDILECT_DEBUG=1)")
@@ -89,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     rb = sub.add_parser("reward-bench", help="offline reward-learning bench: reward models "
                                              "trained on fixed segment pools, scored on "
                                              "held-out pairs (no RL)")
-    _add_run_options(rb, multi=True, preset="paper", seeds=10, env="target")
+    _add_run_options(rb, multi=True, preset="paper", seeds=10, env="target", plots=False)
     rb.add_argument("--budgets", type=_csv(int, "--budgets"), default=[5, 10, 25, 50, 100, 200, 400],
                     help="comma-separated query budgets (default: 5,10,25,50,100,200,400)")
     rb.add_argument("--variants", type=_csv(str, "--variants"), default=None,
@@ -116,7 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("explain", help="turn an explanation into (feature, sentiment, value) "
                                        "triples, printed as JSON")
     ex.add_argument("text", help="the explanation, e.g. \"it avoided the humans but was slow\"")
-    ex.add_argument("--env", default="social_nav", help="task (env name; default: social_nav)")
+    ex.add_argument("--env", default="social_nav",
+                    help=f"task: {', '.join(env_names())} (default: social_nav)")
     ex.add_argument("--backend", default="offline", help="offline | openai (default: offline)")
     ex.add_argument("--cache", default=None, metavar="DIR",
                     help="store and replay answers in DIR (keyed by prompt, model, settings)")

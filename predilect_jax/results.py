@@ -139,3 +139,22 @@ def last_returns(history: np.ndarray) -> np.ndarray:
         k = max(1, finite.size // 10)
         out.append(float(finite[-k:].mean()))
     return np.asarray(out)
+
+
+def invoked_as(argv0: str | None = None) -> str:
+    """The command the user ran ``predilect`` with, to print in a line they can paste: the
+    executable as invoked (a relative path stays relative, a bare name on PATH stays bare,
+    ``python -m predilect_jax.cli`` stays that), never a bare name the shell would not find."""
+    import shutil
+    import sys
+
+    prog = argv0 if argv0 is not None else (sys.argv[0] if sys.argv and sys.argv[0] else "")
+    if not prog or prog.endswith(("cli.py", "__main__.py")) or prog in ("-c", "-m"):
+        return f"{sys.executable} -m predilect_jax.cli"
+    if os.sep not in prog:
+        found = shutil.which(prog)
+        return prog if found else os.path.abspath(prog)
+    rel = os.path.relpath(prog)
+    if rel.startswith(".."):
+        return os.path.abspath(prog)
+    return rel if os.sep in rel else f".{os.sep}{rel}"

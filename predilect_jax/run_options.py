@@ -8,6 +8,7 @@ import argparse
 
 from predilect_jax.argtypes import (_MAX_STEPS, _csv, _float, _int, _nonnegative_int,
                                     _positive_int, _sizes)
+from predilect_jax.config.envs import env_names
 
 # dest of a run option -> its path in TrainConfig (TrainConfig.from_settings), filled as the
 # options are declared; the generated --ppo.* / --pref.* flags' dests are their paths already
@@ -60,10 +61,12 @@ def _add_config_flags(t) -> None:
 
 
 def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | None = None,
-                     env: str = "reacher") -> None:
-    """Options shared by ``train``, ``sweep`` and ``compare``."""
+                     env: str = "reacher", plots: bool = True) -> None:
+    """Options shared by ``train``, ``sweep`` and ``compare`` (``plots``: the command draws
+    the folder's plots at its end, and takes ``--no-plot``)."""
     preset = preset or ("paper" if multi else "smoke")
-    t.add_argument("--env", default=env, help=f"environment name (default: {env})")
+    t.add_argument("--env", default=env, help=f"environment: {', '.join(env_names())} "
+                                              f"(default: {env})")
     t.add_argument("--preset", default=preset,
                    help=f"paper | paper-literal | smoke (default: {preset})")
     _setting(t, "--steps", "total_steps", type=_positive_int("--steps", _MAX_STEPS), default=None,
@@ -131,6 +134,10 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                   "less than a 1e-6 nudge of the initial state does (docs/benchmarks.md)")
     t.add_argument("--out", default="runs", help="parent folder of the run folder")
     t.add_argument("--quiet", action="store_true", help="no progress display")
+    if plots:
+        t.add_argument("--no-plot", action="store_true",
+                       help="do not draw the folder's plots at the end (FOLDER/plots/; "
+                            "`predilect plot FOLDER` draws them later)")
     t.add_argument("--tensorboard", action="store_true",
                    help="also write each run's metrics as TensorBoard event files "
                         "(runs/RUN/tensorboard/; needs tensorboardX); metrics.csv and "

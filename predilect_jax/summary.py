@@ -268,7 +268,7 @@ def merge(out: Path, parts: list[Path]) -> list[dict[str, Any]]:
             if steps < m["steps_per_run"]:
                 raise ConfigError(f"run {spec.name} in {p} has {steps:,} of "
                                   f"{m['steps_per_run']:,} env steps; finish it first "
-                                  f"(predilect sweep --resume {p})")
+                                  f"({results.invoked_as()} sweep --resume {p})")
             grid.append(s)
     order = {m: i for i, m in enumerate(dict.fromkeys(s["method"] for s in grid))}
     grid.sort(key=lambda s: (order[s["method"]], s["queries"], str(s.get("settings", ())),

@@ -179,8 +179,8 @@ class Sweep:
                     "to it are intact" if saved else
                     f"batch {b} has no checkpoint yet and will start again")
             raise DiskFullError(f"{self.folder}: no space left on device while writing {what}; "
-                                f"{kept}; free some space, then: predilect sweep --resume "
-                                f"{self.folder}") from None
+                                f"{kept}; free some space, then: {results.invoked_as()} sweep "
+                                f"--resume {self.folder}") from None
 
     def _run(self) -> dict[str, Any]:
         cfg = self.cfg
@@ -268,11 +268,11 @@ class Sweep:
             if done_chunks < cfg.num_chunks:
                 why = (f"on {self._signals.requested}" if self._signals.requested
                        else "at the time limit")
-                self.progress("message", text=f"stopped after chunk {done_chunks} of "
-                              f"{cfg.num_chunks} of batch {b} {why}; continue with "
-                              f"predilect sweep --resume {self.folder}")
                 return {"summary": summarize(self.folder) if self.writer else [],
-                        "timing": timing, "batches": batches, "complete": False}
+                        "timing": timing, "batches": batches, "complete": False,
+                        "stopped": {"batch": b, "batches": len(batches), "chunk": done_chunks,
+                                    "chunks": cfg.num_chunks, "why": why,
+                                    "checkpoint": saved}}
             self.progress("batch_done", batch=b, skipped=False)
         summary = summarize(self.folder) if self.writer else []
         return {"summary": summary, "timing": timing, "batches": batches, "complete": True}

@@ -4,6 +4,7 @@ checkpoints, sharding over fake CPU devices, batching and bad grid values."""
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -284,14 +285,25 @@ def test_resume_of_a_folder_that_is_not_a_sweep_is_refused(tmp_path, capsys):
 def test_time_limit_stops_cleanly_and_resume_finishes(reference, tmp_path):
     folder, p = sweep_cli(tmp_path, "--time-limit", "0.001")
     assert p.returncode == 3, p.stderr[-3000:]
-    assert "stopped after chunk 1 of 6" in p.stderr and "--resume" in p.stderr
+    # a line once the settings are checked, before compiling; the stop line comes last,
+    # after the display, with the command as it was invoked here
+    assert p.stderr.splitlines()[0].startswith("predilect sweep: settings checked; compiling")
+    last = p.stderr.strip().splitlines()[-1]
+    assert last.startswith("stopped after chunk 1 of 6 of batch 0 at the time limit; the "
+                           "checkpoint after chunk 1 is kept; continue with: "), last
+    assert last.endswith(f"{sys.executable} -m predilect_jax.cli sweep --resume {folder}"), last
+    assert "UNFINISHED (chunk 1 of 6 of batch 0 of 1" in p.stdout, p.stdout
+    assert "s of training" in p.stdout and "s wall since the command started" in p.stdout
+    assert (folder / "plots" / "curves.png").exists()  # drawn at the end, unfinished too
     assert all(len(t.strip().splitlines()) == 2 + 1 for t in csvs(folder).values())
+    shutil.rmtree(folder / "plots")
     r = subprocess.run([sys.executable, "-m", "predilect_jax.cli", "sweep", "--resume",
-                        str(folder), "--quiet"], cwd=ROOT, capture_output=True, text=True,
+                        str(folder), "--quiet", "--no-plot"], cwd=ROOT, capture_output=True, text=True,
                        timeout=600, env={**os.environ, "JAX_COMPILATION_CACHE_DIR":
                                          str(ROOT / ".cache" / "jax")})
     assert r.returncode == 0, r.stderr[-3000:]
     assert csvs(folder) == csvs(reference)
+    assert not (folder / "plots").exists() and "UNFINISHED" not in r.stdout
     timing = json.loads((folder / "timing.json").read_text())["batch-000"]
     assert timing["chunks"] == 6 and len(timing["parts"]) == 2
 

@@ -1,0 +1,63 @@
+"""What the CLI tells the user: the version, the envs in --help, the command it names for
+resuming, and the multiplier line in the docs' notation (the line at start, the stop line
+after the display and the unfinished summary: tests/test_sweep.py, end to end)."""
+
+import os
+import sys
+
+import pytest
+
+from predilect_jax import cli, results
+from predilect_jax.config.envs import env_names
+from predilect_jax.multiplier import describe
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["--version"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out.strip()
+    assert out.startswith("predilect ") and out != "predilect "
+
+
+@pytest.mark.parametrize("command", ["train", "sweep", "compare", "explain"])
+def test_env_help_lists_every_env(command, capsys):
+    with pytest.raises(SystemExit):
+        cli.main([command, "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "environment: " + ", ".join(env_names()) in text or \
+        "task: " + ", ".join(env_names()) in text
+
+
+def test_invoked_as_names_a_command_the_shell_finds(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / ".venv" / "bin").mkdir(parents=True)
+    assert results.invoked_as(".venv/bin/predilect") == os.path.join(".venv", "bin", "predilect")
+    assert results.invoked_as("./predilect") == os.path.join(".", "predilect")
+    outside = os.path.abspath(os.path.join(tmp_path, "..", "elsewhere", "predilect"))
+    assert results.invoked_as(outside) == outside
+    assert results.invoked_as("/x/predilect_jax/cli.py") == f"{sys.executable} -m predilect_jax.cli"
+    assert results.invoked_as("-c") == f"{sys.executable} -m predilect_jax.cli"
+    monkeypatch.setattr("shutil.which", lambda name: "/usr/bin/" + name)
+    assert results.invoked_as("predilect") == "predilect"  # on PATH: as typed
+    monkeypatch.setattr("shutil.which", lambda name: None)
+    assert results.invoked_as("predilect") == str(tmp_path / "predilect")  # not on PATH
+
+
+def _row(bound, multiplier, ci, above_fraction=0.0):
+    return {"method": "predilect", "queries": 25, "multiplier": multiplier,
+            "multiplier_ci95": ci, "bound": bound, "above_fraction": above_fraction,
+            "seeds": 5, "baseline_budgets": [25, 50, 100]}
+
+
+def test_multiplier_line_uses_the_docs_notation_and_says_what_it_means():
+    below = describe(_row("below", 1.0, [1.0, 4.0], above_fraction=0.3))
+    assert "is worth <= 1.00x its queries, 95% interval [1.00, >= 4.00]" in below
+    assert "below the baseline at its smallest budget (25)" in below
+    assert "at most 1.00 baseline queries" in below and "cannot tell a gain from none" in below
+    above = describe(_row("above", 4.0, [2.1, 4.0]))
+    assert "is worth >= 4.00x its queries, 95% interval [2.10, 4.00]" in above
+    assert "at least 4.00 baseline queries" in above and "above 1: a gain" in above
+    inside = describe(_row("", 2.39, [1.0, 3.75]))
+    assert "worth 2.39x its queries" in inside and "did what 2.39 baseline queries did" in inside
+    assert "over 5 seeds paired (baseline budgets 25, 50, 100)" in inside
