@@ -91,7 +91,18 @@ def train_reward(prog, state: TrainState, dyn: DynamicParams, epochs) -> TrainSt
 def normalise_reward(prog, state: TrainState, dyn: DynamicParams) -> TrainState:
     """With ``dyn.reward_norm``: each member's shift and scale set to the mean and std of
     its per-step reward over the segments the buffer holds (the policy's recent steps),
-    so that PPO sees mean 0 and std 1; shift 0 and scale 1 otherwise."""
+    so that PPO sees mean 0 and std 1; shift 0 and scale 1 otherwise (where no run has it
+    on, ``prog.any_run``, without computing the buffer's rewards)."""
+    k = prog.config.pref.ensemble
+    on = dyn.reward_norm > 0
+    shift, scale = jax.lax.cond(prog.any_run(on), lambda: _buffer_stats(prog, state, on),
+                                lambda: (jnp.zeros(k), jnp.ones(k)))
+    return state.replace(reward_shift=shift, reward_scale=scale)
+
+
+def _buffer_stats(prog, state: TrainState, on: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(shift, scale) ``[K]``: each member's mean and std over the held segments where
+    ``on``, 0 and 1 where not."""
     buf = state.segments
     capacity = buf.stored.true_reward.shape[1]
     held = (jnp.arange(capacity)[None, :] < buf.count[:, None]).astype(jnp.float32)  # [B, C]
@@ -101,16 +112,18 @@ def normalise_reward(prog, state: TrainState, dyn: DynamicParams) -> TrainState:
     n = jnp.maximum(w.sum((1, 2, 3)), 1.0)
     mean = (r * w).sum((1, 2, 3)) / n
     std = jnp.sqrt(((r - mean[:, None, None, None]) ** 2 * w).sum((1, 2, 3)) / n)
-    on = dyn.reward_norm > 0
-    return state.replace(reward_shift=jnp.where(on, mean, 0.0),
-                         reward_scale=jnp.where(on, jnp.maximum(std, 1e-6), 1.0))
+    return jnp.where(on, mean, 0.0), jnp.where(on, jnp.maximum(std, 1e-6), 1.0)
 
 
 def explore_bonus(prog, reward_params, obs: jax.Array) -> jax.Array:
     """``state_entropy_bonus`` of a rollout's ``obs`` ``[T, B, O]`` at ``pref.explore_k``,
-    times the weight ``TrainProgram.ppo_reward`` passes last in ``reward_params`` (0: none)."""
+    times the weight ``TrainProgram.ppo_reward`` passes last in ``reward_params``. Where no
+    run's weight is above 0 (``prog.any_run``: the default, and every run after the last
+    session) the neighbour search is skipped and the bonus is 0."""
     k = min(prog.config.pref.explore_k, obs.shape[0] * obs.shape[1] - 1)
-    return reward_params[-1] * state_entropy_bonus(obs, k)
+    w = reward_params[-1]
+    return jax.lax.cond(prog.any_run(w > 0), lambda: w * state_entropy_bonus(obs, k),
+                        lambda: jnp.zeros(obs.shape[:2], obs.dtype))
 
 
 def state_entropy_bonus(obs: jax.Array, k: int) -> jax.Array:
