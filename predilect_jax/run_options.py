@@ -41,16 +41,42 @@ def setting_flag(path: str) -> str:
     return "--" + dest.replace("_", "-")
 
 
-def _add_config_flags(t) -> None:
+def _preset_defaults(env: str, preset: str) -> dict[str, object]:
+    """``{"ppo.FIELD": value, "pref.FIELD": value}`` of ``preset`` for ``env`` (empty where the
+    preset has no entry for it)."""
+    import dataclasses
+
+    from predilect_jax.config import ConfigError
+    from predilect_jax.config.presets import get
+
+    try:
+        p = get(preset, env)
+    except ConfigError:
+        return {}
+    return {f"{part}.{k}": v for part, cfg in (("ppo", p.ppo), ("pref", p.pref))
+            for k, v in dataclasses.asdict(cfg).items()}
+
+
+def _add_config_flags(t, env: str, preset: str) -> None:
     """Every field of PPOConfig and PrefConfig as ``--ppo.FIELD`` / ``--pref.FIELD``, its help
-    from the field's docstring; each overrides the preset (a short flag such as --num-envs,
-    given too, wins)."""
+    from the field's docstring and its default under the command's default env and preset;
+    each overrides the preset (a short flag such as --num-envs, given too, wins). A field with
+    a short flag is accepted under both names and listed once, under its short flag."""
     from predilect_jax.config.fields import config_fields
 
-    g = t.add_argument_group("every PPO and preference-learning setting (default: the preset's)")
+    short = {path: flag for flag, path in RUN_SETTINGS.items()}
+    defaults = _preset_defaults(env, preset)
+    g = t.add_argument_group(
+        f"every PPO and preference-learning setting (default: the preset's; shown for --env "
+        f"{env} --preset {preset}; a setting with a short flag above is listed there only)")
     for f in config_fields():
-        kw = dict(dest=f.dest, default=None, help=f"{f.doc} (code default: {f.default!r})"
-                  .replace("%", "%%"))
+        value = defaults.get(f.dest, f.default)
+        if isinstance(value, list):
+            value = tuple(value)
+        default = (f"default with --env {env} --preset {preset}: {value!r}; the code's: "
+                   f"{f.default!r}" if value != f.default else f"default: {value!r}")
+        text = argparse.SUPPRESS if f.dest in short else f"{f.doc} ({default})".replace("%", "%%")
+        kw = dict(dest=f.dest, default=None, help=text)
         if f.kind is bool:
             g.add_argument(f.flag, action=argparse.BooleanOptionalAction, **kw)
         else:
@@ -142,4 +168,4 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
                    help="also write each run's metrics as TensorBoard event files "
                         "(runs/RUN/tensorboard/; needs tensorboardX); metrics.csv and "
                         "metrics.jsonl are always written")
-    _add_config_flags(t)
+    _add_config_flags(t, env, preset)

@@ -61,3 +61,27 @@ def test_multiplier_line_uses_the_docs_notation_and_says_what_it_means():
     inside = describe(_row("", 2.39, [1.0, 3.75]))
     assert "worth 2.39x its queries" in inside and "did what 2.39 baseline queries did" in inside
     assert "over 5 seeds paired (baseline budgets 25, 50, 100)" in inside
+
+
+def _help(command, capsys) -> str:
+    with pytest.raises(SystemExit):
+        cli.main([command, "--help"])
+    return " ".join(capsys.readouterr().out.split())
+
+
+def test_help_gives_the_default_envs_real_defaults(capsys):
+    text = _help("compare", capsys)  # compare's default env is target, whose head is linear
+    assert ("--pref.reward-output STR" in text and "(default with --env target --preset paper: "
+            "'linear'; the code's: 'tanh')" in text)
+    train = _help("train", capsys)  # train: reacher, smoke preset
+    assert "shown for --env reacher --preset smoke" in train
+
+
+def test_a_setting_with_a_short_flag_is_listed_once_and_accepted_under_both(capsys):
+    from predilect_jax.parser import build_parser
+
+    text = _help("sweep", capsys)
+    assert "--ensemble ENSEMBLE" in text and "--pref.ensemble" not in text
+    assert "--num-envs" in text and "--ppo.num-envs" not in text
+    args = build_parser().parse_args(["sweep", "--pref.ensemble", "3"])
+    assert getattr(args, "pref.ensemble") == 3

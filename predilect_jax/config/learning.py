@@ -99,6 +99,12 @@ class PPOConfig:
 class PrefConfig:
     """Static preference-learning settings.
 
+    The last ones (``reward_norm`` to ``session_spread``) are the field's few-label techniques
+    (experiments/results/ceiling/README.md), each off by default; ``reward_norm``,
+    ``label_noise``, ``bootstrap``, ``recent_segments`` and ``explore`` are defaults of dynamic
+    values (``DynamicParams``; ``--grid`` axes of the same names), so one compiled sweep
+    compares them.
+
     Attributes:
       segment_length: steps per segment (paper: 50).
       segment_capacity: completed segments kept per env (ring buffer).
@@ -125,10 +131,6 @@ class PrefConfig:
         of the labelled segments' observations, renewed at every feedback session (clipped to
         +-10). Off, raw observations go in: Reacher's joint velocities (std about 30) then
         swamp the rest and the control cost is not learned (experiments/reacher_reward_check.py).
-
-      The field's few-label techniques (experiments/results/ceiling/README.md), each off by
-      default. The first four are defaults of dynamic values (``DynamicParams``; ``--grid``
-      axes of the same names), so one compiled sweep compares them:
       reward_norm: after every session, each member's reward is shifted and scaled to mean 0
         and std 1 over the segments the buffer holds (the policy's recent behaviour), as PPO
         sees it (Christiano et al. 2017 normalise to a fixed std). The reward model's own
@@ -145,8 +147,8 @@ class PrefConfig:
         rollout batch): each step's log(1 + distance to its ``explore_k``-th nearest
         neighbour) among the batch's standardised observations, z-scored over the batch,
         times beta, decaying linearly to 0 at the last feedback session. A dynamic value.
-      explore_k (static): the neighbour the bonus measures the distance to.
-      session_spread (static): the sessions spaced evenly from the first to 3/4 of the run
+      explore_k: (static) the neighbour the bonus measures the distance to.
+      session_spread: (static) the sessions spaced evenly from the first to 3/4 of the run
         instead of ``session_interval`` env steps apart (which ends them at 200k of 500k
         steps on social_nav).
     """
