@@ -36,11 +36,24 @@ def _smooth(x: np.ndarray, k: int) -> np.ndarray:
     return np.where(last >= 0, y[np.maximum(last, 0)], np.nan)
 
 
-def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and 95% CI half-width (Student t) over seeds, per update: curves ``[S, U]``."""
+FEW_SEEDS = 6  # below this many seeds a curve's band is +-1 standard error, not a 95% CI
+
+
+def _band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
+    """Mean and band half-width over seeds, per update (curves ``[S, U]``), and what the band
+    is: the 95% CI (Student t) from ``FEW_SEEDS`` seeds up, +-1 standard error below (with
+    2-5 seeds the t quantile, 12.7 at 2, makes a CI band so wide that every curve's axis
+    flattens it), "" for one seed."""
     with warnings.catch_warnings():  # columns before any run's first episode are all NaN
         warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmean(curves, axis=0), summary.ci95_columns(curves)
+        mean = np.nanmean(curves, axis=0)
+        n = np.sum(np.isfinite(curves), axis=0)
+        if curves.shape[0] >= FEW_SEEDS:
+            return mean, summary.ci95_columns(curves), "95% CI"
+        if curves.shape[0] < 2:
+            return mean, np.zeros_like(mean), ""
+        se = np.nanstd(curves, axis=0, ddof=1) / np.sqrt(np.maximum(n, 1))
+        return mean, np.where(n >= 2, se, 0.0), "+-1 s.e."
 
 
 def _styles(labels, method_of) -> dict[str, tuple[Any, str]]:
@@ -98,8 +111,8 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
             if g is None:
                 continue
             steps, curves = g
-            mean, half = _band(curves)
-            label = f"{m} (n={curves.shape[0]})"
+            mean, half, kind = _band(curves)
+            label = f"{m} (n={curves.shape[0]}{', ' + kind if kind else ''})"
             color, style = styles[m]
             ax.plot(steps, mean, color=color, label=label, linestyle=style)
             ax.fill_between(steps, mean - half, mean + half, color=color, alpha=0.2)
@@ -107,7 +120,7 @@ def plot_sweep(folder: Path, out: Path, smooth: int | None = None,
         ax.set_xlabel("env steps")
         ax.grid(alpha=0.3)
     label = "true episode return" if metric == "episode_return" else metric
-    axes[0][0].set_ylabel(f"{label} (mean, 95% CI)")
+    axes[0][0].set_ylabel(f"{label} (mean and band)")
     fig.suptitle(f"moving mean over {k} updates", fontsize="small")
     handles = {}
     for ax in axes[0]:

@@ -5,6 +5,7 @@ after the display and the unfinished summary: tests/test_sweep.py, end to end)."
 import os
 import sys
 
+import numpy as np
 import pytest
 
 from predilect_jax import cli, results
@@ -85,3 +86,20 @@ def test_a_setting_with_a_short_flag_is_listed_once_and_accepted_under_both(caps
     assert "--num-envs" in text and "--ppo.num-envs" not in text
     args = build_parser().parse_args(["sweep", "--pref.ensemble", "3"])
     assert getattr(args, "pref.ensemble") == 3
+
+
+def test_plot_bands_are_a_standard_error_below_six_seeds_and_a_ci_from_six():
+    from predilect_jax.plots import FEW_SEEDS, _band
+
+    rng = np.random.default_rng(0)
+    few = rng.normal(0, 1, (3, 40))
+    mean, half, kind = _band(few)
+    assert kind == "+-1 s.e."
+    np.testing.assert_allclose(half, few.std(0, ddof=1) / np.sqrt(3))
+    np.testing.assert_allclose(mean, few.mean(0))
+    many = rng.normal(0, 1, (FEW_SEEDS, 40))
+    _, half_many, kind = _band(many)
+    assert kind == "95% CI"
+    se = many.std(0, ddof=1) / np.sqrt(FEW_SEEDS)
+    np.testing.assert_allclose(half_many / se, 2.571, rtol=1e-3)  # t(0.975, 5 dof)
+    assert _band(few[:1])[2] == ""
