@@ -103,3 +103,21 @@ def test_plot_bands_are_a_standard_error_below_six_seeds_and_a_ci_from_six():
     se = many.std(0, ddof=1) / np.sqrt(FEW_SEEDS)
     np.testing.assert_allclose(half_many / se, 2.571, rtol=1e-3)  # t(0.975, 5 dof)
     assert _band(few[:1])[2] == ""
+
+
+def test_reacher_frames_draw_the_target_and_the_physics_model_is_left_alone():
+    import envs
+    import mujoco
+    from predilect_jax.feedback.render import MARKED_GEOMS, drawn_model
+
+    model = envs.make("reacher").mj_model
+    before_rgba, before_size = model.geom_rgba.copy(), model.geom_size.copy()
+    drawn = drawn_model(model)
+    target = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "target")
+    np.testing.assert_allclose(drawn.geom_rgba[target], MARKED_GEOMS["target"][0])
+    np.testing.assert_allclose(drawn.geom_size[target], before_size[target] * 2.5)
+    assert not np.allclose(drawn.geom_rgba[target], drawn.geom_rgba[0])  # unlike the arena's
+    np.testing.assert_array_equal(model.geom_rgba, before_rgba)  # the physics' model as it was
+    np.testing.assert_array_equal(model.geom_size, before_size)
+    cheetah = envs.make("halfcheetah").mj_model
+    assert drawn_model(cheetah) is cheetah  # nothing to mark

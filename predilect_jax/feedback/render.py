@@ -50,12 +50,37 @@ def _renderer(model: Any, height: int, width: int):
             "(needs libOSMesa, e.g. Debian's libosmesa6) before starting") from None
 
 
+# geoms drawn in their own colour and larger than they are, on a copy of the model that only
+# the renderer sees: Reacher's target (a 9 mm sphere in the arm's colour, a few pixels in a
+# frame) red and 2.5x, and its fingertip blue, so a viewer sees what the arm must reach
+MARKED_GEOMS = {"target": ((0.9, 0.15, 0.15, 1.0), 2.5), "fingertip": ((0.15, 0.35, 0.9, 1.0), 1.0)}
+
+
+def drawn_model(model: Any) -> Any:
+    """``model``, or a copy of it with ``MARKED_GEOMS`` recoloured and resized, where it has
+    them (the physics never sees the copy)."""
+    import copy
+
+    import mujoco
+
+    ids = {name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name) for name in MARKED_GEOMS}
+    ids = {k: i for k, i in ids.items() if i >= 0}
+    if not ids:
+        return model
+    drawn = copy.deepcopy(model)
+    for name, i in ids.items():
+        rgba, scale = MARKED_GEOMS[name]
+        drawn.geom_rgba[i] = rgba
+        drawn.geom_size[i] = drawn.geom_size[i] * scale
+    return drawn
+
+
 def mujoco_frames(env: Any, qpos: np.ndarray, height: int = 240, width: int = 384) -> np.ndarray:
     """Frames of an MJX env's positions ``qpos`` ``[T, nq]``: the model's tracking camera when it
     has one (HalfCheetah, Walker2d), else a view from above (Reacher)."""
     import mujoco
 
-    model = env.mj_model
+    model = drawn_model(env.mj_model)
     data = mujoco.MjData(model)
     renderer = _renderer(model, height, width)
     camera: Any = -1
