@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 CEILING = Path("experiments/results/ceiling")
-AXES = ("reward_norm", "label_noise", "bootstrap", "recent_segments")
+AXES = ("reward_norm", "label_noise", "bootstrap", "recent_segments", "explore")
 BOOT = 2000  # bootstrap resamples
 MARGIN = 0.05  # the rule's least gain of the chosen setting over the defaults
 EPISODES_FRACTION = 0.1  # random actions run for the span the final return averages over
@@ -154,15 +154,34 @@ def find_commit(folder: Path, depth: int = 40) -> dict:
 
 # --- the table -------------------------------------------------------------------------------
 
-def setting_name(row: dict) -> str:
+def static_settings(train: dict) -> list[str]:
+    """The static techniques a sweep's recorded config has on (``sweep.json``'s "train"):
+    ``session_spread=1``, ``ensemble=K``."""
+    pref = train.get("pref", {})
+    out = []
+    if pref.get("session_spread"):
+        out.append("session_spread=1")
+    if pref.get("ensemble", 1) != 1:
+        out.append(f"ensemble={pref['ensemble']}")
+    return out
+
+
+def setting_name(row: dict, static: list[str] = ()) -> str:
     """``defaults`` or the row's technique settings that differ from off, e.g.
-    ``reward_norm=1 label_noise=0.1``."""
+    ``reward_norm=1 label_noise=0.1``, then the folder's static ones (``static_settings``)."""
     parts = []
     for k in AXES:
         v = row.get(k)
         if v:  # None (not on the grid) and 0 are off
             parts.append(f"{k}={v:g}")
-    return " ".join(parts) or "defaults"
+    return " ".join([*parts, *static]) or "defaults"
+
+
+def group_of(folder: str, env: str) -> str:
+    """The selection group of a folder: its round (the name before the first "-": ``sel``,
+    ``sel2``, ``confirm``, ...) and env; folders of one round and env (e.g. a static setting's
+    own sweep, ``sel2-social_nav-spread``) are scored together."""
+    return f"{folder.split('-', 1)[0]}-{env}"
 
 
 def _boot_means(per_seed: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -180,6 +199,7 @@ def folder_rows(root: Path, folder: Path) -> list[dict]:
     commit = envinfo["git_commit"][:7] + ("-dirty" if envinfo.get("git_dirty") else "")
     if (root / folder / "source.json").exists():
         commit = json.loads((root / folder / "source.json").read_text())["commit"]
+    static = static_settings(sweep["train"])
     true = [r for r in summary if r["method"] == "ppo-true"]
     if len(true) != 1:
         raise SystemExit(f"{folder}: needs exactly one ppo-true row, has {len(true)}")
@@ -201,7 +221,7 @@ def folder_rows(root: Path, folder: Path) -> list[dict]:
             "normalised_per_seed": [float(x) for x in norm],
             "seed_ids": r.get("final_return_seeds"),
             "final_return": r["final_return_mean"], "random_return": lo_anchor,
-            "ppo_true_return": hi_anchor, "setting": setting_name(r), "commit": commit,
+            "ppo_true_return": hi_anchor, "setting": setting_name(r, static), "commit": commit,
             "folder": folder.name,
             "reward_accuracy": r.get("reward_accuracy_last10"),
             "reward_spearman": r.get("reward_spearman_last10"),
@@ -224,21 +244,33 @@ def scores(rows: list[dict]) -> dict[str, dict]:
 
 
 def selection(rows: list[dict]) -> list[dict]:
-    """The declared rule (the folder README) applied per env: on ``sel-ENV`` the best setting
-    and whether it clears the margin; on ``confirm-ENV`` the paired difference of the chosen
-    setting and the defaults, with its 95% bootstrap interval over seeds."""
+    """The declared rule (the folder README) applied per round and env (``group_of``): on a
+    selection round (``sel*``) the best setting and whether it clears the margin; on a
+    confirmation (``confirm*``) the paired difference of the chosen setting and the defaults,
+    with its 95% bootstrap interval over seeds. Two folders of one group must hold the same
+    seeds (they are paired by seed) and give a setting once."""
     out = []
     rng = np.random.default_rng(1)
-    for folder in sorted({r["folder"] for r in rows}):
-        mine = [r for r in rows if r["folder"] == folder]
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(group_of(r["folder"], r["env"]), []).append(r)
+    for group, mine in sorted(groups.items()):
+        seeds = {tuple(r["seed_ids"] or ()) for r in mine}
+        if len(seeds) > 1:
+            raise SystemExit(f"{group}: its folders hold different seeds; a group is paired "
+                             "by seed")
+        cells = [(r["setting"], r["method"], r["queries"]) for r in mine]
+        if len(set(cells)) != len(cells):
+            raise SystemExit(f"{group}: a setting, method and budget appear twice")
         sc = scores(mine)
         base = sc.get("defaults")
         best = max(sc, key=lambda k: sc[k]["score"])
-        entry = {"folder": folder, "env": mine[0]["env"],
+        entry = {"group": group, "env": mine[0]["env"],
+                 "folders": sorted({r["folder"] for r in mine}),
                  "scores": {k: round(v["score"], 4) for k, v in sc.items()}, "best": best}
-        if folder.startswith("sel-") and base is not None:
+        if group.startswith("sel") and base is not None:
             entry["chosen"] = best if sc[best]["score"] >= base["score"] + MARGIN else "defaults"
-        if folder.startswith("confirm-") and base is not None:
+        if group.startswith("confirm") and base is not None:
             other = [k for k in sc if k != "defaults"]
             if len(other) == 1:
                 d = np.asarray(sc[other[0]]["per_seed"]) - np.asarray(base["per_seed"])

@@ -70,7 +70,7 @@ def defaults_table(root: Path) -> str:
 def selection_table(root: Path) -> str:
     sel = _json(root, CEILING / "selection.json")
     body = []
-    for s in sorted(sel, key=lambda s: (ENV_ORDER.index(s["env"]), s["folder"])):
+    for s in sorted(sel, key=lambda s: (ENV_ORDER.index(s["env"]), s["group"])):
         top = sorted(s["scores"].items(), key=lambda kv: -kv[1])
         scores = "; ".join(f"`{k}` {v:.2f}" for k, v in top)
         if "chosen" in s:
@@ -82,8 +82,8 @@ def selection_table(root: Path) -> str:
                        + ("confirmed" if s["confirmed"] else "not confirmed"))
         else:
             verdict = "-"
-        body.append([f"`{s['folder']}`", scores, verdict])
-    return _table(["folder", "score per setting (mean normalised return, 6 cells)",
+        body.append([", ".join(f"`{f}`" for f in s["folders"]), scores, verdict])
+    return _table(["folders", "score per setting (mean normalised return, 6 cells)",
                    "rule"], body)
 
 
@@ -96,8 +96,8 @@ def _phases(v: list | None, digits: int = 2) -> str:
 def diagnosis_table(folder: str, budgets=(25, 400)):
     def table(root: Path) -> str:
         d = _json(root, CEILING / folder / "diagnosis.json")
-        sel = {s["folder"]: s for s in _json(root, CEILING / "selection.json")}
-        best = sel.get(folder, {}).get("best", "defaults")
+        sel = [s for s in _json(root, CEILING / "selection.json") if folder in s["folders"]]
+        best = sel[0]["best"] if sel else "defaults"
         groups = d["groups"]
 
         def key(method, q, setting):

@@ -25,13 +25,15 @@ def _row(method, queries, finals, **settings):
             **settings}
 
 
-def _folder(root: Path, name: str, rows: list[dict], random_mean: float) -> Path:
+def _folder(root: Path, name: str, rows: list[dict], random_mean: float,
+            pref: dict | None = None) -> Path:
     f = root / "experiments/results/ceiling" / name
     f.mkdir(parents=True)
     (f / "summary.json").write_text(json.dumps(rows))
     (f / "random.json").write_text(json.dumps({"return_mean": random_mean}))
     (f / "sweep.json").write_text(json.dumps({"environment": {"git_commit": "abcdef123",
-                                                              "git_dirty": False}}))
+                                                              "git_dirty": False},
+                                              "train": {"pref": pref or {}}}))
     return f
 
 
@@ -68,7 +70,7 @@ def test_selection_keeps_the_defaults_below_the_margin_and_confirms_on_the_inter
              _row("baseline", 25, [4.0, 5.0, 6.0, 4.5], label_noise=0.1)]
     _folder(tmp_path, "confirm-target", worse, random_mean=2.0)
     _, sel = c.collect(tmp_path)
-    by = {s["folder"]: s for s in sel}
+    by = {s["group"]: s for s in sel}
     assert by["sel-target"]["best"] == "label_noise=0.1"
     assert by["sel-target"]["chosen"] == "defaults"
     conf = by["confirm-target"]
@@ -81,3 +83,25 @@ def test_committed_ceiling_files_are_current():
     if not any((ROOT / c.CEILING).glob("*/summary.json")):
         pytest.skip("no ceiling sweep folder is committed yet")
     assert c.main(["--check"]) == 0, "run python experiments/ceiling.py"
+
+
+def test_a_static_settings_folder_is_scored_with_its_round(tmp_path):
+    c = _ceiling()
+    _folder(tmp_path, "sel2-target", [_row("ppo-true", 0, [10.0] * 4),
+                                      _row("baseline", 25, [4.0] * 4, explore=0.0),
+                                      _row("baseline", 25, [5.0] * 4, explore=1.0)], 2.0)
+    _folder(tmp_path, "sel2-target-spread", [_row("ppo-true", 0, [10.0] * 4),
+                                             _row("baseline", 25, [9.0] * 4, explore=0.0)], 2.0,
+            pref={"session_spread": True})
+    rows, sel = c.collect(tmp_path)
+    assert {r["setting"] for r in rows} == {"defaults", "explore=1", "session_spread=1"}
+    (s,) = sel
+    assert s["group"] == "sel2-target"
+    assert s["folders"] == ["sel2-target", "sel2-target-spread"]
+    assert s["chosen"] == "session_spread=1"  # 7/8 against the defaults' 2/8
+    _folder(tmp_path, "sel2-target-other", [_row("ppo-true", 0, [10.0] * 3)], 2.0)
+    bad = json.loads((tmp_path / c.CEILING / "sel2-target-other/summary.json").read_text())
+    bad.append({**_row("baseline", 25, [1.0, 2.0, 3.0]), "final_return_seeds": [7, 8, 9]})
+    (tmp_path / c.CEILING / "sel2-target-other/summary.json").write_text(json.dumps(bad))
+    with pytest.raises(SystemExit, match="different seeds"):
+        c.collect(tmp_path)
