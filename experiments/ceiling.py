@@ -299,22 +299,19 @@ def main(argv=None) -> int:
     ap.add_argument("folders", nargs="*", type=Path)
     ap.add_argument("--check", action="store_true", help="exit 1 if a written file is stale")
     a = ap.parse_args(argv)
-    if a.what == "random":
+    per_folder = {  # subcommand -> (what it computes, the file it writes, what it says)
+        "random": (random_returns, "random.json",
+                   lambda d: f"random actions {d['return_mean']:.3f} over {d['episodes']} "
+                             "episodes"),
+        "commit": (find_commit, "source.json", lambda d: d["commit"]),
+        "diagnose": (diagnose, "diagnosis.json", lambda d: "diagnosis.json"),
+    }
+    if a.what in per_folder:
+        compute, name, say = per_folder[a.what]
         for f in a.folders:
-            out = random_returns(f)
-            (f / "random.json").write_text(_dump(out))
-            print(f"{f}: random actions {out['return_mean']:.3f} over {out['episodes']} episodes")
-        return 0
-    if a.what == "commit":
-        for f in a.folders:
-            found = find_commit(f)
-            (f / "source.json").write_text(_dump(found))
-            print(f"{f}: {found['commit']}")
-        return 0
-    if a.what == "diagnose":
-        for f in a.folders:
-            (f / "diagnosis.json").write_text(_dump(diagnose(f)))
-            print(f"{f}: diagnosis.json")
+            out = compute(f)
+            (f / name).write_text(_dump(out))
+            print(f"{f}: {say(out)}")
         return 0
     rows, sel = collect(ROOT)
     files = {ROOT / CEILING / "summary.json": _dump(rows),

@@ -93,11 +93,14 @@ def _phases(v: list | None, digits: int = 2) -> str:
     return " / ".join("-" if x is None else f"{x:.{digits}f}" for x in v)
 
 
-def diagnosis_table(folder: str, budgets=(25, 400)):
+def diagnosis_table(folder: str, budgets=(25, 400), methods=("baseline", "predilect"),
+                    best: str | None = None):
+    """``best``: the setting shown beside the defaults (default: the folder's selection
+    group's best)."""
     def table(root: Path) -> str:
         d = _json(root, CEILING / folder / "diagnosis.json")
         sel = [s for s in _json(root, CEILING / "selection.json") if folder in s["folders"]]
-        best = sel[0]["best"] if sel else "defaults"
+        shown = best or (sel[0]["best"] if sel else "defaults")
         groups = d["groups"]
 
         def key(method, q, setting):
@@ -112,8 +115,8 @@ def diagnosis_table(folder: str, budgets=(25, 400)):
             return None
 
         body = []
-        for setting in dict.fromkeys(("defaults", best)):
-            for m in ("baseline", "predilect"):
+        for setting in dict.fromkeys(("defaults", shown)):
+            for m in methods:
                 for q in budgets:
                     g = key(m, q, setting)
                     if g is None:
