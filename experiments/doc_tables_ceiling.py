@@ -141,7 +141,9 @@ def _folders() -> list[str]:
     return sorted(p.parent.name for p in (root / CEILING).glob("*/summary.json"))
 
 
-TABLES = {"ceiling-selection": selection_table, "ceiling-defaults": defaults_table}
+TABLES = {"ceiling-selection": selection_table, "ceiling-defaults": defaults_table,
+          "ceiling-probe-explore": diagnosis_table("probes/explore-social_nav-cpu", (100,),
+                                                   ("baseline",), "explore=1")}
 for _f in _folders():
     TABLES[f"ceiling-{_f}"] = folder_table(_f)
     TABLES[f"ceiling-diagnosis-{_f}"] = diagnosis_table(_f)
