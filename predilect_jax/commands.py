@@ -279,9 +279,6 @@ def _sweep(args) -> dict:
         import jax
 
         jax.distributed.initialize()
-    print(f"predilect {args.command}: settings checked; compiling the program (the first "
-          f"progress comes after it: about a minute on a 2-core CPU, less once cached in "
-          f".cache/jax)", file=sys.stderr, flush=True)
     _setup_jax_cache()
     from predilect_jax.display import SweepDisplay
 
@@ -297,6 +294,10 @@ def _sweep(args) -> dict:
         results.lock_folder(folder)
     except ConfigError as e:
         raise UsageError(str(e)) from None
+    # every check has passed: a bad input stays one line, and this comes before compiling
+    print(f"predilect {args.command}: settings checked; compiling the program (the first "
+          f"progress comes after it: about a minute on a 2-core CPU, less once cached in "
+          f".cache/jax)", file=sys.stderr, flush=True)
     display = SweepDisplay(quiet=args.quiet, folder=folder)
     sweep = Sweep(cfg, specs, folder, meta, checkpoint_every=args.checkpoint_every,
                   max_batch=args.max_batch, progress=display, time_limit=args.time_limit,

@@ -178,8 +178,10 @@ def test_reward_bench_command_writes_its_folder_and_continues(tmp_path, capsys):
 def test_describe_names_a_bound_as_a_bound():
     row = {"method": "predilect", "queries": 10, "multiplier": 4.0, "multiplier_ci95": [2.0, 4.0],
            "bound": "above", "seeds": 20, "baseline_budgets": [10, 20, 40]}
-    assert "a lower bound: above the baseline at 40" in mult.describe(row)
-    assert "bound" not in mult.describe({**row, "bound": "inside"})
+    text = mult.describe(row)
+    assert "worth >= 4.00x" in text and "above the baseline at its largest budget (40)" in text
+    inside = mult.describe({**row, "bound": "inside"})
+    assert ">=" not in inside and "<=" not in inside and "largest budget" not in inside
 
 
 def test_a_sweep_says_when_its_budget_cannot_be_spent():
