@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One piece of the ceiling table (experiments/results/ceiling/README.md) on one GPU: baseline
 # and predilect at 25, 100 and 400 queries plus ppo-true, 20 seeds, paper preset, one sweep,
-# packed into $OUT/NAME.tar.xz (checkpoints, metrics.jsonl and event files left out).
+# packed into $OUT/NAME.tar.xz (checkpoints, metrics.jsonl and event files left out; in parts
+# when larger than 14 MB).
 #
 #   bash experiments/ceiling_gpu.sh BUDGET_S NAME ENV FIRST_SEED [sweep options, e.g. --grid ...]
 #
@@ -24,6 +25,11 @@ rc=$?
 dir=$(ls -d runs/gpu/"$name"-2* 2>/dev/null | tail -1)  # its dated folder
 [ -n "$dir" ] && rm -rf "runs/gpu/$name" && mv "$dir" "runs/gpu/$name"
 mkdir -p "runs/gpu/$name" && mv "$out/$name.log" "runs/gpu/$name/"
-tar cJf "$out/$name.tar.xz" --exclude=checkpoints --exclude=metrics.jsonl --exclude=tensorboard \
-  -C runs/gpu "$name"
+# xz on every core; split into 14 MB parts when larger (the device returns files of at most
+# 16 MB): cat NAME.tar.xz.part-* | tar xJf -
+tar cf - --exclude=checkpoints --exclude=metrics.jsonl --exclude=tensorboard -C runs/gpu "$name" \
+  | xz -T0 -2 > "$out/$name.tar.xz"
+if (( $(stat -c %s "$out/$name.tar.xz") > 14000000 )); then
+  split -b 14000000 "$out/$name.tar.xz" "$out/$name.tar.xz.part-" && rm "$out/$name.tar.xz"
+fi
 echo "$name rc=$rc $(( $(date +%s) - t0 )) s card: $(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null)" | tee -a "$out/queue.log"
