@@ -9,6 +9,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
+from predilect_jax import segments
 from predilect_jax.state import DynamicParams, TrainState, labelled_obs_stats
 
 
@@ -104,8 +105,7 @@ def _buffer_stats(prog, state: TrainState, on: jax.Array) -> tuple[jax.Array, ja
     """(shift, scale) ``[K]``: each member's mean and std over the held segments where
     ``on``, 0 and 1 where not."""
     buf = state.segments
-    capacity = buf.stored.true_reward.shape[1]
-    held = (jnp.arange(capacity)[None, :] < buf.count[:, None]).astype(jnp.float32)  # [B, C]
+    held = segments.held(buf).astype(jnp.float32)  # [B, C]
     r = prog.rewards(state.reward_params, state.reward_obs_stats, buf.stored.obs,
                      buf.stored.action)  # [K, B, C, L]
     w = jnp.broadcast_to(held[None, :, :, None], r.shape)

@@ -99,6 +99,12 @@ def add_steps(buf: SegmentBuffer, rng: jax.Array, steps: Segments, max_gap: int)
     return buf
 
 
+def held(buf: SegmentBuffer) -> jax.Array:
+    """``[B, C]``: which ring slots hold a completed segment."""
+    capacity = buf.stored.true_reward.shape[1]
+    return jnp.arange(capacity)[None, :] < buf.count[:, None]
+
+
 def num_stored(buf: SegmentBuffer) -> jax.Array:
     """Number of completed segments held (summed over envs)."""
     capacity = buf.stored.true_reward.shape[1]

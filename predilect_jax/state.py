@@ -230,8 +230,7 @@ def event_fractions(key_event, feature_names, q: QueryBuffer,
     def frac(h, mask):
         return jnp.where(mask.any(), (h * mask).sum() / jnp.maximum(mask.sum(), 1), jnp.nan)
 
-    capacity = buf.stored.true_reward.shape[1]
-    held = jnp.arange(capacity)[None, :] < buf.count[:, None]
+    held = segments.held(buf)
     labelled = jnp.broadcast_to(q.valid[:, None], q.label.shape + (2,))
     return {"labelled_event_fraction": frac(hit(q.pairs), labelled),
             "segment_event_fraction": frac(hit(buf.stored), held)}
