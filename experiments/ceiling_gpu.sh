@@ -7,7 +7,7 @@
 #   bash experiments/ceiling_gpu.sh BUDGET_S NAME ENV FIRST_SEED [sweep options, e.g. --grid ...]
 #
 # Reacher runs 200k env steps (as the committed query-efficiency curves), the other envs their
-# preset's. QUERIES, SEEDS, STEPS, PRESET and PY override; PRESET=smoke STEPS=2048 SEEDS=2
+# preset's. METHODS, QUERIES, SEEDS, STEPS, PRESET and PY override; PRESET=smoke STEPS=2048 SEEDS=2
 # QUERIES=5,10 PY=.venv/bin/python checks it on a CPU in a minute.
 set -u
 budget=$1; name=$2; env=$3; first=$4; shift 4
@@ -18,7 +18,7 @@ export PYTHONUNBUFFERED=1 XLA_PYTHON_CLIENT_PREALLOCATE=false
 export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-$PWD/.cache/jax}
 steps=(); [ "$env" = reacher ] && steps=(--steps 200000); [ -n "${STEPS:-}" ] && steps=(--steps "$STEPS")
 timeout -k 5 $(( budget + 5 )) "${PY:-python3}" -u -m predilect_jax.cli sweep --preset "${PRESET:-paper}" \
-  --env "$env" --methods baseline,predilect,ppo-true --queries "${QUERIES:-25,100,400}" \
+  --env "$env" --methods "${METHODS:-baseline,predilect,ppo-true}" --queries "${QUERIES:-25,100,400}" \
   --seeds "${SEEDS:-20}" --seed "$first" "${steps[@]}" --out runs/gpu --name "$name" \
   --checkpoint-every 1000 --time-limit $(( budget - 15 )) --quiet "$@" > "$out/$name.log" 2>&1
 rc=$?
