@@ -211,7 +211,8 @@ def _plugins() -> tuple[str, ...]:
             raise KeyError(f"{path.name} redefines tables {sorted(clash)}")
         TABLES.update(mod.TABLES)
         docs += [d for d in mod.DOCS if d not in docs]
-    return tuple(docs)
+    pages = sorted(str(d.relative_to(ROOT)) for d in (ROOT / "docs").glob("*.md"))
+    return tuple(docs + [d for d in pages if d not in docs])  # every docs/ page
 
 
 DOCS = _plugins()

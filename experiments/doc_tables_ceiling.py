@@ -142,6 +142,7 @@ def _folders() -> list[str]:
 
 
 TABLES = {"ceiling-selection": selection_table, "ceiling-defaults": defaults_table,
+          "readme-ceiling": defaults_table,  # the same table, on the README's front page
           "ceiling-probe-explore": diagnosis_table("probes/explore-social_nav-cpu", (100,),
                                                    ("baseline",), "explore=1")}
 for _f in _folders():

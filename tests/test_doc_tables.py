@@ -56,15 +56,15 @@ def test_a_changed_result_or_a_changed_table_is_caught(tmp_path):
                and r["method"] == "baseline" and r["queries"] == 25)
     row["score"] += 0.05
     summary.write_text(json.dumps(rows))
-    assert dt.stale(root) == ["README.md: qe-target-linear"]
+    assert dt.stale(root) == ["docs/results.md: qe-target-linear"]
     shutil.copy(ROOT / dt.QE / "summary.json", summary)
-    readme = root / "README.md"
+    readme = root / "docs" / "results.md"
     text = readme.read_text()
     i = text.index("<!-- generated: qe-target-bench")
     j = text.index("| oracle highlights |", i)
     readme.write_text(text[:j] + text[j:].replace("| oracle highlights | 0.18", "| oracle "
                                                   "highlights | 0.19", 1))
-    assert dt.stale(root) == ["README.md: qe-target-bench"]
+    assert dt.stale(root) == ["docs/results.md: qe-target-bench"]
     assert dt.render(readme.read_text(), root) == text  # regenerating mends it
     readme.write_text(text)
     raw = root / "benchmarks" / "results" / "env_throughput-social_nav-cpu.json"

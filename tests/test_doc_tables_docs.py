@@ -31,7 +31,7 @@ def test_a_changed_file_names_its_table(tmp_path):
             "final_return_mean"] -= 1.0
     summary = res / "reacher-paper-norm" / "summary.json"
     _edit_json(summary, bump)
-    assert stale_docs(root) == ["README.md: readme-paper-grids"]
+    assert stale_docs(root) == ["docs/results.md: readme-paper-grids"]
     shutil.copy(ROOT / "experiments/results/reacher-paper-norm/summary.json", summary)
 
     timing = res / "reacher-paper" / "timing.json"

@@ -255,8 +255,8 @@ def test_bad_runs_videos_and_envs_are_one_line(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_the_readme_example_runs(sn_folder, capsys):
-    text = (Path(__file__).parents[1] / "README.md").read_text()
+def test_the_docs_example_runs(sn_folder, capsys):
+    text = (Path(__file__).parents[1] / "docs" / "evaluate.md").read_text()
     (block,) = [b.split("```")[0] for b in text.split("```python\n")[1:]
                 if "predilect_jax.load(" in b.split("```")[0]]
     exec(block.replace("runs/social_nav-sweep-20261220-071738", str(sn_folder)), {})
