@@ -70,7 +70,7 @@ def main(argv: list[str]) -> int:
     except ValueError:
         print(f"--seeds {args.seeds!r}: give block sizes as integers, e.g. 5,8,10", file=sys.stderr)
         return 2
-    env, raw = sweep_finals(args.folder)
+    env, raw = sweep_finals(Path(args.folder))
     finals = {(m.split(":")[0], q): v for (m, q), v in raw.items()}
     cands = sorted(q for (m, q) in finals if m == "predilect")
     out = []

@@ -87,9 +87,10 @@ def build_parser() -> argparse.ArgumentParser:
                                        "by side, and how many baseline queries one PREDILECT "
                                        "query is worth (by default on the target task)")
     _add_run_options(c, multi=True, preset="paper", seeds=5, env="target")
-    c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=25,
-                   help="PREDILECT's query budget N (default: 25, where the query-efficiency "
-                        "curves of target part; experiments/results/query-efficiency/)")
+    c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=10,
+                   help="PREDILECT's query budget N (default: 10: on target, 5-seed compares "
+                        "at 10 tell PREDILECT from the baseline most often; "
+                        "experiments/results/compare/power/)")
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
     c.add_argument("--multiplier", action=argparse.BooleanOptionalAction, default=True,
