@@ -47,8 +47,8 @@ _WALKER = PPOConfig(
     learning_rate=5e-5, gamma=0.99, gae_lambda=0.95, clip_eps=0.1, ent_coef=6e-4, vf_coef=0.87,
 )
 # Social Nav.: the paper's column but gamma 0.95 (paper: 0.99). On our corridor PPO on the true
-# reward did not learn in 500k steps with 0.99 (final returns -0.12 / 0.88 / -0.60 over 3
-# seeds) and did with 0.95 (1.20 / 1.24 / 1.22); docs/design.md.
+# reward learns in 500k steps with 0.95 and not with 0.99 (3 seeds, with the progress weight
+# and initial log std: experiments/results/social_nav-tuning-cpu/output.json; docs/design.md).
 _SOCIAL = PPOConfig(
     num_envs=32, unroll_length=32, minibatch_size=128, update_epochs=10,
     actor_hidden=(128, 128), critic_hidden=(128, 128), activation="relu", actor_output="tanh",
