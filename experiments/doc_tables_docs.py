@@ -15,10 +15,16 @@ from benchmarks.record import tables as _md_tables  # noqa: E402
 DOCS = ("README.md", "docs/design.md", "docs/benchmarks.md", "docs/reliability.md",
         "docs/feedback.md")
 RESULTS = Path("experiments/results")
+ARCHIVE = Path("experiments/archive")  # earlier settings' folders
+
+
+def _dir(root: Path, folder: str) -> Path:
+    """A results folder, under experiments/archive/ where it was archived."""
+    return root / (ARCHIVE if (root / ARCHIVE / folder).is_dir() else RESULTS) / folder
 
 
 def _summary(root: Path, folder: str) -> list[dict]:
-    return json.loads((root / RESULTS / folder / "summary.json").read_text())
+    return json.loads((_dir(root, folder) / "summary.json").read_text())
 
 
 def _ret(x: float) -> str:
@@ -110,7 +116,7 @@ def bench_update_profile_cpu(root: Path) -> str:
 
 
 def _timing(root: Path, folder: str) -> dict:
-    (batch,) = json.loads((root / RESULTS / folder / "timing.json").read_text()).values()
+    (batch,) = json.loads((_dir(root, folder) / "timing.json").read_text()).values()
     return batch
 
 
@@ -157,7 +163,7 @@ def bench_paper_grids_100(root: Path) -> str:
              "steps/s |", "|---|---|---|---|---|---|"]
     for env, folder in (("halfcheetah", "halfcheetah-paper"), ("reacher", "reacher-paper-norm")):
         t = _timing(root, folder)
-        sweep = json.loads((root / RESULTS / folder / "sweep.json").read_text())
+        sweep = json.loads((_dir(root, folder) / "sweep.json").read_text())
         cap = dict(sweep["train"]["env_overrides"]).get("ls_iterations")
         lines.append(f"| {env} | {t['runs']} | {cap or 'the model\'s (50)'} | "
                      f"{t['env_steps']:,} | {t['wall_seconds']:.1f} s | "

@@ -13,11 +13,28 @@ table which columns they are. Tables made only of such numbers are not generated
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Callable
 
 R = Path("experiments/results")
-DOCS = tuple(str(R / d / "README.md") for d in (
+A = Path("experiments/archive")  # folders whose settings today's defaults no longer build
+ARCHIVED = ("halfcheetah-paper-5seeds", "reacher-paper-5seeds", "reacher-paper",
+            "reacher-obs-reward-cpu", "reacher-sessions-100k-cpu", "reacher-small-init-cpu",
+            "social_nav-h2-cpu")
+
+
+def where(folder: str) -> Path:
+    """A results folder's path: under experiments/archive/ if archived."""
+    return (A if folder in ARCHIVED else R) / folder
+
+
+def link(doc: str, folder: str) -> str:
+    """``folder``'s relative link from the README of folder ``doc``."""
+    return os.path.relpath(where(folder), where(doc)) + "/"
+
+
+DOCS = tuple(str(where(d) / "README.md") for d in (
     "halfcheetah-paper-5seeds", "halfcheetah-paper", "reacher-paper-5seeds", "reacher-paper",
     "reacher-paper-norm", "reacher-confirm-cpu", "selection-reacher-cpu",
     "reacher-reward-variants-cpu", "reacher-obs-norm-cpu", "reacher-alpha01-cpu",
@@ -66,7 +83,7 @@ KEPT = {
 
 
 def _rows(root: Path, folder: str) -> list[dict]:
-    return json.loads((root / R / folder / "summary.json").read_text())
+    return json.loads((root / where(folder) / "summary.json").read_text())
 
 
 def _get(root: Path, folder: str, method: str, queries: int = 0, **axes) -> dict:
@@ -126,7 +143,7 @@ def paper(folder: str, d: int, raw: str | None = None):
     ``raw``, the same group's return and interval in that folder."""
     def table(root: Path) -> str:
         header = ["method", "queries", "seeds", "final true return (last 10% of updates)",
-                  "95% CI", "AUC"] + ([f"raw inputs (`../{raw}/`)"] if raw else [])
+                  "95% CI", "AUC"] + ([f"raw inputs (`{link(folder, raw)}`)"] if raw else [])
         rows = [[method(r), queries(r), seeds(r), mean(d)(r), ci(d)(r), f"{r['auc']:.{d}f}"]
                 + ([mci(d)(_get(root, raw, r["method"], r["queries"]))] if raw else [])
                 for r in _rows(root, folder)]
@@ -196,7 +213,7 @@ def h2_confirm(root: Path) -> str:
           mci(2)(_get(root, "social_nav-budget-cpu", "baseline", 100))]
          + KEPT["confirm budget baseline"],
          ["PPO, true reward (`../social_nav-ppo-true/`, 3 seeds; distance and gain from "
-          "`../social_nav-h2-cpu/`'s 5 seeds)",
+          f"`{link('social_nav-h2-confirm', 'social_nav-h2-cpu')}`'s 5 seeds)",
           mci(2)(_get(root, "social_nav-ppo-true", "ppo-true"))] + KEPT["confirm ppo-true"]])
 
 
@@ -211,9 +228,11 @@ def h2_norm(root: Path) -> str:
          ["predilect (distance to people only), 100 queries",
           mci(2)(_get(root, "social_nav-h2-norm-cpu", "predilect", 100))]
          + KEPT["h2-norm predilect"],
-         ["raw inputs (`../social_nav-h2-cpu/`): baseline / predilect",
+         [f"raw inputs (`{link('social_nav-h2-norm-cpu', 'social_nav-h2-cpu')}`): baseline / "
+          "predilect",
           " / ".join(mean(2)(r) for r in raw)] + [f"{a} / {b}" for a, b in zip(*kept)],
-         ["ppo-true (`../social_nav-h2-cpu/`)", mci(2)(_get(root, "social_nav-h2-cpu",
+         [f"ppo-true (`{link('social_nav-h2-norm-cpu', 'social_nav-h2-cpu')}`)",
+          mci(2)(_get(root, "social_nav-h2-cpu",
                                                            "ppo-true"))] + KEPT["h2 ppo-true"]])
 
 

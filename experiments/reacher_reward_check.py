@@ -15,8 +15,9 @@ means of order 1, std exp(-2)), i.e. the segments the first feedback session see
 Prints the accuracy on the 400 training pairs too (over-fitting vs under-fitting). The reward
 model sees the observations as the training program does: standardised by the labelled
 segments' mean and std, or raw with ``--raw-obs``.
-Results: experiments/results/reacher-paper-5seeds/README.md, experiments/results/reacher-paper/README.md and
-experiments/results/reacher-obs-norm-cpu/README.md (--policy init: raw 0.65, standardised 0.88).
+Results: experiments/archive/reacher-paper-5seeds/README.md,
+experiments/archive/reacher-paper/README.md and experiments/results/reacher-obs-norm-cpu/README.md
+(--policy init: raw 0.65, standardised 0.88).
 """
 import argparse
 import dataclasses

@@ -10,7 +10,7 @@ The paper preset's PPO for Reacher, trained on
 All variants and seeds are one vmapped program (the variant is a dynamic weight). Prints, per
 variant, the final true return (episodes of the last 10% of updates) and the per-step
 fingertip distance and control cost over the first 5% and the last 10% of updates.
-Results: experiments/results/reacher-paper/README.md.
+Results: experiments/archive/reacher-paper/README.md.
 """
 
 from __future__ import annotations

@@ -40,9 +40,10 @@ def _copy(tmp_path, dt):
     for doc in dt.DOCS:
         (tmp_path / doc).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / doc, tmp_path / doc)
-    shutil.copytree(ROOT / "experiments" / "results", tmp_path / "experiments" / "results",
-                    ignore=shutil.ignore_patterns("*.png", "*.svg", "*.csv", "*.jsonl", "*.log"),
-                    dirs_exist_ok=True)
+    for folder in ("results", "archive"):
+        shutil.copytree(ROOT / "experiments" / folder, tmp_path / "experiments" / folder,
+                        ignore=shutil.ignore_patterns("*.png", "*.svg", "*.csv", "*.jsonl",
+                                                      "*.log"), dirs_exist_ok=True)
     shutil.copytree(ROOT / "benchmarks" / "results", tmp_path / "benchmarks" / "results")
     return tmp_path
 

@@ -34,10 +34,10 @@ def test_a_changed_file_names_its_table(tmp_path):
     assert stale_docs(root) == ["docs/results.md: readme-paper-grids"]
     shutil.copy(ROOT / "experiments/results/reacher-paper-norm/summary.json", summary)
 
-    timing = res / "reacher-paper" / "timing.json"
+    timing = root / "experiments/archive/reacher-paper/timing.json"
     _edit_json(timing, lambda t: t["batch-000"]["parts"][1].update(wall_seconds=100.0))
     assert stale_docs(root) == ["docs/benchmarks.md: bench-paper-grid-reacher"]
-    shutil.copy(ROOT / "experiments/results/reacher-paper/timing.json", timing)
+    shutil.copy(ROOT / "experiments/archive/reacher-paper/timing.json", timing)
 
     sweep = res / "halfcheetah-paper" / "sweep.json"
     _edit_json(sweep, lambda s: s["train"].update(env_overrides=[]))

@@ -11,6 +11,7 @@ from test_doc_tables import _copy, _edit_json, _load
 ROOT = Path(__file__).parents[1]
 RES = Path("experiments") / "results"
 QE = RES / "query-efficiency"
+ARC = Path("experiments") / "archive"
 
 
 def _row(rows, **key):
@@ -38,13 +39,13 @@ def test_a_changed_sweep_summary_or_table_is_caught(tmp_path):
                               "reacher-confirm-cpu"]
     shutil.copy(ROOT / RES / "reacher-confirm-cpu" / "summary.json", confirm)
     # reacher-paper's groups are also the raw-input column of reacher-paper-norm's table
-    paper = root / RES / "reacher-paper" / "summary.json"
+    paper = root / ARC / "reacher-paper" / "summary.json"
     _edit_json(paper, lambda rows: _row(rows, method="predilect", queries=200).update(
         final_return_ci95=9.0))
-    assert dt.stale(root) == ["experiments/results/reacher-paper/README.md: reacher-paper",
+    assert dt.stale(root) == ["experiments/archive/reacher-paper/README.md: reacher-paper",
                               "experiments/results/reacher-paper-norm/README.md: "
                               "reacher-paper-norm"]
-    shutil.copy(ROOT / RES / "reacher-paper" / "summary.json", paper)
+    shutil.copy(ROOT / ARC / "reacher-paper" / "summary.json", paper)
     readme = root / RES / "reacher-confirm-cpu" / "README.md"
     text = readme.read_text()
     assert "| PREDILECT, 200 queries | -19.7 | +- 5.6 |" in text
