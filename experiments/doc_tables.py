@@ -30,6 +30,7 @@ from typing import Callable
 
 ROOT = Path(__file__).resolve().parents[1]
 QE = Path("experiments/results/query-efficiency")
+QE_ARCHIVE = Path("experiments/archive/query-efficiency")  # the tanh-head target runs
 DOCS = ("README.md", "docs/benchmarks.md", "docs/design.md", "docs/feedback.md")
 BUDGETS = (10, 25, 50, 100)
 MARK = re.compile(r"<!-- generated: (?P<name>[\w-]+) \(experiments/doc_tables.py\) -->\n"
@@ -38,6 +39,11 @@ MARK = re.compile(r"<!-- generated: (?P<name>[\w-]+) \(experiments/doc_tables.py
 
 def _json(root: Path, rel: str):
     return json.loads((root / rel).read_text())
+
+
+def _qdir(root: Path, name: str) -> Path:
+    """A query-efficiency sub-folder, relative to ``root``: archived or current."""
+    return QE_ARCHIVE / name if (root / QE_ARCHIVE / name).is_dir() else QE / name
 
 
 def _multipliers(root: Path, folder: str, score: str = "final true return",
@@ -117,7 +123,7 @@ def qe_target_bench(root: Path) -> str:
     """target's reward bench: per-step Pearson of learned and true reward, tanh and linear."""
     def pearson(folder: str) -> dict[tuple[str, int], float]:
         return {(r["method"], r["queries"]): r["pearson"]
-                for r in _json(root, QE / folder / "target-reward-bench" / "summary.json")}
+                for r in _json(root, _qdir(root, folder) / "target-reward-bench" / "summary.json")}
     tanh, linear = pearson("bench"), pearson("bench-linear")
     lines = _header("per-step Pearson with the true reward")
     for label, table, method in (("baseline", tanh, "baseline"),

@@ -19,7 +19,13 @@ import json
 from pathlib import Path
 
 QE = Path("experiments/results/query-efficiency")
+QE_ARCHIVE = Path("experiments/archive/query-efficiency")  # the tanh-head target runs
 DOCS = (str(QE / "README.md"),)
+
+
+def qdir(root: Path, name: str) -> Path:
+    """A query-efficiency sub-folder, relative to ``root``: archived or current."""
+    return QE_ARCHIVE / name if (root / QE_ARCHIVE / name).is_dir() else QE / name
 
 
 def _json(root: Path, rel) -> list:
@@ -46,7 +52,7 @@ def _mult(r: dict | None, bold: bool = False) -> str:
 def _parts(root: Path, curve: str) -> dict[tuple[str, int], dict]:
     """{(method, queries): row} of every part's ``summary.json`` of an RL curve."""
     out = {}
-    for f in sorted((root / QE / curve / "parts").glob("*/summary.json")):
+    for f in sorted((root / qdir(root, curve) / "parts").glob("*/summary.json")):
         for r in _json(root, f.relative_to(root)):
             out[(r["method"], r["queries"])] = r
     return out
@@ -92,7 +98,7 @@ def rl_head_spearman(root: Path) -> str:
     """Selection rule, step 1: mean per-step Spearman over budgets 10-100 per head."""
     rows = []
     for head, folder in (("tanh", "bench"), ("linear", "bench-linear")):
-        s = _json(root, QE / folder / "target-reward-bench" / "summary.json")
+        s = _json(root, qdir(root, folder) / "target-reward-bench" / "summary.json")
         def mean(method: str) -> float:
             per_budget = [[r["spearman"] for r in s if r["method"] == method
                            and r["queries"] == q] for q in (10, 25, 50, 100)]

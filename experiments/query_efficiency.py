@@ -113,7 +113,11 @@ def plot_rl(env: str, rows: list[dict], out: Path) -> None:
 
 def main(root: Path) -> None:
     summary, mult, tables = [], [], []
-    for curve in sorted(root.glob("rl-*/")):
+    # experiments/archive/query-efficiency/: the curves and bench of target's replaced tanh
+    # head, still in the tables (their rows keep their folder names)
+    archive = root.parents[1] / "archive" / root.name
+    homes = [root] + ([archive] if archive.is_dir() else [])
+    for curve in sorted((c for h in homes for c in h.glob("rl-*/")), key=lambda c: c.name):
         finals: dict = {}
         for part in sorted(curve.glob("parts/*-*/")):  # one sweep per budget, and ppo-true
             if (part / "summary.json").exists():
@@ -128,13 +132,14 @@ def main(root: Path) -> None:
         summary += rows
         curve_mult = [{**m, "folder": curve.name} for m in finals_multipliers(env, finals)]
         mult += curve_mult
-        plot_rl(curve.name, rows, root / "plots")
+        plot_rl(curve.name, rows, curve.parent / "plots")
         tables.append(rl_table(curve.name, rows, [m for m in curve_mult
                                                   if m["score"] == "final true return"], finals))
-    for bench in sorted(root.glob("bench*/*-reward-bench")):
+    for bench in sorted((b for h in homes for b in h.glob("bench*/*-reward-bench")),
+                        key=lambda b: b.relative_to(b.parents[1])):
         f = bench / "multipliers.json"
         if f.exists():
-            mult += [{**m, "folder": str(bench.relative_to(root))}
+            mult += [{**m, "folder": str(bench.relative_to(bench.parents[1]))}
                      for m in json.loads(f.read_text())]
     (root / "tables.md").write_text(
         "# RL budget curves (written by experiments/query_efficiency.py from the parts)\n\n"

@@ -63,7 +63,8 @@ def test_a_changed_query_efficiency_file_or_table_is_caught(tmp_path):
     root = _copy(tmp_path, dt)
     doc = "experiments/results/query-efficiency/README.md"
     # one seed of a part's per-seed finals: the count of seeds where PREDILECT ends higher
-    (part,) = (root / QE / "rl-target-s20" / "parts").glob("q50-*/summary.json")
+    (part,) = (root / ARC / "query-efficiency" / "rl-target-s20" / "parts").glob(
+        "q50-*/summary.json")
     original = part.read_text()
 
     def lower_one_seed(rows):
