@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CHECKED = ("README.md", "docs/results.md", "docs/training.md", "docs/sweeps.md",
            "docs/evaluate.md", "docs/social-nav.md")
 # Ungenerated figures left on the pages not yet rewritten (a ceiling: lower it as they are).
-PENDING = {"docs/benchmarks.md": 150, "docs/design.md": 171, "docs/feedback.md": 19,
+PENDING = {"docs/benchmarks.md": 117, "docs/design.md": 135, "docs/feedback.md": 19,
            "docs/language.md": 340, "docs/reliability.md": 11}
 
 # Constants a page may state in prose, with why each is not a measurement.
