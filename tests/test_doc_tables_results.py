@@ -11,6 +11,7 @@ from test_doc_tables import _copy, _edit_json, _load
 ROOT = Path(__file__).parents[1]
 RES = Path("experiments") / "results"
 QE = RES / "query-efficiency"
+ARC = Path("experiments") / "archive"
 
 
 def _row(rows, **key):
@@ -38,13 +39,13 @@ def test_a_changed_sweep_summary_or_table_is_caught(tmp_path):
                               "reacher-confirm-cpu"]
     shutil.copy(ROOT / RES / "reacher-confirm-cpu" / "summary.json", confirm)
     # reacher-paper's groups are also the raw-input column of reacher-paper-norm's table
-    paper = root / RES / "reacher-paper" / "summary.json"
+    paper = root / ARC / "reacher-paper" / "summary.json"
     _edit_json(paper, lambda rows: _row(rows, method="predilect", queries=200).update(
         final_return_ci95=9.0))
-    assert dt.stale(root) == ["experiments/results/reacher-paper/README.md: reacher-paper",
+    assert dt.stale(root) == ["experiments/archive/reacher-paper/README.md: reacher-paper",
                               "experiments/results/reacher-paper-norm/README.md: "
                               "reacher-paper-norm"]
-    shutil.copy(ROOT / RES / "reacher-paper" / "summary.json", paper)
+    shutil.copy(ROOT / ARC / "reacher-paper" / "summary.json", paper)
     readme = root / RES / "reacher-confirm-cpu" / "README.md"
     text = readme.read_text()
     assert "| PREDILECT, 200 queries | -19.7 | +- 5.6 |" in text
@@ -62,7 +63,8 @@ def test_a_changed_query_efficiency_file_or_table_is_caught(tmp_path):
     root = _copy(tmp_path, dt)
     doc = "experiments/results/query-efficiency/README.md"
     # one seed of a part's per-seed finals: the count of seeds where PREDILECT ends higher
-    (part,) = (root / QE / "rl-target-s20" / "parts").glob("q50-*/summary.json")
+    (part,) = (root / ARC / "query-efficiency" / "rl-target-s20" / "parts").glob(
+        "q50-*/summary.json")
     original = part.read_text()
 
     def lower_one_seed(rows):
