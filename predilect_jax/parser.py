@@ -86,11 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compare", help="PREDILECT against the preference-only baseline, side "
                                        "by side, and how many baseline queries one PREDILECT "
                                        "query is worth (by default on the target task)")
-    _add_run_options(c, multi=True, preset="paper", seeds=15, env="target")
+    _add_run_options(c, multi=True, preset="paper", seeds=10, env="target")
     c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=10,
                    help="PREDILECT's query budget N (default: 10; on target, compares at 10 "
-                        "queries and 15 seeds tell PREDILECT from the baseline most often "
-                        "within 10 minutes of a 2-core CPU: experiments/results/compare/power/)")
+                        "queries tell PREDILECT from the baseline more often than at 15 or 25: "
+                        "experiments/results/compare/power/)")
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
     c.add_argument("--multiplier", action=argparse.BooleanOptionalAction, default=True,
