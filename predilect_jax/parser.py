@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compare", help="PREDILECT against the preference-only baseline, side "
                                        "by side, and how many baseline queries one PREDILECT "
                                        "query is worth (by default on the target task)")
-    _add_run_options(c, multi=True, preset="paper", seeds=15, env="target")
+    _add_run_options(c, multi=True, preset="paper", seeds=10, env="target")
     c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=10,
                    help="PREDILECT's query budget N (default: 10; on target, compares at 10 "
                         "queries tell PREDILECT from the baseline more often than at 15 or 25: "
