@@ -50,7 +50,16 @@ def make(name: str, **overrides: Any):
             f"unknown {name} config field {bad[0]!r}; allowed: {', '.join(sorted(fields))}"
         )
     config = cfg_cls(**overrides)
-    return getattr(importlib.import_module(module), cls)(config)
+    impl = facts.impl or getattr(importlib.import_module(module), cls)  # impl: one from outside
+    env = impl(config)
+    if facts.impl is not None:  # from outside: what the registry declares is what training reads
+        declared = {"feature_names": facts.features, "feature_directions": facts.directions}
+        if not hasattr(env, "episode_length"):
+            declared["episode_length"] = config.episode_length
+        for attr, value in declared.items():
+            if getattr(env, attr, None) != value:
+                setattr(env, attr, value)
+    return env
 
 
 __all__ = ["ConfigError", "make", "names", "register", "config_class", "module_name", "is_mjx",

@@ -73,6 +73,11 @@ def main(argv: list[str] | None = None) -> int:
         args.started = started
         return command(args.command)(args)
     except UsageError as e:
+        cause = e.__cause__ or e.__context__  # e.g. the tracer error of an env of one's own
+        if debug and cause is not None:
+            import traceback
+
+            traceback.print_exception(cause)
         print(f"predilect: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

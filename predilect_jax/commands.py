@@ -28,11 +28,9 @@ def _setup_jax_cache() -> None:
 
 
 def _check_common(args) -> None:
-    import envs
-    from predilect_jax import presets, teacher
+    from predilect_jax import external_envs, presets, teacher
 
-    if args.env not in envs.names():
-        raise UsageError(f"--env {args.env!r} is unknown; allowed: {', '.join(envs.names())}")
+    external_envs.check_option(args.env)  # one of ours or one's own (docs/your-own-env.md)
     if args.preset not in presets.PRESETS:
         raise UsageError(
             f"--preset {args.preset!r} is unknown; allowed: {', '.join(presets.PRESETS)}"
@@ -69,8 +67,12 @@ def run_config(args, method: str, queries: int | None):
                 envs.require_mjx(args.env, f"{setting_flag(path)} {value}")
         if settings.get("env.physics") == "warp":
             _check_warp()
-        return TrainConfig.from_settings(args.env, args.preset, settings, method=method,
-                                         queries=queries)
+        cfg = TrainConfig.from_settings(args.env, args.preset, settings, method=method,
+                                        queries=queries)
+        from predilect_jax.external_envs import check_env
+
+        check_env(cfg.env, dict(cfg.env_overrides))  # one traced step of an env of one's own
+        return cfg
     except ConfigError as e:
         raise UsageError(str(e)) from None
 
@@ -102,7 +104,7 @@ def _sweep_args() -> tuple[str, ...]:
     from predilect_jax.run_options import RUN_SETTINGS
 
     build_parser()  # declares the run settings
-    return ("env", "preset", "seeds", "seed", "methods", "queries", "checkpoint_every",
+    return ("env", "env_kwargs", "preset", "seeds", "seed", "methods", "queries", "checkpoint_every",
             "max_batch", "grid", *RUN_SETTINGS, *(f.dest for f in config_fields()))
 
 

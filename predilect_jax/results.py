@@ -74,6 +74,7 @@ def new_run_dir(root: str | os.PathLike, name: str) -> Path:
     """A fresh folder ``root/name-YYYYmmdd-HHMMSS[-k]``; never reuses an existing one."""
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
+    name = name.replace(":", "-").replace("/", "-")  # an env spec, pkg.module:Class
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path = root / f"{name}-{stamp}"
     k = 1

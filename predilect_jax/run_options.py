@@ -32,6 +32,15 @@ def run_settings(args) -> dict[str, object]:
     for dest, path in RUN_SETTINGS.items():
         if getattr(args, dest, None) is not None:
             out[path] = getattr(args, dest)
+    if getattr(args, "env_kwargs", None):  # an env's own settings, by its config's field names
+        from predilect_jax.argtypes import UsageError
+        from predilect_jax.config import ConfigError
+        from predilect_jax.config.external import parse_kwargs
+
+        try:
+            out.update({f"env.{k}": v for k, v in parse_kwargs(args.env_kwargs).items()})
+        except ConfigError as e:
+            raise UsageError(str(e)) from None
     return out
 
 
@@ -92,7 +101,10 @@ def _add_run_options(t, multi: bool, preset: str | None = None, seeds: int | Non
     the folder's plots at its end, and takes ``--no-plot``)."""
     preset = preset or ("paper" if multi else "smoke")
     t.add_argument("--env", default=env, help=f"environment: {', '.join(env_names())} "
-                                              f"(default: {env})")
+                                              f"or pkg.module:ClassName (default: {env})")
+    t.add_argument("--env-kwargs", default=None, metavar="KEY=VALUE,...",
+                   help="settings of the env's config, e.g. episode_length=200,gain=0.5 (an "
+                        "env of your own: pkg.module:ClassName; docs/your-own-env.md)")
     t.add_argument("--preset", default=preset,
                    help=f"paper | paper-literal | smoke (default: {preset})")
     _setting(t, "--steps", "total_steps", type=_positive_int("--steps", _MAX_STEPS), default=None,

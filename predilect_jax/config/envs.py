@@ -167,7 +167,12 @@ class EnvFacts:
     directions: per feature, +1 higher is better, -1 lower, 0 neither. key_event: the step
     the task is about, as (a feature name or "true_reward", "<" or ">", threshold, words):
     how often labelled segments contain one is the coverage the runs log
-    (``state.event_fractions``); None: not defined."""
+    (``state.event_fractions``); None: not defined.
+
+    Declared by envs from outside the package (``config.external``): words, per feature
+    ``(feature, {"synonyms", "high", "low", "units"})`` for the language layer; description,
+    the task as the prompt states it; thresholds, the threshold explainer's ((low per feature),
+    (high per feature)); impl, the class itself; origin, where it came from (for messages)."""
 
     config: type
     module: str
@@ -175,6 +180,11 @@ class EnvFacts:
     features: tuple[str, ...]
     directions: tuple[int, ...]
     key_event: tuple[str, str, float, str] | None = None
+    words: tuple[tuple[str, dict], ...] = ()
+    description: str | None = None
+    thresholds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    impl: type | None = None
+    origin: str | None = None
 
     @property
     def is_mjx(self) -> bool:
@@ -203,15 +213,34 @@ ENVS: dict[str, EnvFacts] = {
 }
 
 
+BUILTIN = frozenset(ENVS)  # the package's own envs; names from outside may not reuse them
+
+
 def env_names() -> list[str]:
-    """Registered environment names."""
-    return sorted(ENVS)
+    """Registered environment names, with the installed entry points' (``config.external``;
+    read from package metadata, nothing imported). Specs (``pkg.module:Class``) once used are
+    left out."""
+    from predilect_jax.config.external import entry_points, is_spec
+
+    return sorted({*(n for n in ENVS if not is_spec(n)), *entry_points()})
+
+
+def is_external(name: str) -> bool:
+    """Whether env ``name`` comes from outside the package (a spec, an entry point, or
+    ``register_env``)."""
+    return name not in BUILTIN
 
 
 def env_facts(name: str) -> EnvFacts:
-    """The facts of env ``name``; ConfigError naming the registered ones if it is unknown."""
+    """The facts of env ``name``: a registered one, or one from outside resolved now (a spec
+    ``pkg.module:Class`` or an installed entry point's name, ``config.external``); ConfigError
+    naming the registered ones if it is unknown."""
     if name not in ENVS:
-        raise ConfigError(f"unknown env {name!r}; allowed: {', '.join(env_names())}")
+        from predilect_jax.config.external import resolve
+
+        if not isinstance(name, str) or resolve(name) is None:
+            raise ConfigError(f"unknown env {name!r}; allowed: {', '.join(env_names())}, or "
+                              "pkg.module:ClassName of your own (docs/your-own-env.md)")
     return ENVS[name]
 
 
@@ -222,7 +251,8 @@ def mjx_names() -> list[str]:
 
 def require_mjx(name: str, option: str) -> None:
     """Raises ``ConfigError`` naming ``option`` (e.g. ``"--ls-iterations 4"``) and the MJX envs
-    when ``name`` is not one: for options that only MJX envs have."""
-    if not env_facts(name).is_mjx:
+    when ``name`` is not one: for options that only MJX envs have. An env from outside the
+    package passes: its config's own fields are checked by ``TrainConfig.from_settings``."""
+    if not env_facts(name).is_mjx and not is_external(name):
         raise ConfigError(f"{option}: {name} is not an MJX env; allowed with: "
                           f"{', '.join(mjx_names())}")

@@ -14,7 +14,7 @@ import numpy as np
 
 from predilect_jax.config.base import (ALPHA, EXPLAINER_NOISE, LAMBDA, METHODS, TRUE_REWARD,
                                        ConfigError, form_code, mode_code)
-from predilect_jax.config.envs import env_facts, require_mjx
+from predilect_jax.config.envs import env_facts, is_external, require_mjx
 from predilect_jax.config.learning import PPOConfig, PrefConfig
 
 
@@ -138,6 +138,10 @@ class TrainConfig:
                 value = presets.explain_features(env, value)
             if path.startswith("env."):
                 require_mjx(env, f"{path.removeprefix('env.')} = {value}")
+                if is_external(env) or isinstance(value, str):  # --env-kwargs: as text
+                    from predilect_jax.config.external import env_setting
+
+                    value = env_setting(env, path.removeprefix("env."), value)
             cfg = _with_path(cfg, path, value)
         if queries is not None and queries > cfg.pref.max_queries:
             raise ConfigError(f"queries = {queries}: must be in [1, max_queries = "
@@ -258,9 +262,17 @@ class TrainConfig:
 
         if self.thresholds is not None:
             return self.thresholds
+        facts = env_facts(self.env)
+        if facts.thresholds is not None:
+            return facts.thresholds
+        if is_external(self.env) and self.explainer_mode != "threshold":
+            # declared none: the threshold explainer would never speak (the others use none)
+            n = len(facts.features)
+            return (-math.inf,) * n, (math.inf,) * n
         if self.env not in presets.THRESHOLDS:
             raise ConfigError(f"env {self.env!r} has no default explainer thresholds; "
-                              "set TrainConfig.thresholds")
+                              "set TrainConfig.thresholds (an env of your own: declare "
+                              "thresholds on its class or in register_env)")
         return presets.THRESHOLDS[self.env]
 
 

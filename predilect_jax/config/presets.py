@@ -154,6 +154,17 @@ THRESHOLDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
 }
 
 
+# Envs from outside the package (docs/your-own-env.md): smoke is the tiny networks and runs of
+# the CPU checks; paper is the paper's Cheetah column (RL Zoo's MuJoCo settings) for 1M steps,
+# paper-literal the same with the paper's highlights and tanh reward head.
+EXTERNAL: dict[str, Preset] = {
+    "smoke": Preset(_SMOKE_PPO, 2048, {}, _SMOKE_PREF),
+    "paper": Preset(_CHEETAH, 1_000_000),
+    "paper-literal": Preset(_CHEETAH, 1_000_000, {}, PrefConfig(reward_output="tanh"),
+                            dict(LITERAL_HIGHLIGHTS)),
+}
+
+
 def explain_features(env: str, spec) -> tuple[str, ...] | None:
     """The explainer's feature names for ``spec``: "paper" (``PAPER_FEATURES``), "all" or None
     (every feature: None), or names, as a sequence or one string joined by "+" (a ``--grid
@@ -164,7 +175,7 @@ def explain_features(env: str, spec) -> tuple[str, ...] | None:
     if names == ["all"]:
         return None
     if names == ["paper"]:
-        return PAPER_FEATURES[env]
+        return PAPER_FEATURES.get(env)  # an env from outside the package: all of its own
     return tuple(names)
 
 
@@ -173,6 +184,11 @@ def get(preset: str, env: str) -> Preset:
     if preset not in _TABLES:
         raise ConfigError(f"unknown preset {preset!r}; allowed: {', '.join(PRESETS)}")
     table = _TABLES[preset]
+    if env not in table and env not in _SMOKE:
+        from predilect_jax.config.envs import env_facts
+
+        env_facts(env)  # resolves an env from outside the package, or names the known ones
+        return EXTERNAL[preset]
     if env not in table:
         raise ConfigError(
             f"preset {preset!r} has no entry for env {env!r}; allowed: {', '.join(sorted(table))}"

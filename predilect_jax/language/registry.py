@@ -35,6 +35,7 @@ class LanguageFeature:
     high: tuple[str, ...] = ()
     low: tuple[str, ...] = ()
     aliases: tuple[str, ...] = ()
+    units: str = ""  # e.g. "N", "m/s"; shown in the prompt of a task with a glossary
 
     @property
     def accepted(self) -> tuple[str, ...]:
@@ -44,11 +45,14 @@ class LanguageFeature:
 
 @dataclasses.dataclass(frozen=True)
 class TaskLanguage:
-    """task: env name; context: the task description that opens the prompt."""
+    """task: env name; context: the task description that opens the prompt; glossary: the
+    prompt also lists each feature's units and words (``prompt.glossary``), as for an env of
+    one's own, whose names a model has not seen before (``language.declared``)."""
 
     task: str
     context: str
     features: tuple[LanguageFeature, ...]
+    glossary: bool = False
 
     @property
     def names(self) -> list[str]:

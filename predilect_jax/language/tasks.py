@@ -374,7 +374,13 @@ OVERRIDES: dict[str, TaskLanguage] = {}
 def declared_language(task: str) -> TaskLanguage:
     """Task ``task``'s language as ``language.tasks`` declares it."""
     if task not in TASKS:
-        raise KeyError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
+        from predilect_jax.language.declared import declared_by_env
+
+        found = declared_by_env(task)  # an env of one's own, with the words it declares
+        if found is not None:
+            return found
+        raise KeyError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}, or an env of "
+                       "your own (pkg.module:ClassName)")
     return TASKS[task]
 
 
