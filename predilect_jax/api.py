@@ -140,7 +140,8 @@ def sweep(config_or_settings: TrainConfig | dict[str, Any] | None = None, *, env
           methods=("ppo-true", "baseline", "predilect"), queries=None, seeds: int = 5,
           seed: int = 0, preset: str = "paper", out: str | Path = "runs", grid=None,
           name: str | None = None, checkpoint_every: int | None = None,
-          time_limit: float | None = None, quiet: bool = False, plot: bool = True) -> Result:
+          time_limit: float | None = None, resume: str | Path | None = None,
+          quiet: bool = False, plot: bool = True) -> Result:
     """``predilect sweep``: every method at every budget (``queries``, a list), ``seeds``
     seeds each, into a new folder under ``out``.
 
@@ -148,7 +149,12 @@ def sweep(config_or_settings: TrainConfig | dict[str, Any] | None = None, *, env
     options) or settings by path as ``TrainConfig.from_settings`` takes them, e.g.
     ``{"env": "mypkg.envs:Slider", "preset": "smoke", "total_steps": 4096, "ppo.num_envs": 8,
     "env.episode_length": 50}``. ``grid``: ``--grid`` axes (``["NAME=v1,v2"]``).
+    ``resume``: a sweep folder to continue instead (as ``predilect sweep --resume``; an env
+    registered by ``register_env`` must be registered again first).
     Returns the folder, its summary rows and whether it completed."""
+    if resume is not None:
+        return _run(_parse("sweep", ["--resume", str(resume)] + (["--quiet"] if quiet else [])
+                           + ([] if plot else ["--no-plot"])))
     argv = _common(config_or_settings, env, preset, seeds, seed, out, quiet, plot)
     argv += ["--methods", _text(methods)]
     if queries is not None:

@@ -21,6 +21,8 @@ BAND = 34  # pixels of the text band above each frame
 def check_renderable(env: str) -> None:
     """ConfigError unless env ``env`` can be drawn here: it has a renderer and, for the MuJoCo
     envs, an OpenGL platform opens (checked at once, before any rollout)."""
+    if _own_renderer(env):
+        return
     if env not in RENDERABLE:
         raise ConfigError(f"--video: env {env!r} has no renderer; allowed: "
                           f"{', '.join(RENDERABLE)}")
@@ -28,6 +30,14 @@ def check_renderable(env: str) -> None:
         from predilect_jax.feedback.render import check_gl
 
         check_gl()
+
+
+def _own_renderer(env: str) -> bool:
+    """Whether env ``env`` is one of one's own with a ``render_frames(states, height, width)``
+    method (uint8 ``[T, H, W, 3]`` of a ``[T, ...]`` stack of pipeline states)."""
+    from predilect_jax.config.envs import env_facts, is_external
+
+    return is_external(env) and callable(getattr(env_facts(env).impl, "render_frames", None))
 
 
 def episode(run: Run, seed: int = 0, deterministic: bool = False) -> dict[str, np.ndarray]:
@@ -50,7 +60,9 @@ def frames(run: Run, seed: int = 0, deterministic: bool = False,
     env_name = run.config.env
     check_renderable(env_name)
     ep = episode(run, seed, deterministic)
-    if env_name == "social_nav":
+    if _own_renderer(env_name):
+        pics = np.asarray(run.env.render_frames(ep["render"], 10 * scale, 16 * scale), np.uint8)
+    elif env_name == "social_nav":
         pics = render.social_nav_frames(ep["render"], run.env.config, scale=scale)
     else:
         pics = render.mujoco_frames(run.env, ep["render"], height=10 * scale, width=16 * scale)

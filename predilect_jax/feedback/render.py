@@ -19,6 +19,8 @@ from predilect_jax.config import ConfigError
 
 def frames(env_name: str, env: Any, states: Any, scale: int = 24) -> np.ndarray:
     """uint8 ``[T, H, W, 3]`` of one segment's pipeline states (leading time axis)."""
+    if callable(getattr(env, "render_frames", None)):  # an env of one's own draws itself
+        return np.asarray(env.render_frames(states, 10 * scale, 16 * scale), np.uint8)
     if env_name == "social_nav":
         return social_nav_frames(states, env.config, scale=scale)
     return mujoco_frames(env, np.asarray(states.qpos), height=10 * scale, width=16 * scale)
