@@ -44,7 +44,13 @@ def register_env(name: str, cls: type, *, features=None, directions=None, config
                               thresholds=thresholds, key_event=key_event)
     _CHECKED.difference_update({k for k in _CHECKED if k[0] == name})
     if check:
-        check_env(name)
+        try:
+            check_env(name)
+        except ConfigError:
+            from predilect_jax.config.envs import ENVS
+
+            del ENVS[name]  # a failed check registers nothing
+            raise
     return facts
 
 
@@ -132,9 +138,15 @@ def check_option(name: str, option: str = "--env") -> None:
     """``--env NAME``: a one-line UsageError naming the envs there are when ``name`` is none
     of them, or what is wrong with the env of one's own it names."""
     from predilect_jax.argtypes import UsageError
-    from predilect_jax.config.envs import ENVS, env_names
+    from predilect_jax.config.envs import BUILTIN, ENVS, env_names
 
-    if name not in ENVS and not external.is_spec(name) and name not in external.entry_points():
+    eps = external.entry_points()
+    if name in BUILTIN and name in eps:
+        value, dist = eps[name]
+        raise UsageError(f"{option} {name!r}: the entry point {name} = {value} of package "
+                         f"{dist} clashes with the built-in env {name!r}; rename the entry "
+                         "point")
+    if name not in ENVS and not external.is_spec(name) and name not in eps:
         raise UsageError(f"{option} {name!r} is unknown; allowed: {', '.join(env_names())}, or "
                          "pkg.module:ClassName of your own (docs/your-own-env.md)")
     try:

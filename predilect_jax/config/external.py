@@ -269,8 +269,9 @@ def env_setting(name: str, field: str, value: Any) -> Any:
             pass
     else:
         return value
-    raise ConfigError(f"env {name!r}: {field} = {value!r}: must be a {kind.__name__} (its "
-                      f"default is {default!r})")
+    what = {bool: "true or false", int: "an integer", float: "a number"}.get(kind, "a string")
+    raise ConfigError(f"env {name!r}: {field} = {value!r}: must be {what} (its default is "
+                      f"{default!r})")
 
 
 def parse_kwargs(text: str) -> dict[str, str]:
