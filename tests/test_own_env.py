@@ -52,7 +52,7 @@ def test_a_spec_trains_from_the_cli_and_resumes(tmp_path, capsys):
     assert dict(map(tuple, meta["train"]["env_overrides"])) == {"episode_length": 16, "gain": 0.5}
     assert f"results in {folder}" in capsys.readouterr().out
     assert cli.main(["sweep", "--resume", str(folder), "--quiet", "--no-plot"]) == 0
-    assert f"results in {folder}" in capsys.readouterr().err
+    assert "resuming after chunk 4 of 4" in capsys.readouterr().err  # nothing left to train
 
 
 @pytest.mark.slow

@@ -14,6 +14,7 @@ from predilect_jax.config.base import (ACTIVATION_NAMES, ALPHA, EXPLAINER_MODES,
                                        mode_code)
 from predilect_jax.config.envs import (HalfCheetahConfig, MjxEnvConfig, ReacherConfig,
                                        SocialNavConfig, TargetConfig, Walker2dConfig)
+from predilect_jax.config import external as _external  # noqa: F401,E402 (envs from outside)
 from predilect_jax.config.experiment import (MAX_STEPS, MEASUREMENT_ONLY, RECORDED_BEFORE,
                                              TrainConfig, check_budget, check_error_rate,
                                              training_form)

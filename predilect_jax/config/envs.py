@@ -4,6 +4,7 @@ checks. Plain dataclasses: the env modules build their physics from them."""
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 from predilect_jax.config.base import ConfigError, check_positive
 
@@ -214,15 +215,16 @@ ENVS: dict[str, EnvFacts] = {
 
 
 BUILTIN = frozenset(ENVS)  # the package's own envs; names from outside may not reuse them
+# envs from outside the package: "resolve" (name -> EnvFacts or None) and "entry_points" (->
+# {name: (value, package)}), set by ``config.external``, which the config package imports
+OUTSIDE: dict[str, Any] = {}
 
 
 def env_names() -> list[str]:
     """Registered environment names, with the installed entry points' (``config.external``;
     read from package metadata, nothing imported). Specs (``pkg.module:Class``) once used are
     left out."""
-    from predilect_jax.config.external import entry_points, is_spec
-
-    return sorted({*(n for n in ENVS if not is_spec(n)), *entry_points()})
+    return sorted({*(n for n in ENVS if ":" not in n), *OUTSIDE["entry_points"]()})
 
 
 def is_external(name: str) -> bool:
@@ -236,9 +238,7 @@ def env_facts(name: str) -> EnvFacts:
     ``pkg.module:Class`` or an installed entry point's name, ``config.external``); ConfigError
     naming the registered ones if it is unknown."""
     if name not in ENVS:
-        from predilect_jax.config.external import resolve
-
-        if not isinstance(name, str) or resolve(name) is None:
+        if not isinstance(name, str) or OUTSIDE["resolve"](name) is None:
             raise ConfigError(f"unknown env {name!r}; allowed: {', '.join(env_names())}, or "
                               "pkg.module:ClassName of your own (docs/your-own-env.md)")
     return ENVS[name]

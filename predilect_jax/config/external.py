@@ -30,6 +30,7 @@ import sys
 from typing import Any
 
 from predilect_jax.config.base import ConfigError
+from predilect_jax.config.envs import BUILTIN, ENVS, OUTSIDE, EnvFacts, env_facts
 
 GROUP = "predilect_jax.envs"  # the entry-point group of installed envs
 DIRECTION_WORDS = {"higher": 1, "higher is better": 1, "lower": -1, "lower is better": -1,
@@ -184,8 +185,6 @@ def _config_class(config: Any, cls: type, label: str) -> type:
 def facts_of(cls: Any, label: str, *, features=None, directions=None, config=None, words=None,
              description=None, thresholds=None, key_event=None):
     """The ``EnvFacts`` of env class ``cls`` (arguments given replace the class's)."""
-    from predilect_jax.config.envs import EnvFacts
-
     check_env_class(cls, label)
     pick = lambda given, attr: getattr(cls, attr, None) if given is None else given  # noqa: E731
     names, dirs = _features(pick(features, "feature_names"), pick(directions,
@@ -209,8 +208,6 @@ def facts_of(cls: Any, label: str, *, features=None, directions=None, config=Non
 def resolve(name: str):
     """The facts of an env not in the registry yet: a spec or an installed entry point's
     name, registered under ``name``; None when ``name`` is neither."""
-    from predilect_jax.config.envs import BUILTIN, ENVS
-
     if is_spec(name):
         facts = facts_of(load_class(name), name)
     else:
@@ -229,8 +226,6 @@ def resolve(name: str):
 
 def register(name: str, cls: Any, **declared) -> Any:
     """Registers env class ``cls`` under ``name`` (``predilect_jax.register_env``)."""
-    from predilect_jax.config.envs import BUILTIN, ENVS
-
     if not (isinstance(name, str) and name.strip() and ":" not in name and name == name.strip()):
         raise ConfigError(f"register_env: name {name!r}: a non-empty name without ':' or "
                           "surrounding spaces")
@@ -246,8 +241,6 @@ def env_setting(name: str, field: str, value: Any) -> Any:
     """``value`` for field ``field`` of env ``name``'s config, converted to the type of the
     field's default (an ``--env-kwargs`` value comes as text); ConfigError naming the fields
     for an unknown one or a value of the wrong kind."""
-    from predilect_jax.config.envs import env_facts
-
     config = env_facts(name).config
     fields = {f.name: f for f in dataclasses.fields(config)}
     if field not in fields:
@@ -290,3 +283,6 @@ def parse_kwargs(text: str) -> dict[str, str]:
             raise ConfigError(f"--env-kwargs {text!r}: {key!r} is given twice")
         out[key] = value.strip()
     return out
+
+
+OUTSIDE.update(resolve=resolve, entry_points=entry_points)
