@@ -229,3 +229,27 @@ def test_an_own_renderer_draws_query_clips_and_videos():
     with pytest.raises(ConfigError, match="has no renderer"):
         check_renderable("own_env:Push")
 
+
+
+def _doc_rows():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "your-own-env.md").read_text()
+    table = text.split("| kind of sentence | example | read as | right |")[1].split("\n\n")[0]
+    return [[c.strip() for c in line.strip("|").split("|")]
+            for line in table.strip().splitlines()[1:]]
+
+
+def test_the_docs_table_of_a_feature_nobody_wrote_words_for_is_what_the_rules_do():
+    from predilect_jax.language.declared import language_of
+    from predilect_jax.language.offline import explain_offline
+
+    task = language_of("arm", ("gripper_force", "cup_height"), (-1, 1), {}, None, "Arm")
+    rows = _doc_rows()
+    assert len(rows) >= 8 and {r[3].split()[0] for r in rows} >= {"yes", "no"}
+    for kind, example, read_as, right in rows:
+        triples = explain_offline(example, task)[0]
+        got = "; ".join(f"{t.feature} {t.sentiment} {t.value}" for t in triples) or "nothing"
+        assert got == read_as, (kind, example, got)
+        if got == "nothing":
+            assert right == "no", (kind, example)
