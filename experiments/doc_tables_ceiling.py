@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+ROOT = Path(__file__).resolve().parents[1]
 CEILING = Path("experiments/results/ceiling")
 DOCS = (str(CEILING / "README.md"), "README.md")
 ENV_ORDER = ("target", "social_nav", "reacher", "halfcheetah", "walker2d")
@@ -93,32 +94,47 @@ def _phases(v: list | None, digits: int = 2) -> str:
     return " / ".join("-" if x is None else f"{x:.{digits}f}" for x in v)
 
 
+def _static(root: Path, folder: str) -> list[str]:
+    """The static settings a folder's sweep ran with, named as ``experiments/ceiling.py``
+    names them (``session_spread=1``...)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("ceiling", ROOT / "experiments/ceiling.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.static_settings(_json(root, CEILING / folder / "sweep.json")["train"])
+
+
 def diagnosis_table(folder: str, budgets=(25, 400), methods=("baseline", "predilect"),
                     best: str | None = None):
-    """``best``: the setting shown beside the defaults (default: the folder's selection
-    group's best)."""
+    """``best``: the setting shown beside the folder's own base (its runs without a grid
+    setting); default: the best-scoring setting of the folder's selection group among those
+    the folder ran. Settings are named with the folder's static ones."""
     def table(root: Path) -> str:
         d = _json(root, CEILING / folder / "diagnosis.json")
-        sel = [s for s in _json(root, CEILING / "selection.json") if folder in s["folders"]]
-        shown = best or (sel[0]["best"] if sel else "defaults")
+        static = _static(root, folder)
         groups = d["groups"]
 
-        def key(method, q, setting):
-            for name, g in groups.items():
-                parts = name.split("-")
-                if parts[0] != method or parts[1] != f"q{q}":
-                    continue
-                settings = {k: float(v) for k, v in (p.split("=") for p in parts[2:])}
-                on = " ".join(f"{k}={v:g}" for k, v in settings.items() if v) or "defaults"
-                if on == setting:
-                    return g
-            return None
+        def label(parts: list[str]) -> str:
+            settings = {k: float(v) for k, v in (p.split("=") for p in parts)}
+            on = [f"{k}={v:g}" for k, v in settings.items() if v]
+            return " ".join(on + static) or "defaults"
 
+        by = {}
+        for name, g in groups.items():
+            parts = name.split("-")
+            if len(parts) >= 2 and parts[1].startswith("q") and parts[0] != "ppo":
+                by[(parts[0], parts[1][1:], label(parts[2:]))] = g
+        present = {k[2] for k in by}
+        base = label([])
+        sel = [s for s in _json(root, CEILING / "selection.json") if folder in s["folders"]]
+        scores = sel[0]["scores"] if sel else {}
+        shown = best or max((k for k in present if k in scores), key=scores.get, default=base)
         body = []
-        for setting in dict.fromkeys(("defaults", shown)):
+        for setting in dict.fromkeys((base, shown)):
             for m in methods:
                 for q in budgets:
-                    g = key(m, q, setting)
+                    g = by.get((m, str(q), setting))
                     if g is None:
                         continue
                     body.append([f"`{setting}`", f"{m}-{q}", _phases(g["episode_return"]),
