@@ -57,8 +57,10 @@ def folder_table(folder: str):
 
 
 def defaults_table(root: Path) -> str:
-    """The defaults' row of every env: baseline and predilect at each budget."""
-    rows = [r for r in _json(root, CEILING / "summary.json") if r["setting"] == "defaults"]
+    """The defaults' row of every env: baseline and predilect at each budget, from round 1's
+    folders (``sel-ENV``; later rounds rerun the defaults beside their settings)."""
+    rows = [r for r in _json(root, CEILING / "summary.json")
+            if r["setting"] == "defaults" and r["folder"].startswith("sel-")]
     budgets = sorted({r["queries"] for r in rows})
     by = {(r["env"], r["method"], r["queries"]): r for r in rows}
     envs = [e for e in ENV_ORDER if any(r["env"] == e for r in rows)]
