@@ -7,7 +7,8 @@ the learned-reward policies get (experiments/results/ceiling/README.md).
                                                      # -> FOLDER/diagnosis.json
     python experiments/ceiling.py commit FOLDER...   # the commit whose source ran the sweep
                                                      # -> FOLDER/source.json
-    python experiments/ceiling.py                    # summary.json and selection.json
+    python experiments/ceiling.py                    # summary.json, selection.json and the
+                                                     # confirmed settings' multipliers.json
     python experiments/ceiling.py --check            # exit 1 if either is not current
 
 A sweep folder under experiments/results/ceiling/ holds baseline and predilect runs and
@@ -288,6 +289,30 @@ def collect(root: Path) -> tuple[list[dict], list[dict]]:
     return rows, selection(rows)
 
 
+def confirmed_multipliers(rows: list[dict], sel: list[dict]) -> list[dict]:
+    """Rule 5: PREDILECT's effective query multiplier under each confirmed setting, on its
+    confirmation folder's seeds, against the baseline's budgets under the same setting
+    (``multiplier.finals_multipliers`` on the normalised returns, an affine map of the true
+    ones, which leaves the multiplier as it is); each row named ``rl-ENV-ceiling-s20``."""
+    from predilect_jax.multiplier import finals_multipliers
+
+    out = []
+    for s in sel:
+        if not s.get("confirmed"):
+            continue
+        (folder,) = s["folders"]
+        finals = {}
+        for r in rows:
+            if r["folder"] == folder and r["setting"] == s["candidate"]:
+                finals[(r["method"], r["queries"])] = dict(zip(r["seed_ids"],
+                                                               r["normalised_per_seed"]))
+        first = min(min(v) for v in finals.values())
+        for m in finals_multipliers(s["env"], finals):
+            out.append({**m, "folder": f"rl-{s['env']}-ceiling-s{first}",
+                        "setting": s["candidate"], "score": "normalised final true return"})
+    return out
+
+
 def _dump(x) -> str:
     return json.dumps(x, indent=1, sort_keys=True) + "\n"
 
@@ -315,7 +340,8 @@ def main(argv=None) -> int:
         return 0
     rows, sel = collect(ROOT)
     files = {ROOT / CEILING / "summary.json": _dump(rows),
-             ROOT / CEILING / "selection.json": _dump(sel)}
+             ROOT / CEILING / "selection.json": _dump(sel),
+             ROOT / CEILING / "multipliers.json": _dump(confirmed_multipliers(rows, sel))}
     stale = [p for p, text in files.items() if not p.exists() or p.read_text() != text]
     if a.check:
         for p in stale:

@@ -105,3 +105,22 @@ def test_a_static_settings_folder_is_scored_with_its_round(tmp_path):
     (tmp_path / c.CEILING / "sel2-target-other/summary.json").write_text(json.dumps(bad))
     with pytest.raises(SystemExit, match="different seeds"):
         c.collect(tmp_path)
+
+
+def test_a_confirmed_setting_gets_its_multiplier_and_an_unconfirmed_one_none():
+    c = _ceiling()
+    seeds = list(range(20, 24))
+
+    def row(method, q, values, setting="explore=0.3"):
+        return {"folder": "confirm-social_nav", "setting": setting, "method": method,
+                "queries": q, "seed_ids": seeds, "normalised_per_seed": values}
+    rows = [row("baseline", 25, [0.1, 0.1, 0.1, 0.1]), row("baseline", 100, [0.3] * 4),
+            row("baseline", 400, [0.5] * 4), row("predilect", 25, [0.3] * 4),
+            row("baseline", 25, [0.9] * 4, "defaults")]  # another setting: not read
+    sel = [{"group": "confirm-social_nav", "env": "social_nav", "confirmed": True,
+            "candidate": "explore=0.3", "folders": ["confirm-social_nav"]}]
+    (m,) = c.confirmed_multipliers(rows, sel)
+    assert m["folder"] == "rl-social_nav-ceiling-s20" and m["queries"] == 25
+    assert m["multiplier"] == pytest.approx(4.0)  # predilect-25 at baseline-100's level
+    assert m["setting"] == "explore=0.3" and m["baseline_budgets"] == [25, 100, 400]
+    assert c.confirmed_multipliers(rows, [{**sel[0], "confirmed": False}]) == []

@@ -22,7 +22,7 @@ from typing import Any
 from predilect_jax.config.base import ConfigError
 from predilect_jax.config.learning import PPOConfig, PrefConfig
 
-PRESETS = ("paper", "paper-literal", "smoke")
+PRESETS = ("paper", "paper-literal", "paper-no-explore", "smoke")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,7 +69,7 @@ _PAPER = {
     "reacher": Preset(dataclasses.replace(_CHEETAH, actor_hidden=(128, 128),
                                           critic_hidden=(128, 128)), 1_000_000, MJX_PHYSICS),
     "walker2d": Preset(_WALKER, 1_000_000, MJX_PHYSICS),
-    "social_nav": Preset(_SOCIAL, 500_000),
+    "social_nav": Preset(_SOCIAL, 500_000, {}, PrefConfig(explore=0.3)),
     "target": Preset(dataclasses.replace(_SOCIAL, num_envs=16, unroll_length=16,
                                          minibatch_size=64, gamma=0.9, gae_lambda=0.9,
                                          learning_rate=1e-3, ent_coef=0.0), 100_000, {},
@@ -124,10 +124,19 @@ PAPER_FEATURES: dict[str, tuple[str, ...]] = {
 LITERAL_HIGHLIGHTS = {"highlight_form": "paper", "explainer_mode": "threshold"}
 _LITERAL = {env: dataclasses.replace(p, train={**LITERAL_HIGHLIGHTS,
                                                "explain_features": PAPER_FEATURES[env]},
-                                     pref=dataclasses.replace(p.pref, reward_output="tanh"))
+                                     pref=dataclasses.replace(p.pref, reward_output="tanh",
+                                                              explore=0.0))
             for env, p in _PAPER.items()}  # the paper's reward head too: eq. 7 needs its bound
 
-_TABLES = {"paper": _PAPER, "paper-literal": _LITERAL, "smoke": _SMOKE}
+# social_nav: PEBBLE's state-entropy bonus at 0.3 on PPO's reward, fading out by the last
+# session: chosen on seeds 0-19 and confirmed on seeds 20-39 by the declared rule
+# (experiments/results/ceiling/README.md, round 2; +0.08 [0.02, 0.14] normalised return).
+# ``paper-no-explore`` keeps the paper preset as it was before (the bonus off everywhere).
+_NO_EXPLORE = {env: dataclasses.replace(p, pref=dataclasses.replace(p.pref, explore=0.0))
+               for env, p in _PAPER.items()}
+
+_TABLES = {"paper": _PAPER, "paper-literal": _LITERAL, "paper-no-explore": _NO_EXPLORE,
+           "smoke": _SMOKE}
 
 # Highlight defaults (the paper gives none): weight of L+ and L-, and window discount.
 from predilect_jax.config.base import ALPHA, LAMBDA  # noqa: E402,F401  (the defaults' home)
