@@ -49,7 +49,7 @@ def test_train_baseline_spends_the_budget(tmp_path):
 @pytest.mark.parametrize("argv,expected", [
     (["train", "--env", "pong"], "--env 'pong' is unknown; allowed: halfcheetah, reacher, social_nav, target, walker2d"),
     (["train", "--steps", "-5"], "--steps = -5: must be a positive integer"),
-    (["train", "--preset", "fast"], "--preset 'fast' is unknown; allowed: paper, paper-literal, smoke"),
+    (["train", "--preset", "fast"], "--preset 'fast' is unknown; allowed: paper, paper-literal, paper-no-explore, smoke"),
     (["train", "--highlight-form", "soft"], "unknown highlight form 'soft'; allowed: paper, bounded, bounded-scaled"),
     (["train", "--explainer", "gpt"], "unknown explainer mode 'gpt'; allowed: threshold, comparative, oracle"),
     (["train", "--method", "magic"], "--method 'magic' is unknown; allowed: ppo-true, baseline"),
