@@ -7,7 +7,8 @@ experiments/query_efficiency_rl.sh makes them) and the reward benches
 
 Writes ``summary.json`` (RL rows: env, method, queries, seeds, score = mean final true return,
 score_ci95, the paired difference to the baseline with its interval), ``multipliers.json``
-(bench and RL rows: env, measure, method, score, queries, seeds, multiplier, multiplier_ci95)
+(bench and RL rows: env, measure, method, score, queries, seeds, multiplier, multiplier_ci95;
+with the rows of ../ceiling/multipliers.json, the confirmed settings')
 ``plots/rl-ENV-sSEED.png`` and ``tables.md`` (one markdown table per RL curve).
 """
 
@@ -141,6 +142,9 @@ def main(root: Path) -> None:
         if f.exists():
             mult += [{**m, "folder": str(bench.relative_to(bench.parents[1]))}
                      for m in json.loads(f.read_text())]
+    ceiling = root.parent / "ceiling" / "multipliers.json"  # confirmed settings' (rule 5)
+    if ceiling.exists():
+        mult += json.loads(ceiling.read_text())
     (root / "tables.md").write_text(
         "# RL budget curves (written by experiments/query_efficiency.py from the parts)\n\n"
         "Final true return (mean over the last 10% of updates) with 95% intervals (Student t "
