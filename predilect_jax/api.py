@@ -17,10 +17,15 @@ from typing import Any
 
 from predilect_jax.config import ConfigError, TrainConfig
 
-# top-level TrainConfig fields the options of a run set (their flags: run_options)
-_TOP = ("total_steps", "updates_per_chunk", "error_rate", "explainer_noise", "alpha_plus",
-        "alpha_minus", "highlight_lambda", "highlight_form", "explainer_mode",
-        "explain_features")
+
+def _top_fields() -> list[str]:
+    """The top-level ``TrainConfig`` fields that the options of a run set (``RUN_SETTINGS``'
+    paths without a dot)."""
+    from predilect_jax.parser import build_parser
+    from predilect_jax.run_options import RUN_SETTINGS
+
+    build_parser()  # declares the run settings
+    return [p for p in RUN_SETTINGS.values() if "." not in p]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,7 +49,7 @@ def settings_of(config: TrainConfig, preset: str) -> dict[str, Any]:
                           "(thresholds= of register_env, or its class)")
     base = TrainConfig.from_preset(config.env, preset)
     out: dict[str, Any] = {}
-    for name in _TOP:
+    for name in _top_fields():
         if getattr(config, name) != getattr(base, name) or name == "updates_per_chunk":
             out[name] = getattr(config, name)
     for part in ("ppo", "pref"):
