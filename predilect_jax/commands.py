@@ -56,15 +56,15 @@ def run_config(args, method: str, queries: int | None):
     """The TrainConfig the options describe (``TrainConfig.from_settings`` of every setting
     given; ConfigError becomes UsageError)."""
     from predilect_jax.config import ConfigError, TrainConfig
-
-    import envs
+    from predilect_jax.config.envs import require_mjx_field
 
     _check_out(args.out)
     settings = run_settings(args)
     try:
         for path, value in settings.items():  # env settings: the message names the flag
             if path.startswith("env."):
-                envs.require_mjx(args.env, f"{setting_flag(path)} {value}")
+                require_mjx_field(args.env, path.removeprefix("env."),
+                                  f"{setting_flag(path)} {value}")
         if settings.get("env.physics") == "warp":
             _check_warp()
         cfg = TrainConfig.from_settings(args.env, args.preset, settings, method=method,

@@ -267,3 +267,19 @@ def test_every_config_field_is_a_flag_recorded_and_resumed(tmp_path, capsys):
 def test_a_bad_config_flag_is_one_line(argv, expected, capsys, tmp_path):
     assert main(["train", "--env", "target", "--out", str(tmp_path)] + argv) == 2
     assert expected in _error_line(capsys)
+
+
+def test_env_kwargs_set_a_builtin_envs_own_settings_and_mjx_only_ones_stay_refused(capsys):
+    from predilect_jax.config import TrainConfig
+
+    cfg = TrainConfig.from_settings("target", "smoke", {"env.episode_length": "20"})
+    assert dict(cfg.env_overrides)["episode_length"] == 20
+    cfg = TrainConfig.from_settings("social_nav", "smoke", {"env.episode_length": "30"})
+    assert dict(cfg.env_overrides)["episode_length"] == 30
+    for kwargs, words in (("no_such=1", "has no setting 'no_such'; allowed: episode_length"),
+                          ("episode_length=abc", "must be an integer"),
+                          ("physics=warp", "target is not an MJX env")):
+        assert cli.main(["train", "--env", "target", "--preset", "smoke", "--env-kwargs",
+                         kwargs]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and words in err, err

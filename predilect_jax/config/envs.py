@@ -249,6 +249,15 @@ def mjx_names() -> list[str]:
     return [n for n in env_names() if ENVS[n].is_mjx]
 
 
+def require_mjx_field(name: str, field: str, option: str) -> None:
+    """``require_mjx`` for an env setting ``field`` that only MJX envs have (``physics``,
+    ``ls_iterations``) and env ``name``'s own config lacks; any other field is the env's to
+    accept or refuse (``config.external.env_setting`` names its fields)."""
+    if field in ("physics", "ls_iterations") and \
+            field not in {f.name for f in dataclasses.fields(env_facts(name).config)}:
+        require_mjx(name, option)
+
+
 def require_mjx(name: str, option: str) -> None:
     """Raises ``ConfigError`` naming ``option`` (e.g. ``"--ls-iterations 4"``) and the MJX envs
     when ``name`` is not one: for options that only MJX envs have. An env from outside the

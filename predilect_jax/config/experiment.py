@@ -14,7 +14,7 @@ import numpy as np
 
 from predilect_jax.config.base import (ALPHA, EXPLAINER_NOISE, LAMBDA, METHODS, TRUE_REWARD,
                                        ConfigError, form_code, mode_code)
-from predilect_jax.config.envs import env_facts, is_external, require_mjx
+from predilect_jax.config.envs import env_facts, is_external, require_mjx_field
 from predilect_jax.config.learning import PPOConfig, PrefConfig
 
 
@@ -137,7 +137,8 @@ class TrainConfig:
             if path == "explain_features":
                 value = presets.explain_features(env, value)
             if path.startswith("env."):
-                require_mjx(env, f"{path.removeprefix('env.')} = {value}")
+                require_mjx_field(env, path.removeprefix("env."),
+                                  f"{path.removeprefix('env.')} = {value}")
                 if is_external(env) or isinstance(value, str):  # --env-kwargs: as text
                     from predilect_jax.config.external import env_setting
 
