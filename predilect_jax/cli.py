@@ -55,12 +55,63 @@ def _one_line(e: BaseException) -> tuple[str, int]:
     return (text if len(text) <= 600 else text[:597] + "..."), status
 
 
+# commands whose first line comes after the settings check and jax's import (seconds)
+_SLOW_START = ("train", "sweep", "compare", "reward-bench", "evaluate", "export")
+
+
+class _StatusLine:
+    """A line on a terminal's stderr that says the command has started, shown while the heavy
+    imports and the settings check run and erased by the first output of any kind, so a bad
+    input still ends as one line. Nothing is written where stderr is not a terminal."""
+
+    def __init__(self, text: str):
+        self.streams = (sys.stdout, sys.stderr)
+        self.real_err = sys.stderr
+        self.real_err.write(text)
+        self.real_err.flush()
+        sys.stdout, sys.stderr = (_Erasing(s, self) for s in self.streams)
+
+    def clear(self) -> None:
+        if self.real_err is None:
+            return
+        if (sys.stdout, sys.stderr) != self.streams:  # still ours: put the streams back
+            sys.stdout, sys.stderr = self.streams
+        err, self.real_err = self.real_err, None
+        err.write("\r\033[K")
+        err.flush()
+
+    @classmethod
+    def show(cls, command: str) -> "_StatusLine | None":
+        try:
+            tty = sys.stderr.isatty()
+        except (AttributeError, ValueError):
+            tty = False
+        return cls(f"predilect {command}: starting (loading jax, checking the settings)") \
+            if tty else None
+
+
+class _Erasing:
+    """A stream that erases the status line before its first write, then is the stream."""
+
+    def __init__(self, stream, line: _StatusLine):
+        self._stream, self._line = stream, line
+
+    def write(self, text: str) -> int:
+        if text:
+            self._line.clear()
+        return self._stream.write(text)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
 def main(argv: list[str] | None = None) -> int:
     started = time.time()
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or os.environ.get("PREDILECT_DEBUG", "") not in ("", "0")
     argv = [a for a in argv if a != "--debug"]
     parser = build_parser()
+    starting = None
     try:
         args = parser.parse_args(argv)
         if args.command is None:
@@ -71,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
 
             use_vocab_file(args.vocab)
         args.started = started
+        if args.command in _SLOW_START:
+            starting = _StatusLine.show(args.command)
         return command(args.command)(args)
     except UsageError as e:
         cause = e.__cause__ or e.__context__  # e.g. the tracer error of an env of one's own
@@ -92,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
         text, status = _one_line(e)
         print(f"predilect: error: {text}", file=sys.stderr)
         return status
+    finally:
+        if starting is not None:
+            starting.clear()
 
 
 

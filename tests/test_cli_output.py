@@ -12,6 +12,8 @@ from predilect_jax import cli, results
 from predilect_jax.config.envs import env_names
 from predilect_jax.multiplier import describe
 
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
 
 def test_version(capsys):
     with pytest.raises(SystemExit) as e:
@@ -121,3 +123,73 @@ def test_reacher_frames_draw_the_target_and_the_physics_model_is_left_alone():
     np.testing.assert_array_equal(model.geom_size, before_size)
     cheetah = envs.make("halfcheetah").mj_model
     assert drawn_model(cheetah) is cheetah  # nothing to mark
+
+
+_MARK_JAX = """
+import sys
+class _Mark:  # says on stderr when jax is first imported
+    def find_spec(self, name, path=None, target=None):
+        if name == "jax":
+            sys.meta_path.remove(self)
+            sys.stderr.write("<jax imported>\\n")
+        return None
+sys.meta_path.insert(0, _Mark())
+from predilect_jax.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _on_a_terminal(argv: list[str]) -> tuple[bytes, int]:
+    """What a command writes to a terminal (a pseudo-terminal for stdout and stderr)."""
+    import pty
+    import subprocess
+
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-c", _MARK_JAX, *argv], stdin=subprocess.DEVNULL,
+                            stdout=follower, stderr=follower, cwd=ROOT)
+    os.close(follower)
+    out = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        out += chunk
+    os.close(leader)
+    return out, proc.wait(timeout=120)
+
+
+def _screen(raw: bytes) -> list[str]:
+    """The lines a terminal shows: a carriage return goes back to the line's start, ESC [K
+    erases from there."""
+    lines = []
+    for line in raw.decode().replace("\r\n", "\n").split("\n"):
+        shown = ""
+        for part in line.split("\r"):
+            shown = "" if part.startswith("\x1b[K") else shown
+            part = part.removeprefix("\x1b[K")
+            shown = part + shown[len(part):]
+        lines.append(shown)
+    return [line for line in lines if line]
+
+
+def test_a_slow_command_says_it_started_before_jax_loads_and_a_bad_input_stays_one_line():
+    raw, rc = _on_a_terminal(["train", "--env", "target", "--preset", "smoke",
+                              "--env-kwargs", "no_such_setting=1", "--out", "/tmp/unused"])
+    assert rc == 2
+    text = raw.decode()
+    started = text.index("predilect train: starting")
+    assert started < text.index("<jax imported>")  # on screen before the heavy imports
+    screen = _screen(raw)  # the status line erased: what stays is the marker and the error
+    assert screen[0] == "<jax imported>", screen
+    assert len(screen) == 2 and screen[1].startswith("predilect: error: ") and \
+        "no_such_setting" in screen[1], screen
+
+
+def test_no_status_line_where_stderr_is_not_a_terminal(capsys):
+    assert cli.main(["train", "--env", "target", "--preset", "smoke", "--env-kwargs",
+                     "no_such_setting=1"]) == 2
+    err = capsys.readouterr().err
+    assert "starting" not in err and err.count("\n") == 1
