@@ -18,8 +18,11 @@ RESULTS = Path("experiments/results/language-eval")
 TASKS = ("halfcheetah", "reacher", "social_nav", "walker2d")
 HEAD7 = ("| {first} | items | feature accuracy | false positives | sentiment | magnitude | "
          "exact triples | exact items |\n|---|---|---|---|---|---|---|---|")
-# Not a measurement of this project: GPT-4's scores in the PREDILECT paper's Table 4.
-GPT4 = "| paper's GPT-4 (Table 4) | - | 85.71% | 11.54% | 77.14% | 80.00% | - | - |"
+# Not a measurement of this project: GPT-4's scores in the PREDILECT paper's Table 4 (feature
+# accuracy, false positives, sentiment, magnitude, in percent).
+GPT4_FOUR = (85.71, 11.54, 77.14, 80.00)
+GPT4 = ("| paper's GPT-4 (Table 4) | - | " + " | ".join(f"{v:.2f}%" for v in GPT4_FOUR)
+        + " | - | - |")
 METRICS = ("feature_accuracy", "feature_false_positive_rate", "sentiment_accuracy",
            "magnitude_accuracy", "exact_triple_recall", "exact_item_accuracy")
 
@@ -45,9 +48,9 @@ def row7(label: str, s: dict, bold: str = "") -> str:
     return f"| {label} | {s['items']} | " + " | ".join(cells) + " |"
 
 
-def four(s: dict) -> str:
-    """feature accuracy / false positives / sentiment / magnitude, in percent to 0.1."""
-    return " / ".join(f"{100 * s[m]:.1f}" for m in METRICS[:4])
+def four(s: dict, decimals: int = 1) -> str:
+    """feature accuracy / false positives / sentiment / magnitude, in percent."""
+    return " / ".join(f"{100 * s[m]:.{decimals}f}" for m in METRICS[:4])
 
 
 def _set_rows(root: Path, name: str, commit: str, label: str, parts: dict[str, str]) -> list:
@@ -216,7 +219,121 @@ def language_round9_tasks(root: Path) -> str:
     return "\n".join(lines)
 
 
+def language_blind_tasks(root: Path) -> str:
+    """The blind test split per task after the tuning (189b72a)."""
+    return "\n".join([HEAD7.format(first="test, after, per task")]
+                      + [row7(t, scores(root, "blind-test", "189b72a", t)) for t in TASKS])
+
+
+def language_round5_files(root: Path) -> str:
+    """dev-k and dev-l: their first scoring, unread (4dbfdd5), and after the round (d56e036)."""
+    rows = [(f'{f} (first scoring in "before")', f, "4dbfdd5") for f in ("dev-k", "dev-l")]
+    return _files(root, rows, "d56e036", items=True)
+
+
+def language_round7_files(root: Path) -> str:
+    """The seventh round: dev-t to dev-v's first scoring and dev-h to dev-j, with the sixth
+    round's rules (a735bd8), and after (5c08cab)."""
+    rows = [(f'{f} (first scoring in "before")', f, "a735bd8")
+            for f in ("dev-t", "dev-u", "dev-v")]
+    rows += [(f, f, "a735bd8") for f in ("dev-h", "dev-i", "dev-j")]
+    return _files(root, rows, "5c08cab", items=True)
+
+
+def language_round8_files(root: Path) -> str:
+    """The eighth round: dev-w to dev-y's first scoring (f4d0be7), the other files that moved
+    at their last recorded rules (5c08cab, a735bd8), and after (e19c653)."""
+    rows = [(f'{f} (first scoring, f4d0be7, in "before")', f, "f4d0be7")
+            for f in ("dev-w", "dev-x", "dev-y")]
+    rows += [(f'{f} ("before": {c})', f, c) for f, c in (
+        ("dev-i", "5c08cab"), ("dev-j", "5c08cab"), ("dev-n", "a735bd8"))]
+    return _files(root, rows, "e19c653", items=True)
+
+
+def language_round9_files(root: Path) -> str:
+    """The ninth round's development text with the eighth round's rules (5bbd230) and the
+    shipped ones (31214b0): the five former held-out sets, every blind/ file, the own sets."""
+    rows = [("the five former held-out sets (`heldout-1-5`)", "heldout-1-5", None),
+            ("the same, social navigation only", "heldout-1-5", "social_nav"),
+            ("every `blind/` file (`blind-all`)", "blind-all", None),
+            ("labelled", "labelled", None), ("fresh", "fresh", None),
+            ("blind test", "blind-test", None)]
+    lines = ["| files | items | eighth round (5bbd230) | shipped rules (31214b0) |",
+             "|---|---|---|---|"]
+    for label, name, task in rows:
+        b, a = scores(root, name, "5bbd230", task), scores(root, name, "31214b0", task)
+        lines.append(f"| {label} | {a['items']} | {four(b, 2)} | {four(a, 2)} |")
+    return "\n".join(lines)
+
+
+PARTS9 = (("heldout-6", "p", "public online"), ("heldout-6", "q", "lab study"),
+          ("heldout-6", "r", "people beside machines"), ("heldout-6", "s", "second language"),
+          ("heldout-6", "t", "gamers, coaches, pet owners"),
+          ("heldout-7", "u", "technical professionals"), ("heldout-7", "v", "crowd workers"),
+          ("heldout-7", "w", "researchers"), ("heldout-7", "x", "museum visitors"),
+          ("heldout-7", "y", "adults online"))
+
+
+def language_round9_parts(root: Path) -> str:
+    """heldout-6 and heldout-7 per file, second scoring (0112b55)."""
+    return "\n".join([HEAD7.format(first="file, second scoring")] + [
+        row7(f"{s}/part-{p} ({who})", scores(root, f"{s}-part-{p}", "0112b55"))
+        for s, p, who in PARTS9])
+
+
+AIM = 95.0  # the aim for feature accuracy on unseen text, in percent (the language issue)
+# The first scoring of every held-out set written since the sixth round: (set, rules).
+FIRSTS = (("heldout-3", "a735bd8"), ("heldout-4", "5c08cab"), ("heldout-5", "e19c653"),
+          ("heldout-6", "5bbd230"), ("heldout-7", "5bbd230"))
+
+
+def language_summary(root: Path) -> str:
+    """The page's opening sentences: heldout-6 and heldout-7 under the shipped rules (31214b0)
+    beside the paper's GPT-4, the first scorings since the sixth round, the weak parts."""
+    six, seven = scores(root, "heldout-6", "31214b0"), scores(root, "heldout-7", "31214b0")
+    both = {m: f"{100 * six[m]:.1f}% and {100 * seven[m]:.1f}%" for m in METRICS[:4]}
+    gpt = ", ".join(f"{v:.1f}%" for v in GPT4_FOUR)
+    firsts = ", ".join(f"{100 * scores(root, n, c)['feature_accuracy']:.1f}% (`{n}`)"
+                       for n, c in FIRSTS)
+    nav = scores(root, "heldout-7", "31214b0", "social_nav")["feature_accuracy"]
+    tech = scores(root, "heldout-7-part-u", "0112b55")["feature_accuracy"]
+    return (f"On `heldout-6` and `heldout-7` the shipped offline rules (commit 31214b0) find "
+            f"{both['feature_accuracy']} of the features with "
+            f"{both['feature_false_positive_rate']} false positives, and read "
+            f"{both['sentiment_accuracy']} of sentiments and {both['magnitude_accuracy']} of "
+            f"values right; the paper's GPT-4 (its Table 4): {gpt}. The first scorings of the "
+            f"held-out sets written since the sixth round of rules found {firsts} of the "
+            f"features. The weak parts: social navigation ({100 * nav:.1f}% of `heldout-7`'s "
+            f"features) and technical prose by non-roboticists ({100 * tech:.1f}% of "
+            f"`heldout-7/part-u`, ninth round's rules 0112b55).")
+
+
+def language_round9_reading(root: Path) -> str:
+    """heldout-7's feature accuracy against the aim before and after the ninth round, and the
+    sampling error of its gold features (normal approximation, 95%)."""
+    before, after = scores(root, "heldout-7", "5bbd230"), scores(root, "heldout-7", "31214b0")
+    p, n = after["feature_accuracy"], after["counts"]["gold_features"]
+    half = 100 * 1.96 * (p * (1 - p) / n) ** 0.5
+
+    def gap(s: dict) -> str:
+        d = 100 * s["feature_accuracy"] - AIM
+        return f"{abs(d):.2f} points {'over' if d >= 0 else 'short of'}"
+    return (f"`heldout-7`, whose kinds match the earlier sets', was {gap(before)} the "
+            f"feature-accuracy aim before the round and is {gap(after)} it after it; the 95% "
+            f"interval of a feature accuracy of "
+            f"{100 * p:.1f}% on its {n} gold features is about ±{half:.1f} points (normal "
+            f"approximation), so that margin is inside the sampling error.")
+
+
 TABLES: dict[str, Callable[[Path], str]] = {
+    "language-summary": language_summary,
+    "language-blind-tasks": language_blind_tasks,
+    "language-round5-files": language_round5_files,
+    "language-round7-files": language_round7_files,
+    "language-round8-files": language_round8_files,
+    "language-round9-files": language_round9_files,
+    "language-round9-parts": language_round9_parts,
+    "language-round9-reading": language_round9_reading,
     "language-blind": language_blind,
     "language-round2-files": language_round2_files,
     "language-round2-heldout": language_round2_heldout,

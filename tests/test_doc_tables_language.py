@@ -1,11 +1,10 @@
-"""docs/language.md's score tables are the recorded llm-eval outputs'
-(experiments/results/language-eval/, made by experiments/doc_tables_language.py), and so are
-the figures its prose quotes (PROSE below): a number changed in a recorded file or in the doc
-fails here; the newest recording is the current rules' output where their code is the recorded
-commit's."""
+"""docs/language.md's score tables and generated sentences are the recorded llm-eval outputs'
+(experiments/results/language-eval/, made by experiments/doc_tables_language.py; its prose
+holds no other figure, tests/test_prose_numbers.py): a number changed in a recorded file or in
+the doc fails here; the newest recording is the current rules' output where their code is the
+recorded commit's."""
 
 import json
-import re
 import shutil
 from pathlib import Path
 
@@ -18,93 +17,45 @@ DOC = "docs/language.md"
 RESULTS = ROOT / "experiments" / "results" / "language-eval"
 
 
-# The figures docs/language.md's prose quotes: (the text as the doc has it, the recorded file,
-# the task of its per_task entry or None for the whole file). The text's four numbers are the
-# file's feature accuracy, false positives, sentiment and magnitude in percent, each rounded to
-# the decimals it is written with.
-PROSE = (
-    # the blind test split per task after the tuning
-    ("halfcheetah 89.5 / 2.9 / 97.1 / 97.1", "blind-test-189b72a", "halfcheetah"),
-    ("reacher 82.1 / 5.9 / 96.9 / 96.9", "blind-test-189b72a", "reacher"),
-    ("social_nav 84.4 / 2.6 / 92.1 / 92.1", "blind-test-189b72a", "social_nav"),
-    ("walker2d 85.4 / 2.8 / 91.4 / 91.4", "blind-test-189b72a", "walker2d"),
-    # the fifth round: dev-k and dev-l before (4dbfdd5, their first scoring) and after
-    ("`dev-k` 83.6 / 5.6 / 87.3 / 91.2", "dev-k-4dbfdd5", None),
-    ("`dev-l` 95.4 / 5.3 / 73.6 / 77.1", "dev-l-4dbfdd5", None),
-    ("`dev-k` 97.5 / 4.8 / 84.9 / 89.1", "dev-k-d56e036", None),
-    ("`dev-l` 96.0 / 5.2 / 77.9 / 82.8", "dev-l-d56e036", None),
-    # the seventh round: first scorings (a735bd8) and after (5c08cab)
-    ("`dev-t` 94.5 / 3.7 / 97.1 / 98.1", "dev-t-a735bd8", None),
-    ("`dev-u` 96.2 / 1.0 / 93.1 / 92.2", "dev-u-a735bd8", None),
-    ("`dev-v` 91.3 / 3.1 / 92.6 / 94.7", "dev-v-a735bd8", None),
-    ("`dev-t` 99.1 / 2.7 / 98.2 / 99.1", "dev-t-5c08cab", None),
-    ("`dev-u` 99.1 / 0.9 / 96.2 / 95.2", "dev-u-5c08cab", None),
-    ("`dev-v` 100.0 / 2.8 / 98.1 / 100.0", "dev-v-5c08cab", None),
-    ("`dev-h` 96.6 / 5.0 / 85.1 / 87.7", "dev-h-5c08cab", None),
-    ("`dev-i` 95.9 / 2.7 / 93.7 / 97.2", "dev-i-5c08cab", None),
-    ("`dev-j` 97.6 / 3.1 / 93.5 / 96.7", "dev-j-5c08cab", None),
-    # the eighth round: first scorings (f4d0be7) and after (e19c653)
-    ("`dev-w` 94.8 / 6.0 / 88.1 / 87.2", "dev-w-f4d0be7", None),
-    ("`dev-x` 94.7 / 5.3 / 86.9 / 90.7", "dev-x-f4d0be7", None),
-    ("`dev-y` 94.8 / 0.9 / 96.4 / 98.2", "dev-y-f4d0be7", None),
-    ("`dev-w` 97.4 / 5.1 / 91.1 / 92.0", "dev-w-e19c653", None),
-    ("`dev-x` 97.3 / 5.2 / 91.8 / 94.5", "dev-x-e19c653", None),
-    ("`dev-y` 95.7 / 0.9 / 97.3 / 98.2", "dev-y-e19c653", None),
-    ("`dev-i` 96.6 / 2.7 / 94.4 / 97.9", "dev-i-e19c653", None),
-    ("`dev-j` 97.6 / 3.1 / 94.3 / 96.7", "dev-j-e19c653", None),
-    ("`dev-n` 99.1 / 2.7 / 96.3 / 97.2", "dev-n-e19c653", None),
-    # the ninth round: the five former held-out sets and every blind/ file, after and before
-    ("feature 97.61%, false positives 2.22%, sentiment 94.92%, magnitude 95.88%",
-     "heldout-1-5-31214b0", None),
-    ("(social navigation 97.3 / 2.9 / 91.1 / 93.4)", "heldout-1-5-31214b0", "social_nav"),
-    ("scored 93.99 / 3.59 / 92.74 / 93.85", "heldout-1-5-5bbd230", None),
-    ("(2,020 items): 98.33 / 2.31 / 95.06 / 96.14", "blind-all-31214b0", None),
-    ("(eighth round: 98.05 / 2.88 / 94.77 / 95.85)", "blind-all-5bbd230", None),
-    ("`labelled` 98.22 / 1.78 / 98.80 / 99.40", "labelled-31214b0", None),
-    ("`fresh` 100.00 / 4.17 / 100.00 / 100.00", "fresh-31214b0", None),
-    ("blind test 98.16 / 1.23 / 99.38 / 99.38, all as before the round", "blind-test-31214b0",
-     None),
-    # heldout-6 and heldout-7 per file, second scoring (0112b55)
-    ("P (public online) 98.1 / 1.9 / 97.1 / 98.1", "heldout-6-part-p-0112b55", None),
-    ("Q (lab study) 98.2 / 3.4 / 97.3 / 97.3", "heldout-6-part-q-0112b55", None),
-    ("R (people beside machines) 96.4 / 1.8 / 95.3 / 95.3", "heldout-6-part-r-0112b55", None),
-    ("S (second language) 96.4 / 1.9 / 93.4 / 94.3", "heldout-6-part-s-0112b55", None),
-    ("T (gamers, coaches, pet owners) 98.2 / 5.3 / 93.5 / 96.3", "heldout-6-part-t-0112b55",
-     None),
-    ("U (technical professionals) 93.2 / 4.6 / 90.3 / 91.1", "heldout-7-part-u-0112b55", None),
-    ("V (crowd workers) 97.2 / 1.9 / 99.0 / 98.1", "heldout-7-part-v-0112b55", None),
-    ("W (researchers) 96.7 / 4.1 / 94.0 / 95.7", "heldout-7-part-w-0112b55", None),
-    ("X (museum visitors) 93.4 / 2.9 / 96.0 / 98.0", "heldout-7-part-x-0112b55", None),
-    ("Y (adults online) 98.2 / 0.9 / 95.3 / 96.3", "heldout-7-part-y-0112b55", None),
-)
-# "all as before the round": these files score as the eighth round's rules did, measure by
-# measure: (shipped rules' file, eighth round's file).
+# The recorded files that feed more than one generated block: a scoring that is one round's
+# "after" and the next round's "before", or a held-out scoring the opening sentences quote too.
+# Every other file feeds exactly one.
+SHARED = {
+    "dev-h-a735bd8": {"language-round6-files", "language-round7-files"},
+    "dev-i-a735bd8": {"language-round6-files", "language-round7-files"},
+    "dev-j-a735bd8": {"language-round6-files", "language-round7-files"},
+    "dev-i-5c08cab": {"language-round7-files", "language-round8-files"},
+    "dev-j-5c08cab": {"language-round7-files", "language-round8-files"},
+    "dev-n-a735bd8": {"language-round6-files", "language-round8-files"},
+    "heldout-3-a735bd8": {"language-summary", "language-round6-heldout"},
+    "heldout-4-5c08cab": {"language-summary", "language-round7-heldout"},
+    "heldout-5-e19c653": {"language-summary", "language-round8-heldout"},
+    "heldout-6-5bbd230": {"language-summary", "language-round9-heldout"},
+    "heldout-6-31214b0": {"language-summary", "language-round9-heldout"},
+    "heldout-7-5bbd230": {"language-summary", "language-round9-heldout",
+                          "language-round9-reading"},
+    "heldout-7-31214b0": {"language-summary", "language-round9-heldout",
+                          "language-round9-reading"},
+    "heldout-7-part-u-0112b55": {"language-summary", "language-round9-parts"},
+}
+# "score as before the round" (the ninth round's prose): these files score as the eighth
+# round's rules did, measure by measure: (shipped rules' file, eighth round's file).
 SAME = (("labelled-31214b0", "labelled-5bbd230"), ("fresh-31214b0", "fresh-5bbd230"),
         ("blind-test-31214b0", "blind-test-5bbd230"))
 FOUR = ("feature_accuracy", "feature_false_positive_rate", "sentiment_accuracy",
         "magnitude_accuracy")
 
 
-def _prose_errors(root):
-    """What of PROSE and SAME the doc and the recorded files under ``root`` disagree on."""
-    doc = " ".join((root / DOC).read_text().split())
-    folder = root / "experiments" / "results" / "language-eval"
-    errors = []
-    for text, name, task in PROSE:
-        if text not in doc:
-            errors.append(f"not in {DOC}: {text!r}")
-        s = json.loads((folder / f"{name}.json").read_text())
-        s = s["per_task"][task] if task else s
-        written = re.findall(r"\d+\.\d+", text)
-        assert len(written) == 4, text
-        recorded = [f"{100 * s[m]:.{len(w.split('.')[1])}f}" for w, m in zip(written, FOUR)]
-        if recorded != written:
-            errors.append(f"{name} {task or ''}: {' / '.join(recorded)}, the doc: {text!r}")
-    for a, b in SAME:
-        sa, sb = (json.loads((folder / f"{n}.json").read_text()) for n in (a, b))
-        if [sa[m] for m in FOUR] != [sb[m] for m in FOUR]:
-            errors.append(f"{a} and {b} differ")
-    return errors
+def _stale(dt, root) -> set[str]:
+    return {b.split(": ", 1)[1] for b in dt.stale(root, (DOC,))}
+
+
+def _edit(path, change):
+    text = path.read_text()
+    rec = json.loads(text)
+    change(rec)
+    path.write_text(json.dumps(rec))
+    return text
 
 
 def _copy(tmp_path):
@@ -122,50 +73,53 @@ def test_every_table_is_in_the_doc_once_and_agrees_with_its_files():
     assert dt.stale(ROOT, (DOC,)) == []
 
 
-def test_the_prose_figures_are_their_files():
-    assert _prose_errors(ROOT) == []
-    names = {f"{name}.json" for _, name, _ in PROSE} | {f"{n}.json" for p in SAME for n in p}
-    assert names <= {p.name for p in RESULTS.glob("*.json")}
+def test_the_files_said_to_score_as_before_do():
+    for a, b in SAME:
+        sa, sb = (json.loads((RESULTS / f"{n}.json").read_text()) for n in (a, b))
+        assert [sa[m] for m in FOUR] == [sb[m] for m in FOUR], (a, b)
 
 
-def test_a_changed_recorded_number_makes_exactly_its_table_stale(tmp_path):
+def test_a_changed_recorded_number_makes_exactly_its_tables_stale(tmp_path):
     dt = _load("doc_tables")
     root = _copy(tmp_path)
     folder = root / "experiments" / "results" / "language-eval"
-    prose = {name for _, name, task in PROSE if task is None} | {n for p in SAME for n in p}
     seen = set()
     for path in sorted(folder.glob("*.json")):
-        text = path.read_text()
-        rec = json.loads(text)
-        rec["feature_accuracy"] -= 0.001
-        path.write_text(json.dumps(rec))
-        bad = dt.stale(root, (DOC,))
-        # every file is quoted, by one table or by the prose
-        if path.stem in prose:
-            assert len(bad) <= 1 and _prose_errors(root), (path.name, bad)
+        text = _edit(path, lambda r: r.update(feature_accuracy=r["feature_accuracy"] - 0.001))
+        bad = _stale(dt, root)
+        # every file is quoted: by one block, or by the ones SHARED names
+        if path.stem in SHARED:
+            assert bad == SHARED[path.stem], (path.name, bad)
         else:
             assert len(bad) == 1, (path.name, bad)
-        seen.update(bad)
+        seen |= bad
         path.write_text(text)
-    assert _prose_errors(root) == []
-    # a task's figure in the prose reads that file's per_task entry
-    path = folder / "blind-test-189b72a.json"
-    text = path.read_text()
-    rec = json.loads(text)
-    rec["per_task"]["walker2d"]["sentiment_accuracy"] += 0.01
-    path.write_text(json.dumps(rec))
-    assert dt.stale(root, (DOC,)) == [] and len(_prose_errors(root)) == 1
-    path.write_text(text)
-    # the per-task table reads per_task only
-    path = folder / "heldout-7-0112b55.json"
-    text = path.read_text()
-    rec = json.loads(text)
-    rec["per_task"]["reacher"]["magnitude_accuracy"] += 0.01
-    path.write_text(json.dumps(rec))
-    assert dt.stale(root, (DOC,)) == [f"{DOC}: language-round9-tasks"]
-    path.write_text(text)
-    assert seen | {f"{DOC}: language-round9-tasks"} == {f"{DOC}: {n}" for n in
-                                                         _load("doc_tables_language").TABLES}
+    assert dt.stale(root, (DOC,)) == []
+
+    def one(name, change):
+        """The blocks that ``change`` to ``name``'s recorded file makes stale."""
+        path = folder / f"{name}.json"
+        text = _edit(path, change)
+        bad = _stale(dt, root)
+        path.write_text(text)
+        seen.update(bad)
+        return bad
+
+    def task(t, m):
+        return lambda r: r["per_task"][t].update({m: r["per_task"][t][m] + 0.01})
+    # a task's row reads that file's per_task entry only
+    assert one("blind-test-189b72a", task("walker2d", "sentiment_accuracy")) == {
+        "language-blind-tasks"}
+    assert one("heldout-7-0112b55", task("reacher", "magnitude_accuracy")) == {
+        "language-round9-tasks"}
+    assert one("heldout-1-5-31214b0", task("social_nav", "sentiment_accuracy")) == {
+        "language-round9-files"}
+    assert one("heldout-7-31214b0", task("social_nav", "feature_accuracy")) == {
+        "language-summary"}
+    # the sampling error reads the gold features' count
+    assert one("heldout-7-31214b0", lambda r: r["counts"].update(gold_features=100)) == {
+        "language-round9-reading"}
+    assert seen == set(_load("doc_tables_language").TABLES)
     assert dt.stale(root, (DOC,)) == []
 
 
@@ -181,11 +135,13 @@ def test_a_changed_number_in_the_doc_is_caught(tmp_path):
     doc.write_text(changed)
     assert dt.stale(root, (DOC,)) == [f"{DOC}: language-round3-heldout"]
     assert dt.render(changed, root) == text  # regenerating mends it
-    # a figure in the prose, changed, is no longer the doc's text (nor its file's number)
-    doc.write_text(text.replace("`dev-k` 83.6 / 5.6", "`dev-k` 83.7 / 5.6"))
-    assert len(_prose_errors(root)) == 1
-    doc.write_text(text)
-    assert _prose_errors(root) == []
+    # a figure of a generated sentence, changed, is caught the same way
+    i = text.index("<!-- generated: language-summary")
+    k = text.index("% of the features", i)
+    changed = text[:k - 1] + str((int(text[k - 1]) + 1) % 10) + text[k:]
+    doc.write_text(changed)
+    assert dt.stale(root, (DOC,)) == [f"{DOC}: language-summary"]
+    assert dt.render(changed, root) == text
 
 
 def _newest():
