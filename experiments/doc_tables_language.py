@@ -1,4 +1,5 @@
-"""docs/language.md's score tables, made from the recorded ``predilect llm-eval --json`` outputs.
+"""docs/language.md's score tables and the few sentences that quote scores (``language-summary``,
+``language-round9-reading``), made from the recorded ``predilect llm-eval --json`` outputs.
 
 Every file is ``experiments/results/language-eval/NAME-COMMIT.json``: the offline rules of
 commit COMMIT on the data set NAME (one file of ``experiments/language/``, or a set's files
