@@ -90,14 +90,15 @@ def _profile(root: Path, env: str) -> tuple[dict[str, float], list[str]]:
     text = (root / f"benchmarks/results/update_profile-{env}-cpu.txt").read_text()
     (rows,) = _md_tables(text)
     parts = {r["part"]: float(r["ms per call"]) for r in rows}
+    (share,) = [r["share of an update"].split()[0] for r in rows if r["part"] == "feedback session"]
     m = re.search(r"at every update ([\d.]+) ms .*at every 10th ([\d.]+) ms .*: ([\d.]+x)", text)
-    return parts, [m[1], m[2], m[3]]
+    return parts, [m[1], m[2], m[3], share]
 
 
 def bench_update_profile_cpu(root: Path) -> str:
     """Where an update's time goes on the CPU, from update_profile's text outputs."""
-    (t, (t1, t10, tx)), (s, (s1, s10, sx)) = _profile(root, "target"), _profile(root,
-                                                                              "social_nav")
+    (t, (t1, t10, tx, tshare)), (s, (s1, s10, sx, sshare)) = (_profile(root, "target"),
+                                                              _profile(root, "social_nav"))
     def ms(x: float) -> str:
         return f"{x:,.0f}" if x >= 2000 else f"{x:.1f}"
     rows = [("update without a session", "update (no session)"),
@@ -109,6 +110,8 @@ def bench_update_profile_cpu(root: Path) -> str:
             ("10 updates, measured at every 10th", "10 updates, measured every 10")]
     lines = ["| part, ms per call | target (20 runs) | social_nav (8 runs) |", "|---|---|---|"]
     lines += [f"| {label} | {ms(t[k])} | {ms(s[k])} |" for label, k in rows]
+    lines.insert(8, f"| a session every 20 updates, per update, as a share of an update without "
+                    f"one | {tshare} | {sshare} |")
     lines.append(f"| per update with its share of the sessions, before / after | {t1} / {t10} | "
                  f"{s1} / {s10} |")
     lines.append(f"| speed-up | {tx} | {sx} |")
@@ -171,6 +174,79 @@ def bench_paper_grids_100(root: Path) -> str:
     return "\n".join(lines)
 
 
+def bench_reacher_sharing(root: Path) -> str:
+    """The 25-run Reacher sweep (sharing its card) against the 100-run grid (alone): how much
+    more throughput than runs the grid had."""
+    shared, alone = _timing(root, "reacher-paper-5seeds"), _timing(root, "reacher-paper")
+    rate = {k: t["env_steps"] / t["wall_seconds"] for k, t in (("shared", shared),
+                                                               ("alone", alone))}
+    runs, speed = alone["runs"] / shared["runs"], rate["alone"] / rate["shared"]
+    return (f"The {shared['runs']}-run Reacher sweep ran at {rate['shared'] / 1000:,.0f}k env "
+            f"steps/s next to the HalfCheetah sweep, the {alone['runs']}-run grid at "
+            f"{rate['alone'] / 1000:,.0f}k alone: {runs:.0f} times the runs, {speed:.0f} times the "
+            "env steps/s" + (", more than the extra runs explain." if speed > runs else "."))
+
+
+def _ls_check(root: Path, env: str) -> tuple[dict[str, dict[str, str]], float]:
+    """ls_cap_check's rows by run and its mean 100-step return, for one env."""
+    rec = json.loads((root / f"benchmarks/results/ls_cap_check-{env}-cpu.json").read_text())
+    (rows,) = rec["tables"]
+    mean = float(re.search(r"mean 100-step return (-?[\d.]+)", rec["stdout"])[1])
+    return {r["run"]: r for r in rows}, mean
+
+
+def bench_ls_cap_returns(root: Path) -> str:
+    """The mean 100-step return of the line-search check per env, and whether cap 8 gave cap
+    4's numbers."""
+    names = {"halfcheetah": "HalfCheetah", "walker2d": "Walker2d", "reacher": "Reacher"}
+    checks = {env: _ls_check(root, env) for env in names}
+    same = all({k: v for k, v in rows["cap 8"].items() if k != "run"}
+               == {k: v for k, v in rows["cap 4"].items() if k != "run"}
+               for rows, _ in checks.values())
+    returns = ", ".join(f"{mean:.1f} for {names[env]}" for env, (_, mean) in checks.items())
+    return (f"(The mean 100-step return there is {returns}.) Cap 8 gives "
+            + ("the same numbers as cap 4 on all three." if same else
+               "other numbers than cap 4 on at least one env."))
+
+
+def bench_ls_cap_cpu(root: Path) -> str:
+    """The line-search cap on the 2-core CPU: stepping alone and a paper-preset update."""
+    def rec(name: str) -> tuple[list[dict[str, str]], str]:
+        r = json.loads((root / f"benchmarks/results/{name}.json").read_text())
+        (rows,) = r["tables"]
+        return rows, r["command"]
+    steps, _ = rec("env_throughput-halfcheetah-ls-cpu")
+    step = {r["line-search cap"]: r for r in steps if r["env"] == "halfcheetah"}
+    upds, command = rec("vmap_runs-halfcheetah-ls-cpu")
+    upd = {r["line-search cap"]: r["env steps/s (all runs)"] for r in upds}
+    updates = re.search(r"--updates (\d+)", command)[1]
+    num = lambda x: float(x.replace(",", ""))  # noqa: E731
+    model, sps = "model's", "env steps/s"
+    return "\n".join([
+        "| what | env steps/s, the model's cap (50) | cap 4 | ratio | file |",
+        "|---|---|---|---|---|",
+        f"| {step['50']['parallel envs']} envs, stepping alone (random actions) | "
+        f"{step['50'][sps]} | {step['4'][sps]} | {num(step['4'][sps]) / num(step['50'][sps]):.2f} "
+        "| `env_throughput-halfcheetah-ls-cpu.json` |",
+        f"| one paper-preset run, a timed chunk of {updates} updates | {upd[model]} | {upd['4']} "
+        f"| {num(upd['4']) / num(upd[model]):.2f} | `vmap_runs-halfcheetah-ls-cpu.json` |"])
+
+
+def bench_ppo_true_cap(root: Path) -> str:
+    """The HalfCheetah grids' PPO on the true reward with the cap and without it."""
+    def row(folder: str) -> dict:
+        (r,) = [r for r in _summary(root, folder) if r["method"] == "ppo-true"]
+        return r
+    capped, uncapped = row("halfcheetah-paper"), row("halfcheetah-paper-5seeds")
+    first = capped["final_return_per_seed"][:uncapped["seeds"]]
+    return "\n".join([
+        f"- capped, seeds 0-{len(first) - 1}: mean {sum(first) / len(first):.0f};",
+        f"- uncapped (the {uncapped['seeds']}-seed sweep), seeds 0-{uncapped['seeds'] - 1}: mean "
+        f"{uncapped['final_return_mean']:.0f} ± {uncapped['final_return_ci95']:.0f};",
+        f"- capped, all {capped['seeds']} seeds: {capped['final_return_mean']:.0f} ± "
+        f"{capped['final_return_ci95']:.0f}."])
+
+
 def feedback_study_sim(root: Path) -> str:
     """The scripted labelling study: each method's reward model on held-out study pairs and
     on current-policy pairs, and the final true return (``feedback_study.py``'s table)."""
@@ -189,6 +265,45 @@ def feedback_study_sim(root: Path) -> str:
             f"{mean('return_correlation'):.2f} | {mean('accuracy_first10'):.3f} | "
             f"{mean('accuracy_last10'):.3f} | {summ['final_return_mean']:.2f} |")
     return "\n".join(lines)
+
+
+def _studies(root: Path) -> dict[str, Path]:
+    return {m: next(iter(sorted((root / RESULTS / "feedback-study-sim").glob(f"study-{m}-*"))))
+            for m in ("predilect", "baseline")}
+
+
+def feedback_study_sim_run(root: Path) -> str:
+    """The scripted study's answers (its ``report.md``) and each training's wall time."""
+    (rows,) = _md_tables((root / RESULTS / "feedback-study-sim" / "report.md").read_text())
+    rep = {r["measure"]: r["value"] for r in rows}
+    none = "share of 'none'"
+    secs = {m: _timing(root, str(f.relative_to(root / RESULTS)))["wall_seconds"]
+            for m, f in _studies(root).items()}
+    return (f"{rep['finished answers']} answers from {rep['participants']} participants, "
+            f"{rep['A/B answers with a text']} of the A/B answers with a text, "
+            f"{rep[none]} \"none\" (`report.md`); training took "
+            f"{secs['predilect']:.0f} s for PREDILECT and {secs['baseline']:.0f} s for the "
+            "baseline (the `timing.json` of each `study-*` folder).")
+
+
+def feedback_study_sim_reading(root: Path) -> str:
+    """What the scripted study's held-out scores say, beside PPO on the true reward."""
+    held = {m: json.loads((f / "heldout.json").read_text()) for m, f in _studies(root).items()}
+    def mean(m: str, key: str) -> float:
+        runs = list(held[m]["runs"].values())
+        return sum(r[key] for r in runs) / len(runs)
+    acc = {m: mean(m, "accuracy") for m in held}
+    cor = {m: mean(m, "return_correlation") for m in held}
+    (ppo,) = [r for r in _summary(root, "social_nav-ppo-true") if r["method"] == "ppo-true"]
+    how = "only a little better than chance" if max(acc.values()) < 0.65 else "better than chance"
+    helps = acc["predilect"] > acc["baseline"] and cor["predilect"] > cor["baseline"]
+    return (f"Both reward models order the {held['predilect']['heldout_pairs']} held-out pairs of "
+            f"the study's own policy {how} ({acc['predilect']:.2f} with the explanations, "
+            f"{acc['baseline']:.2f} without), and the explanations "
+            + ("help" if helps else "do not help") + " here: the correlation of predicted and "
+            f"true returns is {cor['predilect']:.2f} with them against {cor['baseline']:.2f} "
+            f"without. PPO on the true reward reaches {ppo['final_return_mean']:.2f} "
+            "(`experiments/results/social_nav-ppo-true/`).")
 
 
 def design_social_nav_tuning(root: Path) -> str:
@@ -214,4 +329,10 @@ TABLES = {
     "design-selection-reacher": design_selection_reacher,
     "reliability-feedback-load": reliability_feedback_load,
     "bench-update-profile-cpu": bench_update_profile_cpu,
+    "bench-reacher-sharing": bench_reacher_sharing,
+    "bench-ls-cap-returns": bench_ls_cap_returns,
+    "bench-ls-cap-cpu": bench_ls_cap_cpu,
+    "bench-ppo-true-cap": bench_ppo_true_cap,
+    "feedback-study-sim-run": feedback_study_sim_run,
+    "feedback-study-sim-reading": feedback_study_sim_reading,
 }
