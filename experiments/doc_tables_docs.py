@@ -45,7 +45,8 @@ def readme_paper_grids(root: Path) -> str:
 
 
 def design_selection_reacher(root: Path) -> str:
-    """The Reacher CPU probe of highlight forms and explainers (last-10% means)."""
+    """The Reacher CPU probe of highlight forms and explainers (last-10% means): return,
+    saturation, Spearman, the share of labelled queries explained, the gradient cosine."""
     rows = _summary(root, "selection-reacher-cpu")
     def pick(**want):
         (r,) = [r for r in rows if all(r.get(k) == v for k, v in want.items())]
@@ -65,11 +66,14 @@ def design_selection_reacher(root: Path) -> str:
          [pick(highlight_form="bounded-scaled", explainer=e)
           for e in ("threshold", "comparative", "oracle")]),
     ]
-    lines = ["| setting | final return | saturated steps | Spearman |", "|---|---|---|---|"]
+    lines = ["| setting | final return | saturated steps | Spearman | queries explained | "
+             "gradient cosine |", "|---|---|---|---|---|---|"]
     for label, rs in groups:
         cols = [" / ".join(_ret(r["final_return_mean"]) for r in rs),
                 " / ".join(f"{r['reward_saturation_last10']:.2f}" for r in rs),
-                " / ".join(f"{r['reward_spearman_last10']:.2f}" for r in rs)]
+                " / ".join(f"{r['reward_spearman_last10']:.2f}" for r in rs),
+                " / ".join(f"{r['explained_fraction_last10']:.2f}" for r in rs),
+                " / ".join(f"{r['grad_cosine_last10']:+.2f}" for r in rs)]
         lines.append(f"| {label} | " + " | ".join(cols) + " |")
     return "\n".join(lines)
 

@@ -57,7 +57,8 @@ def test_a_changed_result_or_a_changed_table_is_caught(tmp_path):
                and r["method"] == "baseline" and r["queries"] == 25)
     row["score"] += 0.05
     summary.write_text(json.dumps(rows))
-    assert dt.stale(root) == ["docs/results.md: qe-target-linear"]
+    assert dt.stale(root) == ["docs/design.md: design-target-heads",
+                              "docs/results.md: qe-target-linear"]
     shutil.copy(ROOT / dt.QE / "summary.json", summary)
     readme = root / "docs" / "results.md"
     text = readme.read_text()
