@@ -14,9 +14,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 CHECKED = ("README.md", "docs/results.md", "docs/training.md", "docs/sweeps.md",
-           "docs/evaluate.md", "docs/social-nav.md", "docs/your-own-env.md")
+           "docs/evaluate.md", "docs/social-nav.md", "docs/your-own-env.md",
+           "docs/design.md")
 # Ungenerated figures left on the pages not yet rewritten (a ceiling: lower it as they are).
-PENDING = {"docs/benchmarks.md": 118, "docs/design.md": 135, "docs/feedback.md": 16,
+PENDING = {"docs/benchmarks.md": 118, "docs/feedback.md": 16,
            "docs/language.md": 321, "docs/reliability.md": 9}
 
 # Constants a page may state in prose, with why each is not a measurement.
