@@ -5,8 +5,7 @@ number from the paper). A figure is a decimal, a percentage, a ratio (``2.5x``),
 or a throughput; counts and settings written as integers ("20 seeds", "400 queries") are
 not figures. Code blocks, inline code and link targets are not prose.
 
-The pages under ``CHECKED`` hold no other figure. The pages not yet brought under the rule
-(``PENDING``) may not gain one: their count is a ceiling that only goes down."""
+Every page (``CHECKED``: the README and each page under docs/) holds no other figure."""
 
 import re
 from pathlib import Path
@@ -15,9 +14,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 CHECKED = ("README.md", "docs/results.md", "docs/training.md", "docs/sweeps.md",
            "docs/evaluate.md", "docs/social-nav.md", "docs/your-own-env.md",
-           "docs/language.md", "docs/benchmarks.md", "docs/reliability.md", "docs/feedback.md")
-# Ungenerated figures left on the pages not yet rewritten (a ceiling: lower it as they are).
-PENDING = {"docs/design.md": 135}
+           "docs/language.md", "docs/benchmarks.md", "docs/reliability.md", "docs/feedback.md",
+           "docs/design.md")
 
 # Constants a page may state in prose, with why each is not a measurement.
 ALLOWED = {
@@ -35,7 +33,8 @@ FENCED = re.compile(r"```.*?```", re.S)
 INLINE = re.compile(r"`[^`]*`")  # may span a line break
 TARGET = re.compile(r"\]\([^)]*\)")
 FIGURE = re.compile(
-    r"(?<![\w.\-/])[-+]?\d[\d,]*(?:\.\d+)?(?:x\b|\s?(?:%|s\b|ms\b|min\b|minutes\b|hours?\b"
+    r"(?<![\w.\-/])[-+]?\d[\d,]*(?:\.\d+)?(?:[-\u2013]\d[\d,]*(?:\.\d+)?)?"  # a range too
+    r"(?:x\b|\s?(?:%|s\b|ms\b|min\b|minutes\b|hours?\b"
     r"|steps/s|GFLOP/s))"
     r"|(?<![\w.\-/])[-+]?\d+\.\d+(?![\w.])")
 
@@ -64,15 +63,9 @@ def test_the_checked_pages_state_no_figure_outside_a_generated_block():
     assert not bad, "figures in prose (generate them or remove them):\n" + "\n".join(bad)
 
 
-def test_the_pending_pages_gain_no_figure():
-    grown = {doc: len(prose_figures((ROOT / doc).read_text())) for doc in PENDING}
-    over = {doc: n for doc, n in grown.items() if n > PENDING[doc]}
-    assert not over, f"new figures in prose on pages not yet rewritten: {over} (ceiling {PENDING})"
-
-
-def test_every_page_is_checked_or_pending():
+def test_every_page_is_checked():
     pages = {"README.md"} | {str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md")}
-    assert pages == set(CHECKED) | set(PENDING)
+    assert pages == set(CHECKED)
 
 
 def test_a_figure_is_caught_in_prose_and_not_in_a_generated_block_or_code():
@@ -81,3 +74,5 @@ def test_a_figure_is_caught_in_prose_and_not_in_a_generated_block_or_code():
            "<!-- end generated -->\n`--ppo.learning-rate 3e-4 0.5` and\n```\nx = 1.25\n```\n"
            "20 seeds at 400 queries, 95% intervals, Python 3.12.\n")
     assert prose_figures(doc) == [(1, "9.40"), (1, "5 min"), (1, "2.5x"), (1, "97.5%")]
+    assert prose_figures("a gain of 2-6x at 8\u201326% of runs, 10-50 queries\n") == [
+        (1, "2-6x"), (1, "8\u201326%")]
