@@ -15,8 +15,8 @@ from predilect_jax.config import TRUE_REWARD
 from predilect_jax.config.fields import config_fields
 
 
-def _setup_jax_cache() -> None:
-    """Persistent compilation cache (repeat runs skip most compilation)."""
+def _setup_jax_cache() -> Path:
+    """Persistent compilation cache (repeat runs skip most compilation); its folder."""
     cache = os.environ.get("JAX_COMPILATION_CACHE_DIR")
     if not cache:
         cache = str(Path.cwd() / ".cache" / "jax")
@@ -25,6 +25,7 @@ def _setup_jax_cache() -> None:
     jax.config.update("jax_compilation_cache_dir", cache)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    return Path(cache)
 
 
 def _check_common(args) -> None:
@@ -279,10 +280,9 @@ def _sweep(args) -> dict:
             raise UsageError(str(e)) from None
     if args.distributed:
         import jax
-
         jax.distributed.initialize()
-    _setup_jax_cache()
-    from predilect_jax.display import SweepDisplay
+    cache = _setup_jax_cache()
+    from predilect_jax.display import SweepDisplay, compile_key, compiling_line, record_compile
 
     if not args.resume:
         folder = results.new_run_dir(args.out, args.name or f"{args.env}-sweep")
@@ -297,15 +297,15 @@ def _sweep(args) -> dict:
     except ConfigError as e:
         raise UsageError(str(e)) from None
     # every check has passed: a bad input stays one line, and this comes before compiling
-    print(f"predilect {args.command}: settings checked; compiling the program (the first "
-          f"progress comes after it: about a minute on a 2-core CPU, less once cached in "
-          f".cache/jax)", file=sys.stderr, flush=True)
+    key = compile_key(train_json, len(specs))
+    print(compiling_line(args.command, cache, key), file=sys.stderr, flush=True)
     display = SweepDisplay(quiet=args.quiet, folder=folder)
     sweep = Sweep(cfg, specs, folder, meta, checkpoint_every=args.checkpoint_every,
                   max_batch=args.max_batch, progress=display, time_limit=args.time_limit,
                   tensorboard=args.tensorboard)
     with display:
         out = sweep.run()
+    record_compile(cache, key, sweep.compile_seconds)
     display.end(out, time.time() - getattr(args, "started", time.time()),
                 plot=not getattr(args, "no_plot", True))
     if args.tensorboard and not args.quiet:

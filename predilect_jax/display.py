@@ -3,6 +3,9 @@ the grid's env steps and a live table of returns per (method, budget)."""
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -15,6 +18,52 @@ from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
 from rich.table import Table
 
 from predilect_jax import results
+
+
+COMPILE_TIMES = "predilect-compile-seconds.json"  # in the compilation cache's folder
+
+
+def compile_key(train_json: dict, runs: int) -> str:
+    """What a sweep's compile time is remembered under: its config, run count and backend."""
+    text = json.dumps([train_json, runs, jax.default_backend()], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _compile_times(cache: Path) -> dict:
+    try:
+        times = json.loads((cache / COMPILE_TIMES).read_text())
+    except (OSError, ValueError):
+        return {}
+    return times if isinstance(times, dict) else {}
+
+
+def compiling_line(command: str, cache: Path, key: str) -> str:
+    """The line printed once every check has passed, before compiling: how long the same
+    program took to compile here last time, or what a first compile takes."""
+    last = _compile_times(cache).get(key)
+    when = (f"last time here: {last:.0f} s" if isinstance(last, (int, float)) else
+            "a first compile takes about a minute on a 2-core CPU, less once cached in "
+            f"{cache}")
+    return (f"predilect {command}: settings checked; compiling the program ({when}); the first "
+            "progress comes after it")
+
+
+def record_compile(cache: Path, key: str, seconds: float | None) -> None:
+    """Remembers ``seconds`` for ``key``; a cache folder that cannot be written is left be."""
+    if seconds is None:
+        return
+    times = _compile_times(cache)
+    times[key] = round(seconds, 1)
+    tmp = cache / f".{COMPILE_TIMES}.{os.getpid()}"
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(json.dumps(times, indent=1, sort_keys=True))
+        os.replace(tmp, cache / COMPILE_TIMES)
+    except OSError:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
 
 
 class SweepDisplay:
@@ -56,7 +105,8 @@ class SweepDisplay:
             self.console.print(
                 f"sweep: {len(specs)} runs x {info['steps_per_run']:,} env steps on "
                 f"{info['devices']} device(s), {len(info['batches'])} batch(es) of up to "
-                f"{info['batch_size']} runs; folder {self.folder}")
+                f"{info['batch_size']} runs (compiled in {info['compile_seconds']:.0f} s); "
+                f"folder {self.folder}")
             self.t0 = time.time()
             if self.console.is_terminal and not self.console.quiet:
                 from rich.console import Group

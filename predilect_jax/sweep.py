@@ -88,6 +88,7 @@ class Sweep:
         self.meta = meta
         self.checkpoint_every = checkpoint_every
         self.max_batch = max_batch
+        self.compile_seconds: float | None = None  # set by run(): the chunk's AOT compile
         self.time_limit = time_limit
         self.started = time.time()
         self.progress = progress or (lambda event, **info: None)
@@ -184,7 +185,9 @@ class Sweep:
 
     def _run(self) -> dict[str, Any]:
         cfg = self.cfg
+        t0 = time.time()
         size, batches = self.plan_batches()
+        self.compile_seconds = time.time() - t0  # the chunk's program, AOT
         if len(batches) > 1:
             self.progress("message", text=f"the grid of {len(self.specs)} runs does not fit in one "
                           f"program: {len(batches)} batches of up to {size} runs")
@@ -192,7 +195,7 @@ class Sweep:
             self.folder / "timing.json").exists() else {}
         self.progress("start", specs=self.specs, batches=batches, batch_size=size,
                       steps_per_run=cfg.num_chunks * cfg.steps_per_chunk,
-                      devices=self.num_devices)
+                      devices=self.num_devices, compile_seconds=self.compile_seconds)
         session_steps = 0
         for b, idx in enumerate(batches):
             specs = [self.specs[i] for i in idx]

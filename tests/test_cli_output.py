@@ -193,3 +193,19 @@ def test_no_status_line_where_stderr_is_not_a_terminal(capsys):
                      "no_such_setting=1"]) == 2
     err = capsys.readouterr().err
     assert "starting" not in err and err.count("\n") == 1
+
+
+def test_the_compiling_line_gives_the_last_compile_time_of_the_same_program(tmp_path):
+    from predilect_jax.display import COMPILE_TIMES, compile_key, compiling_line, record_compile
+
+    key, other = compile_key({"env": "target"}, 40), compile_key({"env": "target"}, 41)
+    assert key != other
+    assert "a first compile takes about a minute" in compiling_line("sweep", tmp_path, key)
+    record_compile(tmp_path, key, 52.4)
+    assert "(last time here: 52 s)" in compiling_line("sweep", tmp_path, key)
+    assert "a first compile" in compiling_line("sweep", tmp_path, other)  # another program
+    (tmp_path / COMPILE_TIMES).write_text("{not json")  # a damaged record is a first run
+    assert "a first compile" in compiling_line("sweep", tmp_path, key)
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    record_compile(blocked, key, 1.0)  # a cache that cannot be written: nothing raised
