@@ -44,3 +44,21 @@ def test_a_missing_budget_is_no_score():
     f = _finals(1.0)
     del f[("baseline", 40)]
     assert _power().score(f, 10, 5) is None
+
+
+def test_subsets_and_fewer_baseline_budgets_score_the_same_gain():
+    p = _power()
+    f = _finals(0.5)  # halfway between N and 2N: a multiplier of 1.5 under either budget set
+    full = p.score(f, 10, 5, boot=200, subsets=30)
+    two = p.score(f, 10, 5, boot=200, factors=(1, 2), subsets=30)
+    assert two["budgets"] == [10, 20] and full["budgets"] == [10, 20, 40]
+    assert two["excludes_1"] == full["excludes_1"] == 1.0
+    assert two["subsets"] == 30 and two["subsets_excludes_1"] == 1.0
+    assert abs(two["median_multiplier"] - 1.5) < 0.1
+    lost = p.score(_finals(-0.5), 10, 5, boot=200, factors=(1, 2), subsets=30)
+    assert lost["subsets_excludes_1"] == 0.0
+
+
+def test_bad_budgets_are_one_line(capsys):
+    assert _power().main(["folder", "--budgets", "2,4"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
