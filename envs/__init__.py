@@ -2,9 +2,11 @@
 
 ``make(name, **overrides)`` builds an env from its default config with fields replaced by
 ``overrides``; unknown names or fields raise ``ConfigError`` naming the value and what is allowed.
-The registry of what is known of each env without building it (config class, module, features)
-is the config floor's ``config.envs.ENVS``: the config reads env facts from there, never from
-this package.
+The envs' settings and the registry of what is known of each env without building it (config
+class, module, features) are ``envs.config`` (``ENVS``), which imports no jax: importing this
+package loads nothing more, ``make`` imports an env's module when it builds one. The package
+stands alone: it imports nothing of ``predilect_jax``, whose config floor reads env facts from
+``envs.config`` and re-exports them.
 """
 
 from __future__ import annotations
@@ -13,11 +15,9 @@ import dataclasses
 import importlib
 from typing import Any
 
-from envs.base import ConfigError, MjxEnvConfig  # noqa: I001  (first: silences mjx's notice)
-
-from predilect_jax.config.envs import (ENVS, EnvFacts, env_facts, mjx_names,  # noqa: F401
-                                       require_mjx)
-from predilect_jax.config.envs import env_names as names  # noqa: F401
+from envs.config import (ENVS, ConfigError, EnvFacts, MjxEnvConfig, env_facts,  # noqa: F401
+                         mjx_names, require_mjx)
+from envs.config import env_names as names  # noqa: F401
 
 
 def register(name: str, facts: EnvFacts) -> None:

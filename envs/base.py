@@ -23,8 +23,7 @@ import jax.numpy as jnp
 import mujoco
 from etils import epath
 
-from predilect_jax.config import ConfigError, check_positive  # noqa: F401  (re-exported)
-from predilect_jax.config.envs import MjxEnvConfig  # noqa: F401  (re-exported)
+from envs.config import ConfigError, MjxEnvConfig, check_positive  # noqa: F401  (re-exported)
 
 with contextlib.redirect_stdout(io.StringIO()):  # mjx prints a notice when warp is absent
     from brax.envs.base import Env, State

@@ -10,18 +10,18 @@ x_velocity = (qpos[0]' - qpos[0]) / dt and dt = 5 * 0.01 s. Never terminates; th
 from __future__ import annotations
 
 
+from envs.base import MjxEnv  # noqa: I001  (first: silences mjx's notice)
 import jax
 import jax.numpy as jnp
 from brax.envs.base import State
 
-from envs.base import MjxEnv
-from predilect_jax.config.envs import ENVS, HalfCheetahConfig  # noqa: F401  (re-exported)
+from envs.config import ENVS, HalfCheetahConfig  # noqa: F401  (re-exported)
 
 
 class HalfCheetah(MjxEnv):
     xml_file = "half_cheetah.xml"
     n_frames = 5
-    feature_names = ENVS["halfcheetah"].features  # the floor's registry (config.envs.ENVS)
+    feature_names = ENVS["halfcheetah"].features  # the registry (envs.config.ENVS)
     feature_directions = ENVS["halfcheetah"].directions
 
     def __init__(self, config: HalfCheetahConfig = HalfCheetahConfig()):

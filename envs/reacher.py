@@ -10,19 +10,19 @@ rejection sampling). Episodes last 50 steps. Features: ``fingertip_distance`` (m
 from __future__ import annotations
 
 
+from envs.base import MjxEnv  # noqa: I001  (first: silences mjx's notice)
 import jax
 import jax.numpy as jnp
 import mujoco
 from brax.envs.base import State
 
-from envs.base import MjxEnv
-from predilect_jax.config.envs import ENVS, ReacherConfig  # noqa: F401  (re-exported)
+from envs.config import ENVS, ReacherConfig  # noqa: F401  (re-exported)
 
 
 class Reacher(MjxEnv):
     xml_file = "reacher.xml"
     n_frames = 2
-    feature_names = ENVS["reacher"].features  # the floor's registry (config.envs.ENVS)
+    feature_names = ENVS["reacher"].features  # the registry (envs.config.ENVS)
     feature_directions = ENVS["reacher"].directions
 
     def __init__(self, config: ReacherConfig = ReacherConfig()):

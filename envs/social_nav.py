@@ -27,12 +27,12 @@ from __future__ import annotations
 
 import dataclasses
 
+from envs.base import JaxEnv  # noqa: I001  (first: silences mjx's notice)
 import jax
 import jax.numpy as jnp
 from brax.envs.base import State
 
-from envs.base import JaxEnv
-from predilect_jax.config.envs import ENVS, SocialNavConfig  # noqa: F401  (re-exported)
+from envs.config import ENVS, SocialNavConfig  # noqa: F401  (re-exported)
 
 
 @jax.tree_util.register_pytree_node_class
@@ -107,7 +107,7 @@ def wall_force(pos, radius, length, width, a, b):
 
 
 class SocialNav(JaxEnv):
-    feature_names = ENVS["social_nav"].features  # the floor's registry (config.envs.ENVS)
+    feature_names = ENVS["social_nav"].features  # the registry (envs.config.ENVS)
     feature_directions = ENVS["social_nav"].directions
     # per-step info entries the trainer logs (mean per update): the gain (Fig. 7a), stars
     # collected, humans touched and wall contact in that step

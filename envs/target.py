@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import dataclasses
 
+from envs.base import JaxEnv  # noqa: I001  (first: silences mjx's notice)
 import jax
 import jax.numpy as jnp
 from brax.envs.base import State
 
-from envs.base import JaxEnv
-from predilect_jax.config.envs import ENVS, TargetConfig  # noqa: F401  (re-exported)
+from envs.config import ENVS, TargetConfig  # noqa: F401  (re-exported)
 
 
 @jax.tree_util.register_pytree_node_class
@@ -38,7 +38,7 @@ class TargetPipeline:
 
 
 class Target(JaxEnv):
-    feature_names = ENVS["target"].features  # the floor's registry (config.envs.ENVS)
+    feature_names = ENVS["target"].features  # the registry (envs.config.ENVS)
     feature_directions = ENVS["target"].directions
 
     def __init__(self, config: TargetConfig = TargetConfig()):

@@ -11,19 +11,19 @@ clipped action applied in the step; 0 at reset).
 from __future__ import annotations
 
 
+from envs.base import MjxEnv  # noqa: I001  (first: silences mjx's notice)
 import jax
 import jax.numpy as jnp
 import mujoco
 from brax.envs.base import State
 
-from envs.base import MjxEnv
-from predilect_jax.config.envs import ENVS, Walker2dConfig  # noqa: F401  (re-exported)
+from envs.config import ENVS, Walker2dConfig  # noqa: F401  (re-exported)
 
 
 class Walker2d(MjxEnv):
     xml_file = "walker2d.xml"
     n_frames = 4
-    feature_names = ENVS["walker2d"].features  # the floor's registry (config.envs.ENVS)
+    feature_names = ENVS["walker2d"].features  # the registry (envs.config.ENVS)
     feature_directions = ENVS["walker2d"].directions
 
     def __init__(self, config: Walker2dConfig = Walker2dConfig()):

@@ -17,6 +17,7 @@ under ``lax.cond`` only when some env of the batch is done.
 
 from __future__ import annotations
 
+import envs.base  # noqa: F401,I001  (first: silences mjx's notice)
 import jax
 import jax.numpy as jnp
 from brax.envs.base import Env, State, Wrapper

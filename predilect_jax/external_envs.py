@@ -10,7 +10,7 @@ from typing import Any
 
 from predilect_jax.config import ConfigError
 from predilect_jax.config import external
-from predilect_jax.config.envs import env_facts, is_external
+from predilect_jax.config import env_facts, is_external
 
 _CHECKED: set[tuple[str, tuple]] = set()
 INFO = ("features", "true_reward", "termination")  # what state.info must hold
@@ -47,7 +47,7 @@ def register_env(name: str, cls: type, *, features=None, directions=None, config
         try:
             check_env(name)
         except ConfigError:
-            from predilect_jax.config.envs import ENVS
+            from predilect_jax.config import ENVS
 
             del ENVS[name]  # a failed check registers nothing
             raise
@@ -138,7 +138,7 @@ def check_option(name: str, option: str = "--env") -> None:
     """``--env NAME``: a one-line UsageError naming the envs there are when ``name`` is none
     of them, or what is wrong with the env of one's own it names."""
     from predilect_jax.argtypes import UsageError
-    from predilect_jax.config.envs import BUILTIN, ENVS, env_names
+    from predilect_jax.config import BUILTIN, ENVS, env_names
 
     eps = external.entry_points()
     if name in BUILTIN and name in eps:

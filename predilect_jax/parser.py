@@ -9,7 +9,7 @@ import argparse
 
 from predilect_jax.argtypes import UsageError, _csv, _float, _int, _positive_int
 from predilect_jax.config import LEARNED_METHODS, METHOD_TABLE, TRUE_REWARD
-from predilect_jax.config.envs import env_names
+from predilect_jax.config import env_names
 from predilect_jax.run_options import _add_run_options
 
 

@@ -8,7 +8,7 @@ import argparse
 
 from predilect_jax.argtypes import (_MAX_STEPS, _csv, _float, _int, _nonnegative_int,
                                     _positive_int, _sizes)
-from predilect_jax.config.envs import env_names
+from predilect_jax.config import env_names
 
 # dest of a run option -> its path in TrainConfig (TrainConfig.from_settings), filled as the
 # options are declared; the generated --ppo.* / --pref.* flags' dests are their paths already

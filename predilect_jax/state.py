@@ -214,7 +214,7 @@ def query_metrics(q: QueryBuffer, length: int, lam: jax.Array) -> dict[str, jax.
 
 def event_fractions(key_event, feature_names, q: QueryBuffer,
                     buf: segments.SegmentBuffer) -> dict[str, jax.Array]:
-    """Coverage of the env's key event (``config.envs.EnvFacts.key_event``): the fraction of
+    """Coverage of the env's key event (``envs.config.EnvFacts.key_event``): the fraction of
     labelled query segments (``labelled_event_fraction``) and of the segments the buffer
     holds, the policy's recent ones (``segment_event_fraction``), with at least one step of
     it. Empty where the env defines none; NaN where there is no segment to count."""

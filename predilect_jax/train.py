@@ -38,7 +38,7 @@ from predilect_jax.ppo import PPO
 from predilect_jax.normalize import RunningStats
 from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards
 from predilect_jax.reward_training import reward_buckets  # noqa: F401  (re-exported)
-from predilect_jax.config.envs import env_facts
+from predilect_jax.config import env_facts
 from predilect_jax.state import (DynamicParams, QueryBuffer, TrainState,  # noqa: F401  (re-exported)
                                  event_fractions, highlight_counts, labelled_obs_stats,
                                  mask_explanation, pearson, pick_preferred, preferred,

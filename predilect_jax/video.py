@@ -35,7 +35,7 @@ def check_renderable(env: str) -> None:
 def _own_renderer(env: str) -> bool:
     """Whether env ``env`` is one of one's own with a ``render_frames(states, height, width)``
     method (uint8 ``[T, H, W, 3]`` of a ``[T, ...]`` stack of pipeline states)."""
-    from predilect_jax.config.envs import env_facts, is_external
+    from predilect_jax.config import env_facts, is_external
 
     return is_external(env) and callable(getattr(env_facts(env).impl, "render_frames", None))
 

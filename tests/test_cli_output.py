@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from predilect_jax import cli, results
-from predilect_jax.config.envs import env_names
+from predilect_jax.config import env_names
 from predilect_jax.multiplier import describe
 
 

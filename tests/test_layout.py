@@ -16,9 +16,11 @@ def test_no_module_is_over_400_lines():
 
 
 def test_the_config_floor_imports_no_training_code_and_no_jax():
+    """Of the envs, the floor loads their settings and registry (``envs.config``), no more."""
     code = ("import sys, predilect_jax.config as c; c.TrainConfig(); "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('jax', 'flax', 'envs', 'optax', 'mujoco', 'brax') or "
+            "('jax', 'flax', 'envs', 'optax', 'mujoco', 'brax') and m not in ('envs', "
+            "'envs.config') or "
             "(m.startswith('predilect_jax.') and not m.startswith('predilect_jax.config'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                          check=True).stdout.strip()
@@ -43,21 +45,24 @@ def test_a_sweep_builds_no_env_to_read_env_facts(monkeypatch):
     cfg = TrainConfig.from_preset("target", "smoke")
     for q in (10, 20, 30):
         DynamicParams.from_config(cfg, method="predilect", queries=q)
-    assert made == []  # features, episode lengths: the floor's registry (config.envs.ENVS)
+    assert made == []  # features, episode lengths: the registry (envs.config.ENVS)
     assert envs.make("target").feature_names == env_feature_names("target")
 
 
 def test_every_config_dataclass_is_defined_in_the_floor():
+    """The settings' dataclasses live in ``predilect_jax/config/``, the envs' in
+    ``envs/config.py``."""
     import ast
     import dataclasses
 
     import envs
 
     for name in envs.names():
-        assert envs.config_class(name).__module__ == "predilect_jax.config.envs", name
+        assert envs.config_class(name).__module__ == "envs.config", name
     for d in ("predilect_jax", "envs"):
         for p in (ROOT / d).rglob("*.py"):
-            if "config" in p.relative_to(ROOT).parts[:2]:
+            rel = p.relative_to(ROOT)
+            if rel.parts[:2] == ("predilect_jax", "config") or rel == Path("envs/config.py"):
                 continue
             for node in ast.walk(ast.parse(p.read_text())):
                 if isinstance(node, ast.ClassDef) and node.name.endswith("Config"):
@@ -129,13 +134,15 @@ def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
 
 def test_the_import_graph_has_no_circles():
     """No two modules import each other, directly or round a circle, at load time or inside a
-    function: the config floor holds the env registry (envs read it, the config never reads
-    envs), the parser lives below the entry point (nothing imports ``cli``), a task's words and
+    function: the envs stand alone (their settings and registry are ``envs.config``, which the
+    config floor reads; no env module imports ``predilect_jax``), the parser lives below the entry point (nothing imports ``cli``), a task's words and
     their lookup live together (``language.tasks``), the backends' base class has its own
     module (``language.backend``)."""
     edges = _import_graph()
-    assert not any(e.startswith("envs") for m in edges if m.startswith("predilect_jax.config")
-                   for e in edges[m])
+    assert {e for m in edges if m.startswith("predilect_jax.config") for e in edges[m]
+            if e.startswith("envs")} == {"envs.config"}
+    assert [m for m in edges if m.startswith("envs")
+            and any(e.startswith("predilect_jax") for e in edges[m])] == []
     assert [m for m, e in edges.items() if "predilect_jax.cli" in e] == []
     assert _cycles(edges) == []
 

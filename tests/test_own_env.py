@@ -9,7 +9,7 @@ import pytest
 import predilect_jax
 from predilect_jax import cli
 from predilect_jax.config import ConfigError, TrainConfig
-from predilect_jax.config.envs import ENVS, env_names
+from predilect_jax.config import ENVS, env_names
 
 SMALL = ["--preset", "smoke", "--steps", "512", "--env-kwargs", "episode_length=16,gain=0.5",
          "--method", "predilect", "--queries", "8", "--quiet", "--no-plot"]

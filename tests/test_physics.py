@@ -12,7 +12,7 @@ import pytest
 import envs
 from predilect_jax.cli import main
 from predilect_jax.config import ConfigError, TrainConfig
-from predilect_jax.config.envs import HalfCheetahConfig
+from predilect_jax.config import HalfCheetahConfig
 
 
 def _one_line(capsys) -> str:

@@ -222,7 +222,7 @@ def test_bad_pref_settings_are_refused(field, value, match):
 # --- coverage of the key event ---------------------------------------------------------------
 
 def test_event_fractions_count_segments_with_one_step_of_the_event():
-    from predilect_jax.config.envs import ENVS
+    from predilect_jax.config import ENVS
     from predilect_jax.state import event_fractions
 
     # four labelled queries of 3-step segments; a star (true reward 0.3) in two segments

@@ -1,5 +1,6 @@
-"""The ground floor: the error type of every bad setting, the methods table and the names of
-the dynamic settings (highlight forms, explainer modes and noise profiles). Plain Python."""
+"""The ground floor: the error type of every bad setting (``ConfigError``, the envs' own from
+``envs.config``), the methods table and the names of the dynamic settings (highlight forms,
+explainer modes and noise profiles). Plain Python."""
 
 from __future__ import annotations
 
@@ -8,15 +9,7 @@ import json
 from typing import Any
 
 
-class ConfigError(ValueError):
-    """A configuration value is out of range; the message names the field and what is allowed."""
-
-
-def check_positive(cls_name: str, **fields: Any) -> None:
-    """Raises ``ConfigError`` for the first field that is not > 0."""
-    for name, value in fields.items():
-        if not value > 0:
-            raise ConfigError(f"{cls_name}.{name} = {value!r}: must be > 0")
+from envs.config import ConfigError, check_positive  # noqa: F401  (the envs' own, re-exported)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """``TrainConfig``: the static description of an experiment, its checks, and how a recorded one
 is rebuilt. Env facts (names, episode lengths, features) come from the floor's registry
-(``config.envs.ENVS``) and the presets' tables from ``config.presets``: the floor imports
+(``envs.config.ENVS``) and the presets' tables from ``config.presets``: the floor imports
 nothing above it, and the envs import the floor."""
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ import numpy as np
 
 from predilect_jax.config.base import (ALPHA, EXPLAINER_NOISE, LAMBDA, METHODS, TRUE_REWARD,
                                        ConfigError, form_code, mode_code)
-from predilect_jax.config.envs import env_facts, is_external, require_mjx
+from envs.config import env_facts, is_external, require_mjx
 from predilect_jax.config.learning import PPOConfig, PrefConfig
 
 
 @functools.lru_cache(maxsize=64)
 def env_feature_names(env: str, overrides: tuple[tuple[str, Any], ...] = ()) -> tuple[str, ...]:
-    """The feature columns of env ``env``, from the floor's registry (``config.envs.ENVS``):
+    """The feature columns of env ``env``, from the floor's registry (``envs.config.ENVS``):
     no env is built to read them."""
     del overrides  # an env's features do not depend on its settings
     return env_facts(env).features

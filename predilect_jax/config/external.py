@@ -1,6 +1,6 @@
 """Environments from outside the package, as the floor's registry knows them.
 
-Three ways in, all ending in ``config.envs.ENVS``:
+Three ways in, all ending in ``envs.config.ENVS``:
 
 * a spec ``"pkg.module:ClassName"`` given as an env name (``--env pkg.module:ClassName``): the
   module is imported and the class read when the name is first looked up, and the env stays
@@ -30,7 +30,7 @@ import sys
 from typing import Any
 
 from predilect_jax.config.base import ConfigError
-from predilect_jax.config.envs import BUILTIN, ENVS, OUTSIDE, EnvFacts, env_facts
+from envs.config import BUILTIN, ENVS, OUTSIDE, EnvFacts, env_facts
 
 GROUP = "predilect_jax.envs"  # the entry-point group of installed envs
 DIRECTION_WORDS = {"higher": 1, "higher is better": 1, "lower": -1, "lower is better": -1,

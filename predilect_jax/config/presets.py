@@ -194,7 +194,7 @@ def get(preset: str, env: str) -> Preset:
         raise ConfigError(f"unknown preset {preset!r}; allowed: {', '.join(PRESETS)}")
     table = _TABLES[preset]
     if env not in table and env not in _SMOKE:
-        from predilect_jax.config.envs import env_facts
+        from envs.config import env_facts
 
         env_facts(env)  # resolves an env from outside the package, or names the known ones
         return EXTERNAL[preset]

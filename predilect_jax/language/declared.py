@@ -47,7 +47,7 @@ def declared_by_env(task: str) -> TaskLanguage | None:
     """The language of env ``task`` if it comes from outside the package (a spec, an entry
     point, a registered one); None if no env of that name exists. KeyError (one line) where its
     module does not import or its declaration is bad."""
-    from predilect_jax.config.envs import ENVS, env_facts, is_external
+    from predilect_jax.config import ENVS, env_facts, is_external
     from predilect_jax.config.external import entry_points, is_spec
 
     if not (task in ENVS or is_spec(task) or task in entry_points()) or not is_external(task):

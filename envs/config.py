@@ -1,12 +1,24 @@
-"""The environments' settings: the fields every MJX env shares and each env's own, with their
-checks. Plain dataclasses: the env modules build their physics from them."""
+"""The environments' settings and their registry, importing no jax: the fields every MJX env
+shares and each env's own, with their checks (plain dataclasses: the env modules build their
+physics from them); ``ConfigError``, the error of a bad setting; ``ENVS``, what is known of each
+env without building it. ``predilect_jax.config`` reads env facts from here and re-exports them;
+this module imports nothing of ``predilect_jax``."""
 
 from __future__ import annotations
 
 import dataclasses
 from typing import Any
 
-from predilect_jax.config.base import ConfigError, check_positive
+
+class ConfigError(ValueError):
+    """A configuration value is out of range; the message names the field and what is allowed."""
+
+
+def check_positive(cls_name: str, **fields: Any) -> None:
+    """Raises ``ConfigError`` for the first field that is not > 0."""
+    for name, value in fields.items():
+        if not value > 0:
+            raise ConfigError(f"{cls_name}.{name} = {value!r}: must be > 0")
 
 
 PHYSICS = ("jax", "warp")  # MjxEnvConfig.physics: mjx.put_model's impl
@@ -170,7 +182,7 @@ class EnvFacts:
     how often labelled segments contain one is the coverage the runs log
     (``state.event_fractions``); None: not defined.
 
-    Declared by envs from outside the package (``config.external``): words, per feature
+    Declared by envs from outside the package (``predilect_jax.config.external``): words, per feature
     ``(feature, {"synonyms", "high", "low", "units"})`` for the language layer; description,
     the task as the prompt states it; thresholds, the threshold explainer's ((low per feature),
     (high per feature)); impl, the class itself; origin, where it came from (for messages)."""
@@ -216,15 +228,17 @@ ENVS: dict[str, EnvFacts] = {
 
 BUILTIN = frozenset(ENVS)  # the package's own envs; names from outside may not reuse them
 # envs from outside the package: "resolve" (name -> EnvFacts or None) and "entry_points" (->
-# {name: (value, package)}), set by ``config.external``, which the config package imports
+# {name: (value, package)}), set by ``predilect_jax.config.external``, which the config package
+# imports; unset (this package alone), only the registered envs are known
 OUTSIDE: dict[str, Any] = {}
 
 
 def env_names() -> list[str]:
-    """Registered environment names, with the installed entry points' (``config.external``;
-    read from package metadata, nothing imported). Specs (``pkg.module:Class``) once used are
-    left out."""
-    return sorted({*(n for n in ENVS if ":" not in n), *OUTSIDE["entry_points"]()})
+    """Registered environment names, with the installed entry points'
+    (``predilect_jax.config.external``; read from package metadata, nothing imported). Specs
+    (``pkg.module:Class``) once used are left out."""
+    outside = OUTSIDE.get("entry_points", dict)()
+    return sorted({*(n for n in ENVS if ":" not in n), *outside})
 
 
 def is_external(name: str) -> bool:
@@ -235,10 +249,11 @@ def is_external(name: str) -> bool:
 
 def env_facts(name: str) -> EnvFacts:
     """The facts of env ``name``: a registered one, or one from outside resolved now (a spec
-    ``pkg.module:Class`` or an installed entry point's name, ``config.external``); ConfigError
-    naming the registered ones if it is unknown."""
+    ``pkg.module:Class`` or an installed entry point's name, ``predilect_jax.config.external``);
+    ConfigError naming the registered ones if it is unknown."""
     if name not in ENVS:
-        if not isinstance(name, str) or OUTSIDE["resolve"](name) is None:
+        resolve = OUTSIDE.get("resolve")
+        if not isinstance(name, str) or resolve is None or resolve(name) is None:
             raise ConfigError(f"unknown env {name!r}; allowed: {', '.join(env_names())}, or "
                               "pkg.module:ClassName of your own (docs/your-own-env.md)")
     return ENVS[name]
