@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 
 import envs  # noqa: E402
 from predilect_jax import results  # noqa: E402
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train  # noqa: E402
+from predilect_jax.core.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train  # noqa: E402
 
 
 def main():

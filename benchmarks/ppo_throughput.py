@@ -24,7 +24,7 @@ import jax.numpy as jnp  # noqa: E402
 import envs  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
 from predilect_jax.config import PPOConfig  # noqa: E402
-from predilect_jax.ppo import PPO, PPOParams  # noqa: E402
+from predilect_jax.core.ppo import PPO, PPOParams  # noqa: E402
 
 
 def raw_stepping(env, num_envs: int, steps: int = 100) -> float:

@@ -98,7 +98,7 @@ run_confirm() {
 }
 if [ -n "${DEFAULTS:-}" ]; then
   [ -e runs/sel/chosen.env ] || python3 -c "
-from predilect_jax.train import TrainConfig
+from predilect_jax.core.train import TrainConfig
 c = TrainConfig()
 print(f'FORM={c.highlight_form} EXPLAINER={c.explainer_mode} FEATURES=all')" > runs/sel/chosen.env
   cat runs/sel/chosen.env

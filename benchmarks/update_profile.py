@@ -29,10 +29,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
-from predilect_jax import segments  # noqa: E402
-from predilect_jax import train as train_mod  # noqa: E402
-from predilect_jax.state import highlight_counts, stack_params  # noqa: E402
-from predilect_jax.train import TrainConfig, make_train  # noqa: E402
+from predilect_jax.core import segments  # noqa: E402
+from predilect_jax.core import train as train_mod  # noqa: E402
+from predilect_jax.core.state import highlight_counts, stack_params  # noqa: E402
+from predilect_jax.core.train import TrainConfig, make_train  # noqa: E402
 
 
 def timed(fn, *args, reps: int) -> float:

@@ -30,7 +30,7 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
-from predilect_jax.train import (DynamicParams, TrainConfig, make_train, stack_params,  # noqa: E402
+from predilect_jax.core.train import (DynamicParams, TrainConfig, make_train, stack_params,  # noqa: E402
                                  vmap_chunk)
 
 

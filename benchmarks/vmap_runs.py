@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_chunk  # noqa: E402
+from predilect_jax.core.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_chunk  # noqa: E402
 
 
 def time_chunks(cfg: TrainConfig, runs: int, warm: int = 0, timed: int = 1):

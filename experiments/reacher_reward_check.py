@@ -33,11 +33,11 @@ import optax
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import envs  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
-from predilect_jax.highlights import Explanation  # noqa: E402
-from predilect_jax.ppo import PPOParams  # noqa: E402
-from predilect_jax.segments import Segments  # noqa: E402
-from predilect_jax.normalize import RunningStats  # noqa: E402
-from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, labelled_obs_stats,  # noqa: E402
+from predilect_jax.core.highlights import Explanation  # noqa: E402
+from predilect_jax.core.ppo import PPOParams  # noqa: E402
+from predilect_jax.core.segments import Segments  # noqa: E402
+from predilect_jax.core.normalize import RunningStats  # noqa: E402
+from predilect_jax.core.train import (DynamicParams, QueryBuffer, TrainConfig, labelled_obs_stats,  # noqa: E402
                                  make_train)
 
 ap = argparse.ArgumentParser()

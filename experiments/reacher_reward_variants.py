@@ -28,8 +28,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import envs  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
 from predilect_jax import results  # noqa: E402
-from predilect_jax.ppo import PPO, PPOParams  # noqa: E402
-from predilect_jax.train import TrainConfig  # noqa: E402
+from predilect_jax.core.ppo import PPO, PPOParams  # noqa: E402
+from predilect_jax.core.train import TrainConfig  # noqa: E402
 
 # (weight of the true reward, weight of the control cost added back)
 VARIANTS = {"true": (1.0, 0.0), "distance": (1.0, 1.0), "zero": (0.0, 0.0)}

@@ -1,19 +1,18 @@
 """PREDILECT in JAX. ``predilect_jax.load(folder, run=...)`` returns a run's policy and reward
 model (``runs.load``); ``predilect_jax.sweep(...)`` and ``predilect_jax.train(...)`` run what the
 command line's ``sweep`` and ``train`` do (``api.sweep``, ``api.train``);
-``predilect_jax.register_env`` adds an env of one's own (``external_envs``;
+``predilect_jax.register_env`` adds an env of one's own (``core.external_envs``;
 docs/your-own-env.md). Importing the package itself loads nothing else.
 
-``predilect_jax.train`` and ``predilect_jax.sweep`` are also the modules of those names (the
-compiled program, the host loop): calling either module runs ``api``'s function of its name, so
-``from predilect_jax import train as train_mod`` keeps giving the module.
+``predilect_jax.sweep`` is also the module of that name (the host loop): calling the module
+runs ``api.sweep``, so ``from predilect_jax import sweep as sweep_mod`` keeps giving the module.
 """
 
 import importlib
 import sys
 import types
 
-_RUNS = ("train", "sweep")  # modules that are also the calls of the same name in ``api``
+_RUNS = ("sweep",)  # modules that are also the calls of the same name in ``api``
 
 
 class _Runnable(types.ModuleType):
@@ -43,12 +42,12 @@ def __getattr__(name: str):
         return getattr(runs, name)
     if name in _RUNS:
         return importlib.import_module(f"predilect_jax.{name}")
-    if name == "Result":
+    if name in ("Result", "train"):
         from predilect_jax import api
 
-        return api.Result
+        return getattr(api, name)
     if name in ("register_env", "check_env"):
-        from predilect_jax import external_envs
+        from predilect_jax.core import external_envs
 
         return getattr(external_envs, name)
     raise AttributeError(f"module 'predilect_jax' has no attribute {name!r}")

@@ -11,7 +11,7 @@ from pathlib import Path
 from predilect_jax.argtypes import UsageError, _check_out
 from predilect_jax.parser import build_parser
 from predilect_jax.run_options import run_settings, setting_flag
-from predilect_jax.config import TRUE_REWARD
+from predilect_jax.config import TRUE_REWARD, presets
 from predilect_jax.config.fields import config_fields
 
 
@@ -28,7 +28,7 @@ def _setup_jax_cache() -> None:
 
 
 def _check_common(args) -> None:
-    from predilect_jax import external_envs, presets, teacher
+    from predilect_jax.core import external_envs, teacher
 
     external_envs.check_option(args.env)  # one of ours or one's own (docs/your-own-env.md)
     if args.preset not in presets.PRESETS:
@@ -69,7 +69,7 @@ def run_config(args, method: str, queries: int | None):
             _check_warp()
         cfg = TrainConfig.from_settings(args.env, args.preset, settings, method=method,
                                         queries=queries)
-        from predilect_jax.external_envs import check_env
+        from predilect_jax.core.external_envs import check_env
 
         check_env(cfg.env, dict(cfg.env_overrides))  # one traced step of an env of one's own
         return cfg
@@ -237,7 +237,7 @@ def _sweep(args) -> dict:
     from predilect_jax.grid import (build_grid, check_methods, check_settings, parse_grid,
                                     pinned_budgets)
     from predilect_jax.sweep import Sweep
-    from predilect_jax.train import TrainConfig
+    from predilect_jax.core.train import TrainConfig
 
     try:
         check_methods(args.methods)

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 
 from predilect_jax.config import ConfigError
 from predilect_jax.config import HIGHLIGHT_METHODS, LEARNED_METHODS, METHOD_TABLE, METHODS
-from predilect_jax.train import DynamicParams, TrainConfig, stack_params
+from predilect_jax.core.train import DynamicParams, TrainConfig, stack_params
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,7 +114,7 @@ def axis_names() -> tuple[str, ...]:
 
 
 def _grid_axes() -> dict[str, GridAxis]:
-    from predilect_jax import highlights, teacher
+    from predilect_jax.core import highlights, teacher
 
     return {
         "alpha": GridAxis(_number(0.0, float("inf")), HIGHLIGHT_METHODS,

@@ -39,13 +39,13 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from predilect_jax import segments, teacher
+from predilect_jax.core import segments, teacher
 from predilect_jax.config import ConfigError
-from predilect_jax.highlights import Explanation
-from predilect_jax.normalize import RunningStats
-from predilect_jax.state import (DynamicParams, QueryBuffer, TrainState, mask_explanation,
+from predilect_jax.core.highlights import Explanation
+from predilect_jax.core.normalize import RunningStats
+from predilect_jax.core.state import (DynamicParams, QueryBuffer, TrainState, mask_explanation,
                                  pearson, preferred, ranks, rejected)
-from predilect_jax.train import RUN_AXIS, TrainProgram, saturation
+from predilect_jax.core.train import RUN_AXIS, TrainProgram, saturation
 
 SCORES = ("accuracy", "accuracy_top", "pearson", "spearman", "return_distance")
 HIGHER_IS_BETTER = {"accuracy": True, "accuracy_top": True, "pearson": True, "spearman": True,
@@ -201,7 +201,7 @@ def reward_state(prog: TrainProgram, rng: jax.Array, dyn: DynamicParams,
     """A train state holding only what ``train_reward`` reads: a fresh reward model (the same
     initialisation as ``TrainProgram.init``), its optimiser and the query buffer."""
     p = prog.config.pref
-    from predilect_jax.reward_model import init_ensemble
+    from predilect_jax.core.reward_model import init_ensemble
 
     params = init_ensemble(prog.reward_model, rng, prog.env.observation_size,
                            prog.env.action_size, p.ensemble)

@@ -40,7 +40,7 @@ def load_or_make_pools(prog, pools: Path, seed: int, fractions, capacity, say):
     import jax
     import jax.numpy as jnp
 
-    from predilect_jax import segments
+    from predilect_jax.core import segments
     from predilect_jax.reward_bench import Pool, make_pools
 
     key = {"seed": seed, "fractions": list(fractions), "capacity": capacity, "version": 1}
@@ -199,8 +199,8 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
     import jax
 
     from predilect_jax.reward_bench import (bench_fn, held_out_pairs, variant_params)
-    from predilect_jax.state import stack_params
-    from predilect_jax.train import make_train
+    from predilect_jax.core.state import stack_params
+    from predilect_jax.core.train import make_train
 
     if max(budgets) > cfg.pref.max_queries:
         raise ConfigError(f"--budgets {max(budgets)}: above pref.max_queries = "

@@ -33,10 +33,10 @@ from flax import serialization, struct
 from predilect_jax.checkpoint import Checkpoints
 from predilect_jax.config import ConfigError, TrainConfig
 from predilect_jax.grid import RunSpec, grid_params
-from predilect_jax.normalize import RunningStats
-from predilect_jax.ppo import policy_dist
+from predilect_jax.core.normalize import RunningStats
+from predilect_jax.core.ppo import policy_dist
 from predilect_jax.summary import read_meta
-from predilect_jax.train import TrainProgram, make_train
+from predilect_jax.core.train import TrainProgram, make_train
 
 EXPORT_FORMAT = "predilect-run"
 EXPORT_VERSION = 1

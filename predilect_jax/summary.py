@@ -17,7 +17,7 @@ import numpy as np
 from predilect_jax import results
 from predilect_jax.grid import RunSpec
 from predilect_jax.config import ConfigError, training_form
-from predilect_jax.train import TrainConfig
+from predilect_jax.core.train import TrainConfig
 
 
 def read_run(path: Path) -> dict[str, np.ndarray]:

@@ -42,7 +42,7 @@ from predilect_jax.grid import RunSpec, grid_params
 from predilect_jax.metrics_log import RunMetrics
 from predilect_jax.config import ConfigError
 from predilect_jax.summary import summarize
-from predilect_jax.train import TrainConfig, TrainProgram, make_train, vmap_chunk
+from predilect_jax.core.train import TrainConfig, TrainProgram, make_train, vmap_chunk
 
 
 # --- memory and batches ----------------------------------------------------------------------

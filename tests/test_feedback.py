@@ -397,7 +397,7 @@ def test_queries_from_a_trained_run_use_its_policy(tmp_path, capsys):
                                         ("reacher", "smoke")])
 def test_train_config_round_trips_through_its_json(env, preset):
     from predilect_jax.results import _jsonable
-    from predilect_jax.train import TrainConfig
+    from predilect_jax.core.train import TrainConfig
 
     cfg = TrainConfig.from_preset(env, preset, explain_features=("human_distance",)
                                   if env == "social_nav" else None)

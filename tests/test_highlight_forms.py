@@ -6,9 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import highlights, segments, teacher
-from predilect_jax.highlights import FORMS, Explanation, find_batch, highlight_losses
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, preferred, rejected
+from predilect_jax.core import highlights, segments, teacher
+from predilect_jax.core.highlights import FORMS, Explanation, find_batch, highlight_losses
+from predilect_jax.core.train import DynamicParams, TrainConfig, make_train, preferred, rejected
 
 
 def _one_window(t=10, j=6, sentiment=1.0, length=3):
@@ -240,7 +240,7 @@ def test_gradient_cosine_tells_highlights_that_agree_from_ones_that_fight(target
                                                                           sentiment, sign):
     """With the paper form, a positive window in the preferred segment pulls the same way as
     the preference term (cosine > 0), a negative one against it (cosine < 0)."""
-    from predilect_jax.train import QueryBuffer
+    from predilect_jax.core.train import QueryBuffer
 
     cfg, prog = target_program
     dyn = DynamicParams.from_config(cfg, method="predilect", highlight_form="paper")

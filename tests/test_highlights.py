@@ -6,9 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax.highlights import (Explanation, find, find_batch, highlight_losses,
+from predilect_jax.core.highlights import (Explanation, find, find_batch, highlight_losses,
                                       window_sums)
-from predilect_jax.reward_model import RewardMLP
+from predilect_jax.core.reward_model import RewardMLP
 
 
 def expl(present, sentiment, high):

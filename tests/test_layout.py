@@ -36,7 +36,7 @@ def test_a_sweep_builds_no_env_to_read_env_facts(monkeypatch):
     import envs
     from predilect_jax.config import TrainConfig
     from predilect_jax.config.experiment import env_feature_names
-    from predilect_jax.state import DynamicParams
+    from predilect_jax.core.state import DynamicParams
 
     env_feature_names.cache_clear()
     made = []

@@ -7,10 +7,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax.normalize import RunningStats
+from predilect_jax.core.normalize import RunningStats
 from predilect_jax.config import ConfigError, PPOConfig
-from predilect_jax.ppo import compute_gae
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train
+from predilect_jax.core.ppo import compute_gae
+from predilect_jax.core.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train
 
 
 def gae_reference(r, v, nv, term, trunc, gamma, lam):
@@ -121,7 +121,7 @@ def test_actor_out_scale_scales_the_initial_action_means():
     """Same keys, so the hidden layers are the same draw: scale 0.01 scales the pre-tanh action
     means by 0.01 exactly; at scale 1 they are of order 1 (why Reacher starts with large
     actions), at 0.01 near 0."""
-    from predilect_jax.ppo import ActorCritic
+    from predilect_jax.core.ppo import ActorCritic
 
     cfg = TrainConfig.from_preset("reacher", "paper").ppo
     obs = jax.random.normal(jax.random.PRNGKey(0), (256, 11))
@@ -138,7 +138,7 @@ def test_learned_reward_params_are_an_argument_not_a_constant():
     """A reward function with parameters: changing them changes rewards without recompiling."""
     from envs.wrappers import wrap
     import envs
-    from predilect_jax.ppo import PPO, PPOParams
+    from predilect_jax.core.ppo import PPO, PPOParams
 
     def reward_fn(w, obs, action, next_obs, true_reward):
         return w * jnp.ones_like(true_reward)

@@ -6,10 +6,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import segments, teacher
-from predilect_jax.highlights import Explanation, find_batch
-from predilect_jax.losses import masked_mean, predilect_loss, preference_cross_entropy
-from predilect_jax.train import (DynamicParams, QueryBuffer, TrainConfig, make_train,
+from predilect_jax.core import segments, teacher
+from predilect_jax.core.highlights import Explanation, find_batch
+from predilect_jax.core.losses import masked_mean, predilect_loss, preference_cross_entropy
+from predilect_jax.core.train import (DynamicParams, QueryBuffer, TrainConfig, make_train,
                                  mask_explanation, preferred)
 
 
@@ -151,7 +151,7 @@ def test_program_reward_loss_moves_preferred_window(program, label, sentiment, s
 
 
 def test_highlight_counts_split_by_kind_over_labelled_queries_only():
-    from predilect_jax.train import highlight_counts
+    from predilect_jax.core.train import highlight_counts
 
     m, t, f = 4, 6, 2
     feats = jnp.zeros((m, 2, t, f)).at[:, :, 3, :].set(1.0)  # every maximum at step 3

@@ -7,10 +7,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import segments, teacher
-from predilect_jax.losses import preference_cross_entropy
+from predilect_jax.core import segments, teacher
+from predilect_jax.core.losses import preference_cross_entropy
 from predilect_jax.config import ConfigError
-from predilect_jax.train import (DynamicParams, TrainConfig, make_train,
+from predilect_jax.core.train import (DynamicParams, TrainConfig, make_train,
                                  stack_params, vmap_chunk, vmap_train)
 
 
@@ -167,8 +167,8 @@ def test_reward_input_decides_whether_actions_change_the_reward(reward_input, se
 
 def _query_buffer(obs, valid):
     """A QueryBuffer holding ``obs`` ``[M, 2, L, O]`` (zero actions and features)."""
-    from predilect_jax.highlights import Explanation
-    from predilect_jax.train import QueryBuffer
+    from predilect_jax.core.highlights import Explanation
+    from predilect_jax.core.train import QueryBuffer
 
     m, _, t, _ = obs.shape
     z = jnp.zeros((m, 2, t))
@@ -178,8 +178,8 @@ def _query_buffer(obs, valid):
 
 
 def test_reward_obs_stats_are_those_of_the_labelled_segments_only():
-    from predilect_jax.normalize import RunningStats
-    from predilect_jax.train import labelled_obs_stats
+    from predilect_jax.core.normalize import RunningStats
+    from predilect_jax.core.train import labelled_obs_stats
 
     obs = jax.random.normal(jax.random.PRNGKey(0), (6, 2, 5, 3)) * jnp.array([1.0, 30.0, 0.1])
     valid = jnp.array([True, False, True, True, False, False])
@@ -200,8 +200,8 @@ def test_reward_obs_norm_makes_the_reward_blind_to_the_observations_scale(norm):
     """Standardised by the labelled segments' statistics, rescaling and shifting an observation
     dimension (as Reacher's raw joint velocities are ~30x the rest) leaves the reward unchanged;
     raw, it changes it."""
-    from predilect_jax.normalize import RunningStats
-    from predilect_jax.train import labelled_obs_stats
+    from predilect_jax.core.normalize import RunningStats
+    from predilect_jax.core.train import labelled_obs_stats
 
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
     cfg = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_obs_norm=norm))
@@ -394,7 +394,7 @@ def test_dynamic_values_are_checked_on_the_host():
 # --- bucketed reward-model steps ----------------------------------------------------------
 
 def test_reward_buckets_are_powers_of_two_up_to_the_batch():
-    from predilect_jax.train import reward_buckets
+    from predilect_jax.core.train import reward_buckets
 
     assert reward_buckets(128) == (8, 16, 32, 64, 128)
     assert reward_buckets(100) == (8, 16, 32, 64, 100)
@@ -405,7 +405,7 @@ def test_reward_buckets_are_powers_of_two_up_to_the_batch():
 def _labelled_state(prog, dyn, n_valid, key):
     """An initial state whose query buffer holds random pairs, the first ``n_valid`` labelled
     and explained (so the highlight terms act too)."""
-    from predilect_jax.highlights import Explanation
+    from predilect_jax.core.highlights import Explanation
 
     state = prog.init(key, dyn)
     m = prog.config.pref.max_queries
@@ -426,7 +426,7 @@ def _labelled_state(prog, dyn, n_valid, key):
 @pytest.mark.parametrize("n_valid", [3, 40, 150])
 def test_bucketed_reward_steps_equal_full_batch_steps(monkeypatch, n_valid):
     """Computing only the rows that hold labelled queries gives the full batch's parameters."""
-    from predilect_jax import reward_training, train as train_mod
+    from predilect_jax.core import reward_training, train as train_mod
 
     cfg = TrainConfig.from_preset("target", "smoke", method="predilect")
     cfg = dataclasses.replace(cfg, pref=dataclasses.replace(
@@ -447,7 +447,7 @@ def test_bucketed_reward_steps_equal_full_batch_steps(monkeypatch, n_valid):
 def test_bucketed_reward_steps_under_vmap_keep_each_runs_budget(monkeypatch):
     """Vmapped runs with 3 and 150 labelled queries: each run's parameters equal its own
     full-batch training (the shared bucket is the larger run's)."""
-    from predilect_jax import reward_training, train as train_mod
+    from predilect_jax.core import reward_training, train as train_mod
 
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
     cfg = dataclasses.replace(cfg, pref=dataclasses.replace(
@@ -468,7 +468,7 @@ def test_bucketed_reward_steps_under_vmap_keep_each_runs_budget(monkeypatch):
 
 
 def test_bucket_branch_takes_the_smallest_bucket_that_holds_the_batch():
-    from predilect_jax.reward_training import bucket_branch
+    from predilect_jax.core.reward_training import bucket_branch
 
     sizes = (8, 16, 32, 64, 128)
     got = [int(bucket_branch(jnp.int32(n), sizes)) for n in (0, 1, 8, 9, 16, 17, 64, 65, 128)]
@@ -485,7 +485,7 @@ def test_the_paper_form_is_refused_with_a_linear_reward_head():
 
 
 def test_a_linear_head_is_unbounded_and_has_no_saturation():
-    from predilect_jax.train import saturation
+    from predilect_jax.core.train import saturation
 
     cfg = TrainConfig.from_preset("target", "smoke", method="baseline")
     lin = dataclasses.replace(cfg, pref=dataclasses.replace(cfg.pref, reward_output="linear"))

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from predilect_jax import multiplier as mult
-from predilect_jax import segments
+from predilect_jax.core import segments
 from predilect_jax.config import TrainConfig
 from predilect_jax.reward_bench import (Pool, draw_pairs, held_out_pairs, score,
                                         train_on_pool, variant_params)
-from predilect_jax.train import make_train
+from predilect_jax.core.train import make_train
 
 
 # --- multiplier ---------------------------------------------------------------------------

@@ -167,7 +167,7 @@ def test_invalid_config_is_refused_naming_the_field(change, field):
 
 @pytest.mark.slow
 def test_ppo_program_builds_and_runs_on_social_nav():
-    from predilect_jax.train import DynamicParams, TrainConfig, make_train
+    from predilect_jax.core.train import DynamicParams, TrainConfig, make_train
 
     cfg = TrainConfig.from_preset("social_nav", "smoke", method="predilect", total_steps=512,
                                   updates_per_chunk=2)

@@ -448,7 +448,7 @@ def test_grid_axes_cross_only_the_methods_they_apply_to():
 @pytest.mark.slow
 def test_a_grid_of_two_axes_is_one_compilation():
     from predilect_jax.grid import grid_params, parse_grid
-    from predilect_jax.train import TrainConfig, make_train, vmap_chunk
+    from predilect_jax.core.train import TrainConfig, make_train, vmap_chunk
 
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2,
                                   queries=20)
@@ -521,7 +521,7 @@ def test_features_axis_takes_feature_names():
     from predilect_jax import grid as sweep_lib
     from predilect_jax.presets import explain_features
     from predilect_jax.grid import parse_grid
-    from predilect_jax.train import DynamicParams, TrainConfig
+    from predilect_jax.core.train import DynamicParams, TrainConfig
 
     grid = parse_grid(["features=all,human_distance,goal_distance+speed"])
     specs = build_grid(["predilect", "baseline"], [10], 1, 40, 0, grid)

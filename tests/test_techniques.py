@@ -9,11 +9,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import segments
+from predilect_jax.core import segments
 from predilect_jax.config import ConfigError
 from predilect_jax.grid import build_grid, parse_grid, settings_params
-from predilect_jax.losses import noisy_preference_cross_entropy, preference_cross_entropy
-from predilect_jax.train import DynamicParams, TrainConfig, make_train
+from predilect_jax.core.losses import noisy_preference_cross_entropy, preference_cross_entropy
+from predilect_jax.core.train import DynamicParams, TrainConfig, make_train
 
 
 # --- the noisy-teacher likelihood ----------------------------------------------------------
@@ -223,7 +223,7 @@ def test_bad_pref_settings_are_refused(field, value, match):
 
 def test_event_fractions_count_segments_with_one_step_of_the_event():
     from predilect_jax.config import ENVS
-    from predilect_jax.state import event_fractions
+    from predilect_jax.core.state import event_fractions
 
     # four labelled queries of 3-step segments; a star (true reward 0.3) in two segments
     r = jnp.zeros((4, 2, 3)).at[0, 0, 1].set(0.3).at[2, 1, 2].set(0.3).at[3, 0, 0].set(0.3)
@@ -252,7 +252,7 @@ def test_event_fractions_count_segments_with_one_step_of_the_event():
 # --- the state-entropy exploration bonus ---------------------------------------------------
 
 def test_state_entropy_bonus_pays_most_for_the_rarest_state():
-    from predilect_jax.reward_training import state_entropy_bonus
+    from predilect_jax.core.reward_training import state_entropy_bonus
 
     rng = np.random.default_rng(0)
     crowd = rng.normal(0.0, 0.1, (4, 8, 3))  # [T, B, O], every step near the origin

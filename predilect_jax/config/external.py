@@ -16,7 +16,7 @@ What is read of the class (``facts_of``): ``feature_names``, ``feature_direction
 (the task as the prompt states it), ``thresholds`` ((low per feature), (high per feature)) and
 ``key_event``. ``register``'s arguments replace the class's. Every problem is a one-line
 ``ConfigError`` naming the env and what is allowed. Nothing here traces the env: the one-step
-check of its features and its jittability is ``predilect_jax.external_envs.check_env``.
+check of its features and its jittability is ``predilect_jax.core.external_envs.check_env``.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ import numpy as np
 import envs
 from envs.wrappers import wrap
 from predilect_jax.config import ConfigError
-from predilect_jax.segments import Segments
+from predilect_jax.core.segments import Segments
 
 POLICIES = ("mixed", "random", "run")
 SELECTIONS = ("uniform", "disagreement")

@@ -24,10 +24,10 @@ import numpy as np
 from predilect_jax import results
 from predilect_jax.feedback import queries as queries_lib
 from predilect_jax.feedback.store import ATTENTION_ID, read_rows
-from predilect_jax.highlights import Explanation
+from predilect_jax.core.highlights import Explanation
 from predilect_jax.language.parse import Triple
 from predilect_jax.config import ConfigError
-from predilect_jax.train import QueryBuffer, TrainConfig, TrainProgram, make_train
+from predilect_jax.core.train import QueryBuffer, TrainConfig, TrainProgram, make_train
 
 NONE_MODES = ("tie", "drop")
 FEEDBACK_METHODS = ("predilect", "baseline", "llm-only")

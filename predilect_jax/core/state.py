@@ -12,12 +12,13 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from predilect_jax import highlights, presets, segments, teacher
+from predilect_jax.core import highlights, segments, teacher
+from predilect_jax.config import presets
 from predilect_jax.config import (ConfigError, TrainConfig, check_budget, check_error_rate,
                                   check_label_noise, check_recent_segments, method as method_row)
-from predilect_jax.highlights import Explanation
-from predilect_jax.normalize import RunningStats
-from predilect_jax.ppo import PPOParams, PPOState
+from predilect_jax.core.highlights import Explanation
+from predilect_jax.core.normalize import RunningStats
+from predilect_jax.core.ppo import PPOParams, PPOState
 
 
 @struct.dataclass

@@ -11,7 +11,7 @@ from flax import struct
 
 from predilect_jax.config import (EXPLAINER_MODES, EXPLAINER_NOISE,  # noqa: F401  (re-exported)
                                   mode_code)
-from predilect_jax.highlights import Explanation
+from predilect_jax.core.highlights import Explanation
 
 
 @struct.dataclass

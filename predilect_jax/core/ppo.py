@@ -22,7 +22,7 @@ import optax
 from flax import struct
 
 from predilect_jax.config import ACTIVATION_NAMES, PPOConfig
-from predilect_jax.normalize import RunningStats
+from predilect_jax.core.normalize import RunningStats
 
 RewardFn = Callable[[Any, jax.Array, jax.Array, jax.Array, jax.Array], jax.Array]
 

@@ -27,19 +27,19 @@ import optax
 
 import envs
 from envs.wrappers import wrap
-from predilect_jax import highlights, reward_training, segments, teacher
-from predilect_jax.highlights import Explanation
-from predilect_jax.losses import (masked_mean, noisy_preference_cross_entropy,
+from predilect_jax.core import highlights, reward_training, segments, teacher
+from predilect_jax.core.highlights import Explanation
+from predilect_jax.core.losses import (masked_mean, noisy_preference_cross_entropy,
                                   preference_cross_entropy)
 from predilect_jax.config import (  # noqa: F401  (TrainConfig and its checks: re-exported)
     MAX_STEPS, RECORDED_BEFORE, ConfigError, PPOConfig, PrefConfig, TrainConfig, check_budget,
     check_error_rate)
-from predilect_jax.ppo import PPO
-from predilect_jax.normalize import RunningStats
-from predilect_jax.reward_model import RewardMLP, init_ensemble, member_rewards
-from predilect_jax.reward_training import reward_buckets  # noqa: F401  (re-exported)
+from predilect_jax.core.ppo import PPO
+from predilect_jax.core.normalize import RunningStats
+from predilect_jax.core.reward_model import RewardMLP, init_ensemble, member_rewards
+from predilect_jax.core.reward_training import reward_buckets  # noqa: F401  (re-exported)
 from predilect_jax.config import env_facts
-from predilect_jax.state import (DynamicParams, QueryBuffer, TrainState,  # noqa: F401  (re-exported)
+from predilect_jax.core.state import (DynamicParams, QueryBuffer, TrainState,  # noqa: F401  (re-exported)
                                  event_fractions, highlight_counts, labelled_obs_stats,
                                  mask_explanation, pearson, pick_preferred, preferred,
                                  query_metrics, ranks, rejected, saturation, stack_params)

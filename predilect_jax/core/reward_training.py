@@ -9,8 +9,8 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from predilect_jax import segments
-from predilect_jax.state import DynamicParams, TrainState, labelled_obs_stats
+from predilect_jax.core import segments
+from predilect_jax.core.state import DynamicParams, TrainState, labelled_obs_stats
 
 
 def reward_buckets(batch_size: int, smallest: int = 8) -> tuple[int, ...]:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from predilect_jax.highlights import Highlights, highlight_losses
+from predilect_jax.core.highlights import Highlights, highlight_losses
 
 
 def bradley_terry_logit(return_1: jax.Array, return_2: jax.Array) -> jax.Array:
