@@ -33,10 +33,10 @@ import envs  # noqa: E402
 
 from benchmarks.env_throughput import rate  # noqa: E402
 from benchmarks.vmap_runs import time_chunks  # noqa: E402
-from predilect_jax import results  # noqa: E402
+from predilect_jax.runs import results  # noqa: E402
 from predilect_jax.config import TrainConfig  # noqa: E402
-from predilect_jax.grid import build_grid  # noqa: E402
-from predilect_jax.sweep import Sweep  # noqa: E402
+from predilect_jax.runs.grid import build_grid  # noqa: E402
+from predilect_jax.runs.sweep import Sweep  # noqa: E402
 
 METHODS = ["baseline", "predilect", "llm-only", "ppo-true"]
 QUERIES = [100, 200, 400]

@@ -28,7 +28,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import envs  # noqa: E402
-from predilect_jax import results  # noqa: E402
+from predilect_jax.runs import results  # noqa: E402
 from predilect_jax.core.train import DynamicParams, TrainConfig, make_train, stack_params, vmap_train  # noqa: E402
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from predilect_jax.results import git_commit, git_dirty  # noqa: E402
+from predilect_jax.runs.results import git_commit, git_dirty  # noqa: E402
 
 
 def tables(text: str) -> list[list[dict[str, str]]]:

@@ -97,7 +97,7 @@ def diagnose(folder: Path) -> dict:
     import re
 
     from experiments.phase_means import run_phase_means
-    from predilect_jax.results import read_metrics
+    from predilect_jax.runs.results import read_metrics
 
     sweep = json.loads((folder / "sweep.json").read_text())
     runs = sorted((folder / "runs").glob("*/metrics.csv"))
@@ -136,7 +136,7 @@ def find_commit(folder: Path, depth: int = 40) -> dict:
     import subprocess
     import tempfile
 
-    from predilect_jax.results import source_digest
+    from predilect_jax.runs.results import source_digest
 
     want = json.loads((folder / "sweep.json").read_text())["environment"]["source_sha256"]
     log = subprocess.run(["git", "log", "--format=%h", f"-n{depth}"], cwd=ROOT, check=True,

@@ -195,7 +195,7 @@ def main():
         res = study.train(qdir, db, out / "runs", method=method, preset=a.preset, steps=a.steps,
                           seeds=a.seeds, name=f"study-{method}")
         folder = res["folder"]
-        from predilect_jax import summary
+        from predilect_jax.runs import summary
 
         _, specs, data = summary.load(folder)
         acc = np.stack([data[s.name]["reward_accuracy"] for s in specs])  # [S, U]

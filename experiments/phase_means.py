@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from predilect_jax.results import read_metrics
+from predilect_jax.runs.results import read_metrics
 
 
 def parse_phases(text: str) -> list[tuple[float, float]]:

@@ -27,7 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import envs  # noqa: E402
 from envs.wrappers import wrap  # noqa: E402
-from predilect_jax import results  # noqa: E402
+from predilect_jax.runs import results  # noqa: E402
 from predilect_jax.core.ppo import PPO, PPOParams  # noqa: E402
 from predilect_jax.core.train import TrainConfig  # noqa: E402
 

@@ -21,10 +21,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from predilect_jax import cli, commands, results  # noqa: E402
+from predilect_jax import cli, commands  # noqa: E402
+from predilect_jax.runs import results
 from predilect_jax.core import highlights, teacher
-from predilect_jax.grid import RunSpec  # noqa: E402
-from predilect_jax.sweep import Sweep  # noqa: E402
+from predilect_jax.runs.grid import RunSpec  # noqa: E402
+from predilect_jax.runs.sweep import Sweep  # noqa: E402
 
 LITERAL = (("highlight_form", "paper"), ("explainer", "threshold"), ("features", "paper"))
 

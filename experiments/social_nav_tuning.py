@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from predilect_jax import results  # noqa: E402
+from predilect_jax.runs import results  # noqa: E402
 from predilect_jax.core.train import DynamicParams, TrainConfig, make_train, vmap_train  # noqa: E402
 
 # (progress weight, gamma, log std init): the paper's discount and the env's first weight,

@@ -1,48 +1,30 @@
 """PREDILECT in JAX. ``predilect_jax.load(folder, run=...)`` returns a run's policy and reward
-model (``runs.load``); ``predilect_jax.sweep(...)`` and ``predilect_jax.train(...)`` run what the
-command line's ``sweep`` and ``train`` do (``api.sweep``, ``api.train``);
-``predilect_jax.register_env`` adds an env of one's own (``core.external_envs``;
-docs/your-own-env.md). Importing the package itself loads nothing else.
+model (``runs.run.load``); ``predilect_jax.sweep(...)`` and ``predilect_jax.train(...)`` run
+what the command line's ``sweep`` and ``train`` do (plain functions: ``api.sweep``,
+``api.train``); ``predilect_jax.register_env`` adds an env of one's own
+(``core.external_envs``; docs/your-own-env.md). Importing the package itself loads nothing else.
 
-``predilect_jax.sweep`` is also the module of that name (the host loop): calling the module
-runs ``api.sweep``, so ``from predilect_jax import sweep as sweep_mod`` keeps giving the module.
+The package's own modules are the Python API: ``api`` (whole runs from Python, through the
+command line's parser and host loop) and ``presets`` (the presets' tables, from
+``config.presets``). The code lives in subpackages, each of whose ``__init__`` says what it owns
+and, in ``MAY_IMPORT``, which other packages of the project it may import
+(``tests/test_layout.py`` checks every import against them): ``config`` (the floor), ``language``,
+``core``, ``runs``, ``feedback``, ``analysis``, ``cli``; ``envs`` is a package of its own beside
+this one.
+
+May import: ``MAY_IMPORT``, every package; nothing of the project imports this package's own
+modules.
 """
 
-import importlib
-import sys
-import types
-
-_RUNS = ("sweep",)  # modules that are also the calls of the same name in ``api``
-
-
-class _Runnable(types.ModuleType):
-    """A module whose call is ``api``'s function of the module's name."""
-
-    def __call__(self, *args, **kwargs):
-        from predilect_jax import api
-
-        return getattr(api, self.__name__.rpartition(".")[2])(*args, **kwargs)
-
-
-class _Package(types.ModuleType):
-    def __setattr__(self, name, value):
-        # the import system sets each submodule on the package as it is imported
-        if name in _RUNS and type(value) is types.ModuleType:
-            value.__class__ = _Runnable
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package
+MAY_IMPORT = ("config", "envs", "language", "core", "runs", "feedback", "analysis", "cli")
 
 
 def __getattr__(name: str):
     if name in ("load", "export", "Run"):
-        from predilect_jax import runs
+        from predilect_jax.runs import run
 
-        return getattr(runs, name)
-    if name in _RUNS:
-        return importlib.import_module(f"predilect_jax.{name}")
-    if name in ("Result", "train"):
+        return getattr(run, name)
+    if name in ("Result", "train", "sweep"):
         from predilect_jax import api
 
         return getattr(api, name)

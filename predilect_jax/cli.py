@@ -34,9 +34,9 @@ def command(name: str):
 def _one_line(e: BaseException) -> tuple[str, int]:
     """(message, exit status) of an error that reached the top: 2 for bad input (a value, a
     file, a folder), 1 for anything else, which names its type and points to --debug."""
-    from predilect_jax.checkpoint import CheckpointError
+    from predilect_jax.runs.checkpoint import CheckpointError
     from predilect_jax.config import ConfigError
-    from predilect_jax.faults import DiskFullError, is_disk_full
+    from predilect_jax.runs.faults import DiskFullError, is_disk_full
 
     if isinstance(e, (ConfigError, CheckpointError)):
         text, status = str(e), 2

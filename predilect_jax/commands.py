@@ -215,7 +215,7 @@ def _sweep(args) -> dict:
     if args.resume:
         folder = Path(args.resume)
         from predilect_jax.config import ConfigError
-        from predilect_jax.summary import read_meta
+        from predilect_jax.runs.summary import read_meta
 
         try:
             meta = read_meta(folder)
@@ -232,11 +232,11 @@ def _sweep(args) -> dict:
             if k in meta["args"]:
                 setattr(args, k, getattr(recorded, k))
     _check_common(args)
-    from predilect_jax import results
+    from predilect_jax.runs import results
     from predilect_jax.config import ConfigError
-    from predilect_jax.grid import (build_grid, check_methods, check_settings, parse_grid,
+    from predilect_jax.runs.grid import (build_grid, check_methods, check_settings, parse_grid,
                                     pinned_budgets)
-    from predilect_jax.sweep import Sweep
+    from predilect_jax.runs.sweep import Sweep
     from predilect_jax.core.train import TrainConfig
 
     try:
@@ -271,7 +271,7 @@ def _sweep(args) -> dict:
                              "sweep's options differs from the one recorded in sweep.json "
                              "(the code changed); resume with the version that started it")
     if args.tensorboard:  # before any work: a missing package is one line
-        from predilect_jax.metrics_log import tensorboard_writer_class
+        from predilect_jax.runs.metrics_log import tensorboard_writer_class
 
         try:
             tensorboard_writer_class()
@@ -317,7 +317,7 @@ def cmd_plot(args) -> int:
     folder = Path(args.sweep_dir)
     from predilect_jax import plots
     from predilect_jax.config import ConfigError
-    from predilect_jax.summary import read_meta
+    from predilect_jax.runs.summary import read_meta
 
     try:
         read_meta(folder)
@@ -340,7 +340,7 @@ def cmd_plot(args) -> int:
 
 def cmd_merge(args) -> int:
     from predilect_jax.config import ConfigError
-    from predilect_jax.summary import merge
+    from predilect_jax.runs.summary import merge
 
     try:
         rows = merge(Path(args.out), [Path(p) for p in args.parts])

@@ -14,7 +14,7 @@ from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
                            TimeElapsedColumn, TimeRemainingColumn)
 from rich.table import Table
 
-from predilect_jax import results
+from predilect_jax.runs import results
 
 
 class SweepDisplay:
@@ -105,7 +105,7 @@ class SweepDisplay:
         for col in ("method", "queries", "seeds", "final return", "95% CI", "AUC"):
             t.add_column(col)
         f = lambda v: "-" if v is None else f"{v:.2f}"  # noqa: E731
-        from predilect_jax.grid import row_label
+        from predilect_jax.runs.grid import row_label
 
         for r in summary:
             t.add_row(row_label(r), str(r["queries"] or "-"), str(r["seeds"]),

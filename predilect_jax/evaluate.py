@@ -15,9 +15,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from predilect_jax import results
-from predilect_jax.runs import Run, compiled_rollout
-from predilect_jax.summary import ci95, read_run
+from predilect_jax.runs import results
+from predilect_jax.runs.run import Run, compiled_rollout
+from predilect_jax.runs.summary import ci95, read_run
 
 GROUP = 32  # runs per compiled evaluation (the last group padded)
 

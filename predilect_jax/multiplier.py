@@ -89,8 +89,8 @@ def sweep_finals(folder) -> tuple[str, dict[tuple[str, int], dict[int, float]]]:
     them (results folders commit only the summaries) gives them from ``summary.json``'s
     ``final_return_per_seed``, which names its seeds (``final_return_seeds``) or, in summaries
     written before that, lists every seed of its group in grid order."""
-    from predilect_jax import results
-    from predilect_jax.summary import load
+    from predilect_jax.runs import results
+    from predilect_jax.runs.summary import load
 
     meta, specs, data = load(folder)
     plain = [s for s in specs if not s.settings]
@@ -117,7 +117,7 @@ def recorded_finals(folder, specs) -> dict[tuple[str, int, int], float]:
     groups: dict[tuple[str, int], list[int]] = {}
     for s in specs:
         groups.setdefault((s.method, s.queries), []).append(s.seed)
-    from predilect_jax.grid import axis_names
+    from predilect_jax.runs.grid import axis_names
 
     out = {}
     for row in json.loads(path.read_text()):

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from predilect_jax import grid, summary
+from predilect_jax.runs import grid, summary
 from predilect_jax.config import TRUE_REWARD
 
 _COLORS = {TRUE_REWARD: "#444444", "baseline": "#1f77b4", "predilect": "#d62728",

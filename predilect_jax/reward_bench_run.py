@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from predilect_jax import results
+from predilect_jax.runs import results
 from predilect_jax.config import ConfigError, training_form
 
 HEADLINE = "accuracy"
@@ -79,7 +79,7 @@ def load_or_make_pools(prog, pools: Path, seed: int, fractions, capacity, say):
 def summarize(env: str, rows: list[dict]) -> list[dict]:
     """Per (variant, budget): seeds, and per score its mean and 95% interval over seeds."""
     from predilect_jax.reward_bench import SCORES
-    from predilect_jax.summary import ci95
+    from predilect_jax.runs.summary import ci95
 
     groups: dict[tuple, list[dict]] = {}
     for r in rows:

@@ -56,7 +56,8 @@ def cmd_evaluate(args) -> int:
     if args.video:  # MuJoCo reads MUJOCO_GL once, when it is first imported (through envs)
         os.environ.setdefault("MUJOCO_GL", "egl")
     _setup_jax_cache()
-    from predilect_jax import evaluate, results, runs
+    from predilect_jax import evaluate
+    from predilect_jax.runs import results, run as runs
 
     exported = None if (folder / "sweep.json").is_file() else runs.load_export(folder)
     names = [exported.name] if exported else runs.run_names(folder)
@@ -118,7 +119,7 @@ def cmd_export(args) -> int:
     if Path(args.out).is_dir() and any(Path(args.out).iterdir()):
         raise UsageError(f"--out {args.out!r}: exists and is not empty (choose a new folder)")
     _setup_jax_cache()
-    from predilect_jax import runs
+    from predilect_jax.runs import run as runs
 
     if not (folder / "sweep.json").is_file():
         raise UsageError(f"{args.folder!r}: an export folder already; copy it, or export "

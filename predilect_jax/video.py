@@ -12,7 +12,7 @@ import jax
 import numpy as np
 
 from predilect_jax.config import ConfigError
-from predilect_jax.runs import Run, compiled_rollout
+from predilect_jax.runs.run import Run, compiled_rollout
 
 RENDERABLE = ("halfcheetah", "reacher", "social_nav", "walker2d")
 BAND = 34  # pixels of the text band above each frame

@@ -121,7 +121,7 @@ def test_provenance_names_the_code_that_ran(tmp_path):
     one-character edit, and is recorded with the git state in every run's environment."""
     import shutil
 
-    from predilect_jax import results
+    from predilect_jax.runs import results
 
     for name in ("same", "edited"):
         for d in results.SOURCE_DIRS:

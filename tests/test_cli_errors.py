@@ -9,7 +9,7 @@ import pytest
 
 from predilect_jax import cli, commands
 from predilect_jax.cli import main
-from predilect_jax.summary import read_run
+from predilect_jax.runs.summary import read_run
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from predilect_jax import cli, results
+from predilect_jax import cli
+from predilect_jax.runs import results
 from predilect_jax.config import env_names
 from predilect_jax.multiplier import describe
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from predilect_jax.cli import main
-from predilect_jax.summary import read_run
+from predilect_jax.runs.summary import read_run
 
 SN_RUNS = ["baseline-q10-s0", "baseline-q10-s1", "predilect-q10-s0", "predilect-q10-s1"]
 
@@ -93,8 +93,8 @@ def test_evaluate_prints_the_table_writes_json_and_videos(sn_folder, tmp_path, c
 @pytest.mark.slow
 def test_load_reproduces_the_training_and_export_round_trips(sn_folder, tmp_path, capsys):
     import predilect_jax
-    from predilect_jax import runs
-    from predilect_jax.sweep import load_run_state
+    from predilect_jax.runs import run as runs
+    from predilect_jax.runs.sweep import load_run_state
 
     key = jax.random.PRNGKey(1)
     for name in SN_RUNS:
@@ -216,7 +216,7 @@ def test_bad_inputs_are_one_line(tmp_path, capsys):
 
 def _fake_sweep(tmp_path, env="target"):
     """A sweep.json of a 2-run grid (enough for the checks made before any checkpoint)."""
-    from predilect_jax import results
+    from predilect_jax.runs import results
     from predilect_jax.config import TrainConfig
 
     cfg = TrainConfig.from_preset(env, "smoke")

@@ -15,8 +15,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax.checkpoint import Checkpoints
-from predilect_jax.faults import StopOnSignal, is_disk_full
+from predilect_jax.runs.checkpoint import Checkpoints
+from predilect_jax.runs.faults import StopOnSignal, is_disk_full
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -109,8 +109,8 @@ def test_an_unfinished_save_is_removed_by_the_writer_and_left_to_a_reader(tmp_pa
 _FULL_DISK = textwrap.dedent("""
     import os, shutil, sys
     import jax, jax.numpy as jnp, numpy as np
-    from predilect_jax.checkpoint import Checkpoints
-    from predilect_jax.faults import is_disk_full
+    from predilect_jax.runs.checkpoint import Checkpoints
+    from predilect_jax.runs.faults import is_disk_full
     d = sys.argv[1] + "/ck"
     small = {"a": jnp.arange(1000.0)}
     big = {"a": jax.random.normal(jax.random.PRNGKey(0), (1000,))}

@@ -378,7 +378,7 @@ def test_queries_from_a_trained_run_use_its_policy(tmp_path, capsys):
                      "ppo-true", "--seeds", "2", "--steps", "512", "--out", str(tmp_path),
                      "--name", "tiny", "--quiet"]) == 0
     folder = next(tmp_path.glob("tiny-*"))
-    from predilect_jax.sweep import load_run_state
+    from predilect_jax.runs.sweep import load_run_state
 
     prog, state = load_run_state(folder, "ppo-true-q0-s1")
     assert int(state.ppo.env_steps) > 0 and prog.config.env == "social_nav"
@@ -396,7 +396,7 @@ def test_queries_from_a_trained_run_use_its_policy(tmp_path, capsys):
 @pytest.mark.parametrize("env,preset", [("social_nav", "paper"), ("halfcheetah", "paper"),
                                         ("reacher", "smoke")])
 def test_train_config_round_trips_through_its_json(env, preset):
-    from predilect_jax.results import _jsonable
+    from predilect_jax.runs.results import _jsonable
     from predilect_jax.core.train import TrainConfig
 
     cfg = TrainConfig.from_preset(env, preset, explain_features=("human_distance",)
@@ -449,7 +449,7 @@ def test_pairs_selected_by_ensemble_disagreement(tmp_path):
     meta, arrays = queries_lib.load(out)
     # the kept pairs are the most disputed of the candidates, in sampled order
     pool = queries_lib.POOL_FACTOR * 3
-    from predilect_jax.sweep import load_run_state
+    from predilect_jax.runs.sweep import load_run_state
 
     run_policy = load_run_state(folder)
     cand, _ = queries_lib.sample_pairs("social_nav", pool, 8, 0, "run", run_policy=run_policy)

@@ -212,7 +212,7 @@ def test_paper_literal_preset_is_eq7_the_threshold_explainer_and_the_paper_featu
 def test_configs_recorded_before_highlight_forms_rebuild_as_the_literal_form():
     import json
 
-    from predilect_jax.results import _jsonable
+    from predilect_jax.runs.results import _jsonable
 
     cfg = TrainConfig.from_preset("target", "smoke", highlight_form="bounded-scaled",
                                   explainer_mode="comparative")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from predilect_jax.config import ConfigError
-from predilect_jax.metrics_log import RunMetrics
+from predilect_jax.runs.metrics_log import RunMetrics
 
 
 def chunk(first: float, updates: int = 3, runs: int = 2, **extra) -> dict[str, np.ndarray]:

@@ -225,7 +225,7 @@ def test_reward_obs_norm_makes_the_reward_blind_to_the_observations_scale(norm):
 def test_configs_recorded_before_reward_obs_norm_rebuild_without_it():
     import json
 
-    from predilect_jax.results import _jsonable
+    from predilect_jax.runs.results import _jsonable
 
     cfg = TrainConfig.from_preset("reacher", "paper")
     assert cfg.pref.reward_obs_norm  # the default now
@@ -238,7 +238,7 @@ def test_configs_recorded_before_reward_obs_norm_rebuild_without_it():
 def test_eval_every_is_checked_and_recorded_configs_measured_every_update():
     import json
 
-    from predilect_jax.results import _jsonable
+    from predilect_jax.runs.results import _jsonable
 
     cfg = TrainConfig.from_preset("target", "paper")
     assert cfg.pref.eval_every == 10

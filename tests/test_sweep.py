@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from predilect_jax import cli
-from predilect_jax.checkpoint import CheckpointError, Checkpoints
-from predilect_jax.grid import build_grid
+from predilect_jax.runs.checkpoint import CheckpointError, Checkpoints
+from predilect_jax.runs.grid import build_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 # 2 methods x 2 budgets x 2 seeds + ppo-true x 2 seeds = 10 runs; 6 chunks of 2 updates
@@ -106,8 +106,8 @@ def test_sweep_writes_runs_summary_and_plots(reference, tmp_path):
 
 @pytest.mark.slow
 def test_summary_numbers_match_the_csvs(reference):
-    from predilect_jax import results
-    from predilect_jax.summary import read_run
+    from predilect_jax.runs import results
+    from predilect_jax.runs.summary import read_run
 
     summary = {(r["method"], r["queries"]): r
                for r in json.loads((reference / "summary.json").read_text())}
@@ -431,7 +431,7 @@ def test_parts_of_a_grid_merge_into_the_whole(reference, tmp_path, capsys):
 # --- --grid: sweeps over dynamic settings --------------------------------------------------
 
 def test_grid_axes_cross_only_the_methods_they_apply_to():
-    from predilect_jax.grid import parse_grid
+    from predilect_jax.runs.grid import parse_grid
 
     grid = parse_grid(["alpha=0.1,1", "highlight_form=paper,bounded", "error_rate=0.1,0.2"])
     specs = build_grid(["baseline", "predilect", "ppo-true"], [20], 1, 40, grid=grid)
@@ -447,7 +447,7 @@ def test_grid_axes_cross_only_the_methods_they_apply_to():
 
 @pytest.mark.slow
 def test_a_grid_of_two_axes_is_one_compilation():
-    from predilect_jax.grid import grid_params, parse_grid
+    from predilect_jax.runs.grid import grid_params, parse_grid
     from predilect_jax.core.train import TrainConfig, make_train, vmap_chunk
 
     cfg = TrainConfig.from_preset("target", "smoke", total_steps=1024, updates_per_chunk=2,
@@ -518,9 +518,9 @@ def test_grid_settings_are_recorded_summarised_plotted_and_merged(tmp_path, caps
 def test_features_axis_takes_feature_names():
     """``features=all,human_distance`` (the paper's H2: every feature vs safety only) gives two
     predilect groups whose explainer masks differ, and names joined by + select several."""
-    from predilect_jax import grid as sweep_lib
+    from predilect_jax.runs import grid as sweep_lib
     from predilect_jax.presets import explain_features
-    from predilect_jax.grid import parse_grid
+    from predilect_jax.runs.grid import parse_grid
     from predilect_jax.core.train import DynamicParams, TrainConfig
 
     grid = parse_grid(["features=all,human_distance,goal_distance+speed"])
@@ -599,7 +599,8 @@ def test_a_signal_stops_after_the_chunk_with_a_checkpoint_and_resume_is_exact(
 TWO_SIGTERMS_DURING_A_SAVE = """
 import os, signal
 import orbax.checkpoint as ocp
-from predilect_jax import display, checkpoint
+from predilect_jax import display
+from predilect_jax.runs import checkpoint
 _orig_call = display.SweepDisplay.__call__
 def _call(self, event, **info):
     _orig_call(self, event, **info)
@@ -653,7 +654,7 @@ ocp.CheckpointManager.save = _save
 """,
     "metrics": """
 import errno, os
-from predilect_jax import metrics_log
+from predilect_jax.runs import metrics_log
 _orig = metrics_log.RunMetrics.append
 def _append(self, metrics, r, first_update):
     if first_update == 6 and self.folder.name.startswith("predilect-q40"):
@@ -697,7 +698,7 @@ def test_metrics_cut_at_any_byte_by_a_crash_do_not_stop_plot_summary_or_merge(re
                                                                                tmp_path, capsys):
     import shutil
 
-    from predilect_jax.summary import summarize
+    from predilect_jax.runs.summary import summarize
 
     rng = np.random.default_rng(0)
     folder = tmp_path / "cut"

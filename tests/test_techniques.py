@@ -11,7 +11,7 @@ import pytest
 
 from predilect_jax.core import segments
 from predilect_jax.config import ConfigError
-from predilect_jax.grid import build_grid, parse_grid, settings_params
+from predilect_jax.runs.grid import build_grid, parse_grid, settings_params
 from predilect_jax.core.losses import noisy_preference_cross_entropy, preference_cross_entropy
 from predilect_jax.core.train import DynamicParams, TrainConfig, make_train
 

@@ -133,7 +133,7 @@ def export(out: str | Path, env_name: str = "social_nav", num_pairs: int = 20,
         raise ConfigError(f"selection {select!r} is unknown; allowed: {', '.join(SELECTIONS)}")
     run_policy = None
     if run is not None:
-        from predilect_jax.sweep import load_run_state
+        from predilect_jax.runs.sweep import load_run_state
 
         run_policy = load_run_state(run, run_name)
         if run_policy[0].config.env != env_name:

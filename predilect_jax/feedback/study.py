@@ -21,7 +21,7 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
-from predilect_jax import results
+from predilect_jax.runs import results
 from predilect_jax.feedback import queries as queries_lib
 from predilect_jax.feedback.store import ATTENTION_ID, read_rows
 from predilect_jax.core.highlights import Explanation
@@ -129,8 +129,8 @@ def train(query_dir: str | Path, answers: str | Path, out: str | Path, method: s
           name: str | None = None, progress=None) -> dict[str, Any]:
     """Trains from a study's answers; returns the sweep's result (folder, summary, timing)."""
     from predilect_jax.language.backends import make_backend
-    from predilect_jax.grid import RunSpec
-    from predilect_jax.sweep import Sweep
+    from predilect_jax.runs.grid import RunSpec
+    from predilect_jax.runs.sweep import Sweep
 
     if method not in FEEDBACK_METHODS:
         raise ConfigError(f"method {method!r}: allowed: {', '.join(FEEDBACK_METHODS)}")
@@ -174,7 +174,7 @@ def pair_accuracy(run_folder: str | Path, run: str, query_dir: str | Path,
     Pairs whose true returns differ by ``tie`` or less are left out. Returns accuracy, the
     number of pairs scored and the correlation of predicted and true segment returns.
     """
-    from predilect_jax.sweep import load_run_state
+    from predilect_jax.runs.sweep import load_run_state
 
     prog, state = load_run_state(run_folder, run)
     _, arrays = queries_lib.load(query_dir)

@@ -18,7 +18,7 @@ import numpy as np
 from predilect_jax.config.base import _jsonable, json_form  # noqa: E402,F401  (their home)
 
 
-_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+_PACKAGE_ROOT = Path(__file__).resolve().parents[2]  # the repository: above predilect_jax/runs/
 SOURCE_DIRS = ("predilect_jax", "envs")
 
 

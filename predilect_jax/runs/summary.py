@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from predilect_jax import results
-from predilect_jax.grid import RunSpec
+from predilect_jax.runs import results
+from predilect_jax.runs.grid import RunSpec
 from predilect_jax.config import ConfigError, training_form
 from predilect_jax.core.train import TrainConfig
 

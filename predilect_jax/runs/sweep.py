@@ -35,13 +35,13 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from predilect_jax import results
-from predilect_jax.checkpoint import Checkpoints
-from predilect_jax.faults import DiskFullError, StopOnSignal, is_disk_full
-from predilect_jax.grid import RunSpec, grid_params
-from predilect_jax.metrics_log import RunMetrics
+from predilect_jax.runs import results
+from predilect_jax.runs.checkpoint import Checkpoints
+from predilect_jax.runs.faults import DiskFullError, StopOnSignal, is_disk_full
+from predilect_jax.runs.grid import RunSpec, grid_params
+from predilect_jax.runs.metrics_log import RunMetrics
 from predilect_jax.config import ConfigError
-from predilect_jax.summary import summarize
+from predilect_jax.runs.summary import summarize
 from predilect_jax.core.train import TrainConfig, TrainProgram, make_train, vmap_chunk
 
 
@@ -284,7 +284,7 @@ def load_run_state(folder: str | Path, run: str | None = None):
 
     ``run``: a run name such as ``ppo-true-q0-s0`` (default: the grid's first run). The state
     is that run's slice of its batch, on the default device (``runs.restore_batches``)."""
-    from predilect_jax.runs import check_runs, restore_batches, run_names
+    from predilect_jax.runs.run import check_runs, restore_batches, run_names
 
     run = run or run_names(folder)[0]
     check_runs(folder, [run])

@@ -30,12 +30,12 @@ import jax.numpy as jnp
 import numpy as np
 from flax import serialization, struct
 
-from predilect_jax.checkpoint import Checkpoints
+from predilect_jax.runs.checkpoint import Checkpoints
 from predilect_jax.config import ConfigError, TrainConfig
-from predilect_jax.grid import RunSpec, grid_params
+from predilect_jax.runs.grid import RunSpec, grid_params
 from predilect_jax.core.normalize import RunningStats
 from predilect_jax.core.ppo import policy_dist
-from predilect_jax.summary import read_meta
+from predilect_jax.runs.summary import read_meta
 from predilect_jax.core.train import TrainProgram, make_train
 
 EXPORT_FORMAT = "predilect-run"
@@ -298,7 +298,7 @@ def _stats_json(s: RunningStats) -> dict[str, Any]:
 def export(run: Run, out: str | Path) -> Path:
     """Writes ``run`` to the folder ``out`` (created; must be empty or new): see the module
     docstring. Returns the folder."""
-    from predilect_jax import results
+    from predilect_jax.runs import results
 
     out = Path(out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
