@@ -24,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
-from predilect_jax import reward_bench  # noqa: E402
+from predilect_jax.analysis import reward_bench  # noqa: E402
 from predilect_jax.core import reward_training, train as train_mod
 from predilect_jax.core.state import stack_params  # noqa: E402
 from predilect_jax.core.train import TrainConfig, make_train, vmap_train  # noqa: E402

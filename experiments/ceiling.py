@@ -294,7 +294,7 @@ def confirmed_multipliers(rows: list[dict], sel: list[dict]) -> list[dict]:
     confirmation folder's seeds, against the baseline's budgets under the same setting
     (``multiplier.finals_multipliers`` on the normalised returns, an affine map of the true
     ones, which leaves the multiplier as it is); each row named ``rl-ENV-ceiling-s20``."""
-    from predilect_jax.multiplier import finals_multipliers
+    from predilect_jax.analysis.multiplier import finals_multipliers
 
     out = []
     for s in sel:

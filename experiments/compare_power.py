@@ -27,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from predilect_jax.multiplier import multiplier_with_ci, sweep_finals  # noqa: E402
+from predilect_jax.analysis.multiplier import multiplier_with_ci, sweep_finals  # noqa: E402
 from predilect_jax.runs.summary import ci95  # noqa: E402
 
 

@@ -23,7 +23,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from predilect_jax.runs import results  # noqa: E402
-from predilect_jax.multiplier import finals_multipliers, sweep_finals  # noqa: E402
+from predilect_jax.analysis.multiplier import finals_multipliers, sweep_finals  # noqa: E402
 from predilect_jax.runs.summary import ci95  # noqa: E402
 
 

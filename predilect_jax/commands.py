@@ -168,7 +168,7 @@ def cmd_compare(args) -> int:
     rows = {(r["method"], r["queries"]): r for r in out["summary"]}
     print(compare_line(rows[("predilect", n)], rows[("baseline", n)]))
     if args.multiplier and out["complete"] and len(wide) > 1:
-        from predilect_jax.multiplier import describe, sweep_multipliers
+        from predilect_jax.analysis.multiplier import describe, sweep_multipliers
 
         for m in sweep_multipliers(out["folder"]):
             print(describe(m))
@@ -315,7 +315,7 @@ def _sweep(args) -> dict:
 
 def cmd_plot(args) -> int:
     folder = Path(args.sweep_dir)
-    from predilect_jax import plots
+    from predilect_jax.analysis import plots
     from predilect_jax.config import ConfigError
     from predilect_jax.runs.summary import read_meta
 
@@ -358,11 +358,11 @@ def cmd_reward_bench(args) -> int:
     import shlex
 
     from predilect_jax.config import ConfigError
-    from predilect_jax.reward_bench import VARIANTS
+    from predilect_jax.analysis.reward_bench import VARIANTS
 
     _check_common(args)
     if args.variants is None:
-        from predilect_jax.reward_bench import default_variants
+        from predilect_jax.analysis.reward_bench import default_variants
 
         args.variants = default_variants(run_config(args, "baseline", None))
     bad = [v for v in args.variants if v not in VARIANTS]
@@ -375,7 +375,7 @@ def cmd_reward_bench(args) -> int:
                          "be in [0, 1]")
     cfg = run_config(args, "baseline", None)  # budgets are checked against max_queries
     _setup_jax_cache()
-    from predilect_jax.reward_bench_run import run_bench
+    from predilect_jax.analysis.reward_bench_run import run_bench
 
     say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     command = "predilect " + " ".join(shlex.quote(a) for a in sys.argv[1:])

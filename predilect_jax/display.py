@@ -138,7 +138,7 @@ class SweepDisplay:
     def plots(self) -> None:
         """Draws the folder's plots into FOLDER/plots/ and says where; a plot that cannot be
         drawn is one line, and the run's results stand."""
-        from predilect_jax import plots
+        from predilect_jax.analysis import plots
 
         try:
             written = plots.plot_sweep(self.folder, self.folder / "plots")

@@ -56,7 +56,7 @@ def cmd_evaluate(args) -> int:
     if args.video:  # MuJoCo reads MUJOCO_GL once, when it is first imported (through envs)
         os.environ.setdefault("MUJOCO_GL", "egl")
     _setup_jax_cache()
-    from predilect_jax import evaluate
+    from predilect_jax.analysis import evaluate
     from predilect_jax.runs import results, run as runs
 
     exported = None if (folder / "sweep.json").is_file() else runs.load_export(folder)
@@ -71,7 +71,7 @@ def cmd_evaluate(args) -> int:
             runs.check_runs(folder, wanted)
     if args.video:
         _check_video(args, wanted, names)
-        from predilect_jax import video
+        from predilect_jax.analysis import video
 
         video.check_renderable(exported.config.env if exported
                                else runs._folder_meta(folder)[0]["env"])
@@ -100,7 +100,7 @@ def cmd_evaluate(args) -> int:
 
 
 def _write_video(loaded, args) -> None:
-    from predilect_jax import video
+    from predilect_jax.analysis import video
     from predilect_jax.feedback.render import save_video
 
     clips = [video.frames(r, args.seed, args.deterministic) for r in loaded]

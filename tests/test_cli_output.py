@@ -11,7 +11,7 @@ import pytest
 from predilect_jax import cli
 from predilect_jax.runs import results
 from predilect_jax.config import env_names
-from predilect_jax.multiplier import describe
+from predilect_jax.analysis.multiplier import describe
 
 
 def test_version(capsys):
@@ -90,7 +90,7 @@ def test_a_setting_with_a_short_flag_is_listed_once_and_accepted_under_both(caps
 
 
 def test_plot_bands_are_a_standard_error_below_six_seeds_and_a_ci_from_six():
-    from predilect_jax.plots import FEW_SEEDS, _band
+    from predilect_jax.analysis.plots import FEW_SEEDS, _band
 
     rng = np.random.default_rng(0)
     few = rng.normal(0, 1, (3, 40))

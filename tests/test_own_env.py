@@ -218,7 +218,7 @@ def test_an_own_renderer_draws_query_clips_and_videos():
 
     import envs
     from predilect_jax.feedback.render import frames
-    from predilect_jax.video import check_renderable
+    from predilect_jax.analysis.video import check_renderable
 
     env = envs.make("examples.slider:Slider")
     states = {"x": np.array([0.0, 0.5]), "v": np.zeros(2), "mark": np.array([0.3, 0.3])}

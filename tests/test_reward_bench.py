@@ -10,10 +10,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import multiplier as mult
+from predilect_jax.analysis import multiplier as mult
 from predilect_jax.core import segments
 from predilect_jax.config import TrainConfig
-from predilect_jax.reward_bench import (Pool, draw_pairs, held_out_pairs, score,
+from predilect_jax.analysis.reward_bench import (Pool, draw_pairs, held_out_pairs, score,
                                         train_on_pool, variant_params)
 from predilect_jax.core.train import make_train
 
@@ -108,7 +108,7 @@ def test_a_trained_reward_model_orders_held_out_pairs_and_a_reversed_one_does_no
 def test_a_bench_run_spends_only_its_budget(small_prog):
     """Budget 4 trains on the first 4 pairs only: changing the labels of the others changes
     nothing, changing one of the first 4 changes the model."""
-    from predilect_jax import reward_bench
+    from predilect_jax.analysis import reward_bench
 
     prog = small_prog
     train = _planted_pool(seed=0)
@@ -197,7 +197,7 @@ def test_a_sweep_says_when_its_budget_cannot_be_spent():
 
 
 def test_default_variants_leave_the_paper_form_out_only_with_a_linear_head():
-    from predilect_jax.reward_bench import default_variants
+    from predilect_jax.analysis.reward_bench import default_variants
 
     tanh = TrainConfig.from_preset("reacher", "paper")
     assert default_variants(tanh) == ["baseline", "predilect", "paper-literal", "oracle"]

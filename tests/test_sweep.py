@@ -66,7 +66,7 @@ def test_final_returns_come_back_from_the_summary_without_the_runs(reference, tm
     seeds; a group with a seed missing and unnamed seeds is left out, not misassigned."""
     import shutil
 
-    from predilect_jax.multiplier import sweep_finals
+    from predilect_jax.analysis.multiplier import sweep_finals
 
     env, from_runs = sweep_finals(reference)
     assert env == "target" and len(from_runs) == 5
@@ -353,7 +353,7 @@ def test_resume_by_code_logging_other_metrics_keeps_every_column(reference, tmp_
 
 
 def test_smoothing_of_sparse_returns_is_one_line():
-    from predilect_jax.plots import _smooth
+    from predilect_jax.analysis.plots import _smooth
 
     x = np.full(10, np.nan)
     x[2], x[7] = 1.0, 3.0  # two finished episodes, far apart

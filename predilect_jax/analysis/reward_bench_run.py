@@ -41,7 +41,7 @@ def load_or_make_pools(prog, pools: Path, seed: int, fractions, capacity, say):
     import jax.numpy as jnp
 
     from predilect_jax.core import segments
-    from predilect_jax.reward_bench import Pool, make_pools
+    from predilect_jax.analysis.reward_bench import Pool, make_pools
 
     key = {"seed": seed, "fractions": list(fractions), "capacity": capacity, "version": 1}
     path = pool_path(pools, prog.config, key)
@@ -78,7 +78,7 @@ def load_or_make_pools(prog, pools: Path, seed: int, fractions, capacity, say):
 
 def summarize(env: str, rows: list[dict]) -> list[dict]:
     """Per (variant, budget): seeds, and per score its mean and 95% interval over seeds."""
-    from predilect_jax.reward_bench import SCORES
+    from predilect_jax.analysis.reward_bench import SCORES
     from predilect_jax.runs.summary import ci95
 
     groups: dict[tuple, list[dict]] = {}
@@ -99,8 +99,8 @@ def summarize(env: str, rows: list[dict]) -> list[dict]:
 def bench_multipliers(env: str, rows: list[dict], scores=None) -> list[dict]:
     """PREDILECT's multiplier per budget (and per score) against the baseline, paired by seed;
     ``return_distance`` is negated first (lower is better)."""
-    from predilect_jax.multiplier import multiplier_with_ci
-    from predilect_jax.reward_bench import HIGHER_IS_BETTER
+    from predilect_jax.analysis.multiplier import multiplier_with_ci
+    from predilect_jax.analysis.reward_bench import HIGHER_IS_BETTER
 
     out = []
     budgets = sorted({r["queries"] for r in rows if r["method"] == "baseline"})
@@ -128,7 +128,7 @@ def bench_multipliers(env: str, rows: list[dict], scores=None) -> list[dict]:
 
 
 def write_summary_md(path: Path, env: str, summary: list[dict], mult: list[dict], info: dict):
-    from predilect_jax.reward_bench import SCORES
+    from predilect_jax.analysis.reward_bench import SCORES
 
     f = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
     lines = [f"# Reward bench: {env}", "",
@@ -164,7 +164,7 @@ def plot(folder: Path, env: str, summary: list[dict]) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from predilect_jax.reward_bench import SCORES
+    from predilect_jax.analysis.reward_bench import SCORES
 
     fig, axes = plt.subplots(1, len(SCORES), figsize=(4 * len(SCORES), 3.4))
     for ax, s in zip(axes, SCORES):
@@ -198,7 +198,7 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
     Runs are batched by budget (a batch's reward-model steps are its largest budget's)."""
     import jax
 
-    from predilect_jax.reward_bench import (bench_fn, held_out_pairs, variant_params)
+    from predilect_jax.analysis.reward_bench import (bench_fn, held_out_pairs, variant_params)
     from predilect_jax.core.state import stack_params
     from predilect_jax.core.train import make_train
 
@@ -269,7 +269,7 @@ def run_bench(cfg, variants: list[str], budgets: list[int], seeds: int, first_se
             say(f"{cfg.env}: {len(todo)} runs at {b} queries in {time.time() - t0:.1f} s")
     rows = [done[(v, b, k)] for v in variants for b in sorted(budgets) for k in seed_list]
     summary = summarize(cfg.env, rows)
-    from predilect_jax.reward_bench import SCORES
+    from predilect_jax.analysis.reward_bench import SCORES
 
     mult = bench_multipliers(cfg.env, rows, SCORES)
     results.write_json(folder / "summary.json", summary)
