@@ -21,7 +21,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from predilect_jax import cli, commands  # noqa: E402
+from predilect_jax.cli import main as cli  # noqa: E402
+from predilect_jax.cli import commands
 from predilect_jax.runs import results
 from predilect_jax.core import highlights, teacher
 from predilect_jax.runs.grid import RunSpec  # noqa: E402
@@ -84,7 +85,7 @@ def main(argv=None) -> int:
                 "environment": results.environment_info()}
         results.write_json(folder / "sweep.json", meta)
     commands._setup_jax_cache()
-    from predilect_jax.display import SweepDisplay
+    from predilect_jax.cli.display import SweepDisplay
 
     display = SweepDisplay(quiet=True, folder=folder)
     sweep = Sweep(cfg, grid, folder, meta, checkpoint_every=a.checkpoint_every,

@@ -21,8 +21,8 @@ from predilect_jax.config import ConfigError, TrainConfig
 def _top_fields() -> list[str]:
     """The top-level ``TrainConfig`` fields that the options of a run set (``RUN_SETTINGS``'
     paths without a dot)."""
-    from predilect_jax.parser import build_parser
-    from predilect_jax.run_options import RUN_SETTINGS
+    from predilect_jax.cli.parser import build_parser
+    from predilect_jax.cli.run_options import RUN_SETTINGS
 
     build_parser()  # declares the run settings
     return [p for p in RUN_SETTINGS.values() if "." not in p]
@@ -75,8 +75,8 @@ def _text(value: Any) -> str:
 def _argv(settings: dict[str, Any]) -> list[str]:
     """Command-line options of ``settings`` (paths as ``TrainConfig.from_settings`` takes)."""
     from predilect_jax.config.fields import config_fields
-    from predilect_jax.parser import build_parser
-    from predilect_jax.run_options import RUN_SETTINGS
+    from predilect_jax.cli.parser import build_parser
+    from predilect_jax.cli.run_options import RUN_SETTINGS
 
     build_parser()  # declares the run settings
     flag_of = {p: "--" + d.replace("_", "-") for d, p in RUN_SETTINGS.items()}
@@ -103,8 +103,8 @@ def _argv(settings: dict[str, Any]) -> list[str]:
 
 
 def _parse(command: str, argv: list[str]):
-    from predilect_jax.argtypes import UsageError
-    from predilect_jax.parser import build_parser
+    from predilect_jax.cli.argtypes import UsageError
+    from predilect_jax.cli.parser import build_parser
 
     try:
         args = build_parser().parse_args([command, *argv])
@@ -131,8 +131,8 @@ def _common(config_or_settings, env, preset, seeds, seed, out, quiet, plot) -> l
 
 
 def _run(args) -> Result:
-    from predilect_jax import commands
-    from predilect_jax.argtypes import UsageError
+    from predilect_jax.cli import commands
+    from predilect_jax.cli.argtypes import UsageError
 
     try:
         res = commands._sweep(args)
@@ -179,12 +179,12 @@ def train(config_or_settings: TrainConfig | dict[str, Any] | None = None, *,
           quiet: bool = False, plot: bool = True) -> Result:
     """``predilect train``: one method at one budget (default: 400 or the preset's
     ``max_queries``), ``seeds`` seeds, as a sweep folder of one (method, budget)."""
-    from predilect_jax import commands
+    from predilect_jax.cli import commands
 
     argv = _common(config_or_settings, env, preset, seeds, seed, out, quiet, plot)
     argv += ["--method", method] + (["--queries", str(queries)] if queries is not None else [])
     args = _parse("train", argv)
-    from predilect_jax.argtypes import UsageError
+    from predilect_jax.cli.argtypes import UsageError
 
     try:  # what cmd_train does before its sweep of one
         commands._check_common(args)

@@ -14,7 +14,7 @@ import urllib.error
 
 import pytest
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.language.backends import (MAX_REPLY_BYTES, OpenAIBackend, ReplyError,
                                              classify, reply_content)
 from predilect_jax.language.cache import CachedBackend

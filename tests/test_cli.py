@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from predilect_jax.cli import main
+from predilect_jax.cli.main import main
 
 
 @pytest.mark.slow
@@ -83,8 +83,8 @@ def test_bad_values_give_one_line_errors(argv, expected):
 
 
 def test_reward_options_reach_the_config():
-    from predilect_jax.cli import build_parser
-    from predilect_jax.commands import run_config
+    from predilect_jax.cli.parser import build_parser
+    from predilect_jax.cli.commands import run_config
 
     args = build_parser().parse_args(["sweep", "--env", "reacher", "--session-interval",
                                       "100000", "--ensemble", "3"])
@@ -138,8 +138,9 @@ def test_provenance_names_the_code_that_ran(tmp_path):
 
 
 def test_explain_features_all_paper_and_names():
-    from predilect_jax.cli import UsageError, build_parser
-    from predilect_jax.commands import run_config
+    from predilect_jax.cli.argtypes import UsageError
+    from predilect_jax.cli.parser import build_parser
+    from predilect_jax.cli.commands import run_config
 
     def feats(*opt):
         args = build_parser().parse_args(["sweep", "--env", "reacher", *opt])
@@ -184,7 +185,7 @@ def test_compare_without_the_multiplier_runs_one_budget(tmp_path, capsys):
 
 
 def test_compare_line_says_which_way_and_whether_the_intervals_part():
-    from predilect_jax.commands import compare_line
+    from predilect_jax.cli.commands import compare_line
 
     row = lambda m, ci: {"final_return_mean": m, "final_return_ci95": ci, "queries": 200,  # noqa: E731
                          "seeds": 5}

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from predilect_jax import cli, commands
-from predilect_jax.cli import main
+from predilect_jax.cli import main as cli
+from predilect_jax.cli import commands
+from predilect_jax.cli.main import main
 from predilect_jax.runs.summary import read_run
 
 

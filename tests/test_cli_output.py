@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.runs import results
 from predilect_jax.config import env_names
 from predilect_jax.analysis.multiplier import describe
@@ -38,7 +38,7 @@ def test_invoked_as_names_a_command_the_shell_finds(monkeypatch, tmp_path):
     assert results.invoked_as("./predilect") == os.path.join(".", "predilect")
     outside = os.path.abspath(os.path.join(tmp_path, "..", "elsewhere", "predilect"))
     assert results.invoked_as(outside) == outside
-    assert results.invoked_as("/x/predilect_jax/cli.py") == f"{sys.executable} -m predilect_jax.cli"
+    assert results.invoked_as("/x/predilect_jax/cli/__main__.py") == f"{sys.executable} -m predilect_jax.cli"
     assert results.invoked_as("-c") == f"{sys.executable} -m predilect_jax.cli"
     monkeypatch.setattr("shutil.which", lambda name: "/usr/bin/" + name)
     assert results.invoked_as("predilect") == "predilect"  # on PATH: as typed
@@ -80,7 +80,7 @@ def test_help_gives_the_default_envs_real_defaults(capsys):
 
 
 def test_a_setting_with_a_short_flag_is_listed_once_and_accepted_under_both(capsys):
-    from predilect_jax.parser import build_parser
+    from predilect_jax.cli.parser import build_parser
 
     text = _help("sweep", capsys)
     assert "--ensemble ENSEMBLE" in text and "--pref.ensemble" not in text

@@ -3,7 +3,8 @@ line's path to it: every run option is declared with its config path, none is ma
 
 import pytest
 
-from predilect_jax.cli import RUN_SETTINGS, build_parser, run_settings
+from predilect_jax.cli.parser import build_parser
+from predilect_jax.cli.run_options import RUN_SETTINGS, run_settings
 from predilect_jax.config import ConfigError, TrainConfig
 
 

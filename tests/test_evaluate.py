@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax.cli import main
+from predilect_jax.cli.main import main
 from predilect_jax.runs.summary import read_run
 
 SN_RUNS = ["baseline-q10-s0", "baseline-q10-s1", "predilect-q10-s0", "predilect-q10-s1"]

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.feedback import queries as queries_lib
 from predilect_jax.feedback import study
 from predilect_jax.feedback.store import AnswerStore

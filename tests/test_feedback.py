@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.feedback import queries as queries_lib
 from predilect_jax.feedback import study
 from predilect_jax.feedback.server import make_app

@@ -19,7 +19,7 @@ import pytest
 import uvicorn
 from test_feedback import _free_port, _serve, qdir, stored  # noqa: F401  (qdir: a fixture)
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.feedback import store as store_lib
 from predilect_jax.feedback.server import MAX_BODY, allowed_hosts, check_host_name, make_app
 from predilect_jax.feedback.store import AnswerError, AnswerStore, enroll, read_rows

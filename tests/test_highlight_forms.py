@@ -224,11 +224,11 @@ def test_configs_recorded_before_highlight_forms_rebuild_as_the_literal_form():
 
 
 def test_explain_features_paper_on_the_command_line():
-    from predilect_jax import cli
+    from predilect_jax.cli import main as cli
 
     args = cli.build_parser().parse_args(["sweep", "--env", "reacher", "--preset", "smoke",
                                           "--explain-features", "paper"])
-    from predilect_jax.commands import run_config
+    from predilect_jax.cli.commands import run_config
 
     cfg = run_config(args, "baseline", 40)
     assert cfg.explain_features == ("fingertip_distance",)

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.language.backends import OfflineBackend, OpenAIBackend
 from predilect_jax.language.cache import CachedBackend
 from predilect_jax.language.parse import SENTIMENTS, VALUES, Triple, format_triples, parse

@@ -121,7 +121,7 @@ def test_without_tensorboardx_the_error_says_how_to_install_it(tmp_path, monkeyp
 
 
 def test_tensorboard_flag_without_the_package_is_one_line(tmp_path, monkeypatch, capsys):
-    from predilect_jax.cli import main
+    from predilect_jax.cli.main import main
 
     monkeypatch.setitem(sys.modules, "tensorboardX", None)
     assert main(["train", "--env", "target", "--tensorboard", "--out", str(tmp_path)]) == 2
@@ -132,7 +132,7 @@ def test_tensorboard_flag_without_the_package_is_one_line(tmp_path, monkeypatch,
 
 @pytest.mark.slow
 def test_a_sweep_with_tensorboard_writes_every_runs_scalars(tmp_path):
-    from predilect_jax.cli import main
+    from predilect_jax.cli.main import main
 
     assert main(["sweep", "--env", "target", "--preset", "smoke", "--methods",
                  "baseline,ppo-true", "--queries", "10", "--seeds", "1", "--steps", "1024",

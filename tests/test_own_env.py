@@ -7,7 +7,7 @@ import json
 import pytest
 
 import predilect_jax
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.config import ConfigError, TrainConfig
 from predilect_jax.config import ENVS, env_names
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import envs
-from predilect_jax.cli import main
+from predilect_jax.cli.main import main
 from predilect_jax.config import ConfigError, TrainConfig
 from predilect_jax.config import HalfCheetahConfig
 

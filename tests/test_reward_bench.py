@@ -140,7 +140,7 @@ def test_a_bench_run_spends_only_its_budget(small_prog):
 
 @pytest.mark.slow
 def test_reward_bench_command_writes_its_folder_and_continues(tmp_path, capsys):
-    from predilect_jax.cli import main
+    from predilect_jax.cli.main import main
 
     argv = ["reward-bench", "--env", "target", "--preset", "smoke", "--budgets", "5,20",
             "--seeds", "2", "--variants", "baseline,predilect,oracle", "--out", str(tmp_path),
@@ -185,7 +185,7 @@ def test_describe_names_a_bound_as_a_bound():
 
 
 def test_a_sweep_says_when_its_budget_cannot_be_spent():
-    from predilect_jax.commands import unspent_budget_note
+    from predilect_jax.cli.commands import unspent_budget_note
 
     cfg = TrainConfig.from_preset("target", "paper")
     assert unspent_budget_note(cfg, ["baseline", "ppo-true"]) is None  # all 10 sessions fit

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.runs.checkpoint import CheckpointError, Checkpoints
 from predilect_jax.runs.grid import build_grid
 
@@ -27,7 +27,7 @@ NUM_RUNS, NUM_UPDATES = 10, 12
 
 def sweep_cli(out: Path, *extra: str, env: dict | None = None, prelude: str = "") -> Path:
     """Runs ``predilect sweep`` in a fresh process; returns the sweep folder."""
-    code = (prelude + "\nimport sys\nfrom predilect_jax import cli\n"
+    code = (prelude + "\nimport sys\nfrom predilect_jax.cli import main as cli\n"
             f"sys.exit(cli.main({['sweep', *GRID, '--out', str(out), *extra]!r}))")
     e = {**os.environ, **(env or {})}
     e.setdefault("JAX_COMPILATION_CACHE_DIR", str(ROOT / ".cache" / "jax"))
@@ -122,7 +122,7 @@ def test_summary_numbers_match_the_csvs(reference):
 
 SIGNAL_AT_CHUNK = """
 import os, signal
-from predilect_jax import display
+from predilect_jax.cli import display
 _orig = display.SweepDisplay.__call__
 def _signal(self, event, **info):
     _orig(self, event, **info)
@@ -599,7 +599,7 @@ def test_a_signal_stops_after_the_chunk_with_a_checkpoint_and_resume_is_exact(
 TWO_SIGTERMS_DURING_A_SAVE = """
 import os, signal
 import orbax.checkpoint as ocp
-from predilect_jax import display
+from predilect_jax.cli import display
 from predilect_jax.runs import checkpoint
 _orig_call = display.SweepDisplay.__call__
 def _call(self, event, **info):

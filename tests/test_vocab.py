@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.language.backends import make_backend
 from predilect_jax.language.cache import CachedBackend
 from predilect_jax.language.tasks import task_language

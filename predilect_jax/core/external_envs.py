@@ -133,23 +133,3 @@ def _check_state(label: str, stage: str, s: Any, names: tuple[str, ...], n_obs: 
             raise ConfigError(f"env {label!r}: {stage} returns state.{k} of shape "
                               f"{tuple(getattr(s, k).shape)}; a scalar is needed")
 
-
-def check_option(name: str, option: str = "--env") -> None:
-    """``--env NAME``: a one-line UsageError naming the envs there are when ``name`` is none
-    of them, or what is wrong with the env of one's own it names."""
-    from predilect_jax.argtypes import UsageError
-    from predilect_jax.config import BUILTIN, ENVS, env_names
-
-    eps = external.entry_points()
-    if name in BUILTIN and name in eps:
-        value, dist = eps[name]
-        raise UsageError(f"{option} {name!r}: the entry point {name} = {value} of package "
-                         f"{dist} clashes with the built-in env {name!r}; rename the entry "
-                         "point")
-    if name not in ENVS and not external.is_spec(name) and name not in eps:
-        raise UsageError(f"{option} {name!r} is unknown; allowed: {', '.join(env_names())}, or "
-                         "pkg.module:ClassName of your own (docs/your-own-env.md)")
-    try:
-        env_facts(name)
-    except ConfigError as e:
-        raise UsageError(f"{option}: {e}") from e

@@ -150,7 +150,7 @@ def invoked_as(argv0: str | None = None) -> str:
     import sys
 
     prog = argv0 if argv0 is not None else (sys.argv[0] if sys.argv and sys.argv[0] else "")
-    if not prog or prog.endswith(("cli.py", "__main__.py")) or prog in ("-c", "-m"):
+    if not prog or prog.endswith("__main__.py") or prog in ("-c", "-m"):  # -m: cli/__main__
         return f"{sys.executable} -m predilect_jax.cli"
     if os.sep not in prog:
         found = shutil.which(prog)

@@ -1,8 +1,9 @@
 """The ``predilect`` command line's entry point: parses (``parser``), dispatches to the
 commands (``commands``: training, sweeps, plots; ``run_commands``: evaluate, export;
-``language.commands``: explain, llm-eval; ``feedback.cli``: the labelling study's) and turns
-every error into one line. Nothing imports this module but the console script: the commands
-take their names from the floors below it (``argtypes``, ``run_options``, ``parser``)."""
+``language_commands``: explain, llm-eval; ``feedback_commands``: the labelling study's) and
+turns every error into one line. Nothing imports this module but the console script and
+``python -m predilect_jax.cli`` (``__main__``): the commands take their names from the modules
+below it (``argtypes``, ``run_options``, ``parser``)."""
 
 from __future__ import annotations
 
@@ -11,17 +12,14 @@ import os
 import sys
 import time
 
-from predilect_jax.argtypes import (  # noqa: F401 - the option types, re-exported
-    UsageError, _check_out, _check_out_file, _csv, _float, _int, _positive_int, _sizes)
-from predilect_jax.parser import build_parser
-from predilect_jax.run_options import (  # noqa: F401 - re-exported
-    RUN_SETTINGS, _add_run_options, run_settings, setting_flag)
+from predilect_jax.cli.argtypes import UsageError
+from predilect_jax.cli.parser import build_parser
 
 
 def command(name: str):
     """The function that runs command ``name`` (imported on demand: ``--help`` stays fast)."""
-    from predilect_jax import commands, run_commands
-    from predilect_jax.language import commands as language
+    from predilect_jax.cli import commands, run_commands
+    from predilect_jax.cli import language_commands as language
 
     return {"train": commands.cmd_train, "sweep": commands.cmd_sweep,
             "compare": commands.cmd_compare, "plot": commands.cmd_plot,
@@ -67,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
             parser.print_help()
             return 2
         if hasattr(args, "vocab"):  # also clears one an earlier in-process call loaded
-            from predilect_jax.language.commands import use_vocab_file
+            from predilect_jax.cli.language_commands import use_vocab_file
 
             use_vocab_file(args.vocab)
         args.started = started
@@ -92,11 +90,3 @@ def main(argv: list[str] | None = None) -> int:
         text, status = _one_line(e)
         print(f"predilect: error: {text}", file=sys.stderr)
         return status
-
-
-
-
-if __name__ == "__main__":  # run as the module itself, so its errors are the ones caught
-    from predilect_jax.cli import main as _main
-
-    sys.exit(_main())

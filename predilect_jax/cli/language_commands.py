@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from predilect_jax.argtypes import UsageError, _check_out, _check_out_file
+from predilect_jax.cli.argtypes import UsageError, _check_out, _check_out_file
 
 
 def use_vocab_file(path: str | None) -> None:

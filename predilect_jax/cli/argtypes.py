@@ -119,3 +119,23 @@ def _sizes(name):
                                              "integers up to 65536, e.g. 256,256")
         return sizes
     return parse
+
+
+def check_option(name: str, option: str = "--env") -> None:
+    """``--env NAME``: a one-line UsageError naming the envs there are when ``name`` is none
+    of them, or what is wrong with the env of one's own it names."""
+    from predilect_jax.config import BUILTIN, ENVS, ConfigError, env_facts, env_names, external
+
+    eps = external.entry_points()
+    if name in BUILTIN and name in eps:
+        value, dist = eps[name]
+        raise UsageError(f"{option} {name!r}: the entry point {name} = {value} of package "
+                         f"{dist} clashes with the built-in env {name!r}; rename the entry "
+                         "point")
+    if name not in ENVS and not external.is_spec(name) and name not in eps:
+        raise UsageError(f"{option} {name!r} is unknown; allowed: {', '.join(env_names())}, or "
+                         "pkg.module:ClassName of your own (docs/your-own-env.md)")
+    try:
+        env_facts(name)
+    except ConfigError as e:
+        raise UsageError(f"{option}: {e}") from e

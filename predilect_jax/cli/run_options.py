@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from predilect_jax.argtypes import (_MAX_STEPS, _csv, _float, _int, _nonnegative_int,
+from predilect_jax.cli.argtypes import (_MAX_STEPS, _csv, _float, _int, _nonnegative_int,
                                     _positive_int, _sizes)
 from predilect_jax.config import env_names
 
@@ -33,7 +33,7 @@ def run_settings(args) -> dict[str, object]:
         if getattr(args, dest, None) is not None:
             out[path] = getattr(args, dest)
     if getattr(args, "env_kwargs", None):  # an env's own settings, by its config's field names
-        from predilect_jax.argtypes import UsageError
+        from predilect_jax.cli.argtypes import UsageError
         from predilect_jax.config import ConfigError
         from predilect_jax.config.external import parse_kwargs
 

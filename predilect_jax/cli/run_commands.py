@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from predilect_jax.argtypes import UsageError, _check_out, _check_out_file
+from predilect_jax.cli.argtypes import UsageError, _check_out, _check_out_file
 
 VIDEO_EXTENSIONS = (".mp4", ".webm", ".gif", ".webp")
 MAX_VIDEO_RUNS = 8
@@ -44,7 +44,7 @@ def _check_video(args, wanted: list[str] | None, names: list[str]) -> None:
 
 
 def cmd_evaluate(args) -> int:
-    from predilect_jax.commands import _setup_jax_cache
+    from predilect_jax.cli.commands import _setup_jax_cache
 
     folder = _check_folder(args.folder)
     if not 0 <= args.seed < 2**32:
@@ -112,7 +112,7 @@ def _write_video(loaded, args) -> None:
 
 
 def cmd_export(args) -> int:
-    from predilect_jax.commands import _setup_jax_cache
+    from predilect_jax.cli.commands import _setup_jax_cache
 
     folder = _check_folder(args.folder)
     _check_out(args.out)

@@ -8,9 +8,9 @@ import sys
 import time
 from pathlib import Path
 
-from predilect_jax.argtypes import UsageError, _check_out
-from predilect_jax.parser import build_parser
-from predilect_jax.run_options import run_settings, setting_flag
+from predilect_jax.cli.argtypes import UsageError, _check_out, check_option
+from predilect_jax.cli.parser import build_parser
+from predilect_jax.cli.run_options import run_settings, setting_flag
 from predilect_jax.config import TRUE_REWARD, presets
 from predilect_jax.config.fields import config_fields
 
@@ -28,9 +28,9 @@ def _setup_jax_cache() -> None:
 
 
 def _check_common(args) -> None:
-    from predilect_jax.core import external_envs, teacher
+    from predilect_jax.core import teacher
 
-    external_envs.check_option(args.env)  # one of ours or one's own (docs/your-own-env.md)
+    check_option(args.env)  # one of ours or one's own (docs/your-own-env.md)
     if args.preset not in presets.PRESETS:
         raise UsageError(
             f"--preset {args.preset!r} is unknown; allowed: {', '.join(presets.PRESETS)}"
@@ -101,7 +101,7 @@ def cmd_train(args) -> int:
 def _sweep_args() -> tuple[str, ...]:
     """The options a sweep records in sweep.json ("args") and reads back on resume: every run
     setting (by its option's dest), the generated config flags and the sweep's own options."""
-    from predilect_jax.run_options import RUN_SETTINGS
+    from predilect_jax.cli.run_options import RUN_SETTINGS
 
     build_parser()  # declares the run settings
     return ("env", "env_kwargs", "preset", "seeds", "seed", "methods", "queries", "checkpoint_every",
@@ -282,7 +282,7 @@ def _sweep(args) -> dict:
 
         jax.distributed.initialize()
     _setup_jax_cache()
-    from predilect_jax.display import SweepDisplay
+    from predilect_jax.cli.display import SweepDisplay
 
     if not args.resume:
         folder = results.new_run_dir(args.out, args.name or f"{args.env}-sweep")
@@ -393,7 +393,7 @@ def cmd_reward_bench(args) -> int:
 
 
 def cmd_feedback(args) -> int:
-    from predilect_jax.feedback.cli import run
+    from predilect_jax.cli.feedback_commands import run
 
     return run(args, UsageError)
 

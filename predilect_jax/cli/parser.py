@@ -1,16 +1,16 @@
 """The ``predilect`` argument parser: every command's options. The option types are in
 ``argtypes``, a run's options (each a setting of its config) in ``run_options``; the commands
-themselves are in ``commands``, ``run_commands`` and ``language.commands``, and ``cli`` is the
-entry point that dispatches to them."""
+themselves are in ``commands``, ``run_commands``, ``language_commands`` and
+``feedback_commands``, and ``main`` is the entry point that dispatches to them."""
 
 from __future__ import annotations
 
 import argparse
 
-from predilect_jax.argtypes import UsageError, _csv, _float, _int, _positive_int
+from predilect_jax.cli.argtypes import UsageError, _csv, _float, _int, _positive_int
 from predilect_jax.config import LEARNED_METHODS, METHOD_TABLE, TRUE_REWARD
 from predilect_jax.config import env_names
-from predilect_jax.run_options import _add_run_options
+from predilect_jax.cli.run_options import _add_run_options
 
 
 def package_version() -> str:
@@ -122,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="held-out pairs scored per run (default: 2000)")
     rb.add_argument("--json", action="store_true", help="print the summary rows as JSON")
 
-    from predilect_jax.feedback.cli import add_commands
+    from predilect_jax.cli.feedback_commands import add_commands
 
     add_commands(sub, _positive_int)
 

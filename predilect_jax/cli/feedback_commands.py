@@ -186,7 +186,7 @@ def run(args, usage_error) -> int:
             print(json.dumps(rep, indent=2) if args.json else study.report_markdown(rep))
             return 0
         if cmd == "train":
-            from predilect_jax.display import SweepDisplay
+            from predilect_jax.cli.display import SweepDisplay
 
             display = SweepDisplay(quiet=False, folder=Path(args.run))
             with display:
