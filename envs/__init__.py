@@ -6,7 +6,14 @@ The envs' settings and the registry of what is known of each env without buildin
 class, module, features) are ``envs.config`` (``ENVS``), which imports no jax: importing this
 package loads nothing more, ``make`` imports an env's module when it builds one. The package
 stands alone: it imports nothing of ``predilect_jax``, whose config floor reads env facts from
-``envs.config`` and re-exports them.
+``envs.config`` and re-exports them. Its modules: ``config`` (``ConfigError``, every env's
+settings, the registry ``ENVS``: per env its config class, implementation module and class,
+feature names and directions, key event), ``base`` (the MJX and plain-JAX base classes), one
+module per env (``target``, ``reacher``, ``halfcheetah``, ``walker2d``, ``social_nav``: physics,
+observations, rewards, the feature columns the registry names), ``wrappers`` (time limits and
+auto-reset).
+
+May import: ``MAY_IMPORT``: nothing of the project.
 """
 
 from __future__ import annotations
@@ -61,6 +68,8 @@ def make(name: str, **overrides: Any):
                 setattr(env, attr, value)
     return env
 
+
+MAY_IMPORT = ()  # see the docstring
 
 __all__ = ["ConfigError", "make", "names", "register", "config_class", "module_name", "is_mjx",
            "mjx_names", "require_mjx", "EnvFacts", "ENVS"]

@@ -12,7 +12,7 @@ and, in ``MAY_IMPORT``, which other packages of the project it may import
 ``core``, ``runs``, ``feedback``, ``analysis``, ``cli``; ``envs`` is a package of its own beside
 this one.
 
-May import: ``MAY_IMPORT``, every package; nothing of the project imports this package's own
+May import: ``MAY_IMPORT``: every package; nothing of the project imports this package's own
 modules.
 """
 

@@ -1,6 +1,8 @@
-"""The shape of the code: one module per concern, a config floor that imports no training code,
-envs that know nothing of language."""
+"""The shape of the code: one module per concern, grouped by concern into packages, each of which
+declares in its ``__init__`` what it may import (``MAY_IMPORT``); a config floor that imports no
+training code; envs that stand alone and know nothing of language."""
 
+import ast
 import subprocess
 import sys
 from pathlib import Path
@@ -135,16 +137,75 @@ def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
 def test_the_import_graph_has_no_circles():
     """No two modules import each other, directly or round a circle, at load time or inside a
     function: the envs stand alone (their settings and registry are ``envs.config``, which the
-    config floor reads; no env module imports ``predilect_jax``), the parser lives below the entry point (nothing imports ``cli``), a task's words and
-    their lookup live together (``language.tasks``), the backends' base class has its own
-    module (``language.backend``)."""
+    config floor reads; no env module imports ``predilect_jax``), the parser lives below the
+    entry point (nothing imports ``cli.main``), a task's words and their lookup live together
+    (``language.tasks``), the backends' base class has its own module (``language.backend``)."""
     edges = _import_graph()
     assert {e for m in edges if m.startswith("predilect_jax.config") for e in edges[m]
             if e.startswith("envs")} == {"envs.config"}
     assert [m for m in edges if m.startswith("envs")
             and any(e.startswith("predilect_jax") for e in edges[m])] == []
-    assert [m for m, e in edges.items() if "predilect_jax.cli" in e] == []
+    assert [m for m, e in edges.items() if "predilect_jax.cli.main" in e] == [
+        "predilect_jax.cli.__main__"]  # ``python -m predilect_jax.cli``
     assert _cycles(edges) == []
+
+
+def _package(module: str) -> str:
+    """The package a module belongs to: ``envs``, a subpackage of ``predilect_jax`` by its name
+    (``core``, ``runs``, ...), or ``predilect_jax`` for the package's own modules (the API)."""
+    parts = module.split(".")
+    if parts[0] == "envs":
+        return "envs"
+    if len(parts) > 1 and (ROOT / "predilect_jax" / parts[1] / "__init__.py").exists():
+        return parts[1]
+    return "predilect_jax"
+
+
+def _may_import() -> dict[str, tuple[str, ...]]:
+    """Per package, the ``MAY_IMPORT`` its ``__init__`` declares (read, not imported)."""
+    out = {}
+    for init in [ROOT / "envs" / "__init__.py", ROOT / "predilect_jax" / "__init__.py",
+                 *sorted((ROOT / "predilect_jax").glob("*/__init__.py"))]:
+        tree = ast.parse(init.read_text())
+        doc = ast.get_docstring(tree) or ""
+        assert "May import:" in doc, f"{init.relative_to(ROOT)}: no 'May import:' paragraph"
+        rules = [ast.literal_eval(n.value) for n in tree.body if isinstance(n, ast.Assign)
+                 and [getattr(t, "id", None) for t in n.targets] == ["MAY_IMPORT"]]
+        assert len(rules) == 1, f"{init.relative_to(ROOT)}: no MAY_IMPORT"
+        name = init.parent.name
+        out[name] = tuple(rules[0])
+    return out
+
+
+def test_every_package_declares_what_it_may_import():
+    may = _may_import()
+    assert set(may) == {"envs", "predilect_jax", "config", "language", "core", "runs",
+                        "feedback", "analysis", "cli"}
+    for package, allowed in may.items():
+        assert set(allowed) <= set(may) - {package, "predilect_jax"}, package
+    assert _cycles({p: set(a) for p, a in may.items()}) == []  # the packages stack in layers
+
+
+def test_every_import_is_one_its_package_may_make():
+    """Each import across packages is one the importing package's ``MAY_IMPORT`` allows, at load
+    time or inside a function: read from the packages, not restated here."""
+    may = _may_import()
+    bad = sorted(f"{m} imports {t}" for m, ts in _import_graph().items() for t in ts
+                 if _package(t) != _package(m) and _package(t) not in may[_package(m)])
+    assert bad == []
+
+
+def test_the_rules_keep_the_floor_the_language_and_the_entry_point_apart():
+    """What the rules say, in the words of docs/design.md: the config floor imports nothing of
+    the project but the envs' registry, the envs nothing at all; the compiled core reads only
+    the settings and the envs; the language layer never reads envs or training code; nothing
+    imports the command line but the Python API, and nothing imports the API."""
+    may = _may_import()
+    assert may["envs"] == () and may["config"] == ("envs",)
+    assert set(may["core"]) == {"config", "envs"}
+    assert set(may["language"]) == {"config"}
+    assert [p for p, a in may.items() if "cli" in a] == ["predilect_jax"]
+    assert [p for p, a in may.items() if "predilect_jax" in a] == []
 
 
 def test_the_cycle_finder_finds_a_circle():

@@ -6,7 +6,7 @@ graded policies, reward models trained on them by ``train_reward``, held-out sco
 (``reward_bench``), and its host side: pool cache, batches by budget, summary, plots
 (``reward_bench_run``).
 
-May import: ``MAY_IMPORT``, the runs, the compiled core, the settings, the envs, and the
+May import: ``MAY_IMPORT``: the runs, the compiled core, the settings, the envs, and the
 feedback package for its frames (``feedback.render``).
 """
 

@@ -8,7 +8,7 @@ and ``--vocab`` files (``language_commands``); the labelling study's commands
 (``feedback_commands``); the progress bar and live table (``display``); the entry point: parse,
 dispatch, every error as one line (``main``; ``python -m predilect_jax.cli`` is ``__main__``).
 
-May import: ``MAY_IMPORT``, every package below it (the commands import theirs on demand).
+May import: ``MAY_IMPORT``: every package below it (the commands import theirs on demand).
 Nothing of the project imports the command line but the Python API (``predilect_jax.api``, which
 runs its parser and commands), and nothing at all imports its entry point ``main``.
 """

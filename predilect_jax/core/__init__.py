@@ -8,7 +8,7 @@ queries, each on the smallest row bucket that holds them (``reward_training``); 
 the compiled program (``init``, ``step_chunk``, ``train``; ``train``); envs of one's own checked
 by one traced reset and step, ``register_env`` and ``check_env`` (``external_envs``).
 
-May import: ``MAY_IMPORT``, the settings and the envs; nothing that runs on the host around a
+May import: ``MAY_IMPORT``: the settings and the envs; nothing that runs on the host around a
 program (runs, analysis, the command line).
 """
 
