@@ -1,4 +1,9 @@
-"""Environments with per-step features, and their registry.
+"""Environments with per-step features, and their registry: ``config`` (``ConfigError``, every
+env's settings, the registry ``ENVS``: per env its config class, implementation module and
+class, feature names and directions, key event), ``base`` (the MJX and plain-JAX base classes),
+one module per env (``target``, ``reacher``, ``halfcheetah``, ``walker2d``, ``social_nav``:
+physics, observations, rewards, the feature columns the registry names), ``wrappers`` (time
+limits and auto-reset).
 
 ``make(name, **overrides)`` builds an env from its default config with fields replaced by
 ``overrides``; unknown names or fields raise ``ConfigError`` naming the value and what is allowed.
@@ -6,12 +11,7 @@ The envs' settings and the registry of what is known of each env without buildin
 class, module, features) are ``envs.config`` (``ENVS``), which imports no jax: importing this
 package loads nothing more, ``make`` imports an env's module when it builds one. The package
 stands alone: it imports nothing of ``predilect_jax``, whose config floor reads env facts from
-``envs.config`` and re-exports them. Its modules: ``config`` (``ConfigError``, every env's
-settings, the registry ``ENVS``: per env its config class, implementation module and class,
-feature names and directions, key event), ``base`` (the MJX and plain-JAX base classes), one
-module per env (``target``, ``reacher``, ``halfcheetah``, ``walker2d``, ``social_nav``: physics,
-observations, rewards, the feature columns the registry names), ``wrappers`` (time limits and
-auto-reset).
+``envs.config`` and re-exports them.
 
 May import: ``MAY_IMPORT``: nothing of the project.
 """

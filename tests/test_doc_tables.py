@@ -36,7 +36,8 @@ def test_every_generated_table_agrees_with_its_files():
 
 
 def _copy(tmp_path, dt):
-    """The docs and the result files (not plots, metrics or logs) under ``tmp_path``."""
+    """The docs, the result files (not plots, metrics or logs) and the packages' sources (for
+    the map of modules) under ``tmp_path``."""
     for doc in dt.DOCS:
         (tmp_path / doc).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(ROOT / doc, tmp_path / doc)
@@ -45,7 +46,24 @@ def _copy(tmp_path, dt):
                         ignore=shutil.ignore_patterns("*.png", "*.svg", "*.csv", "*.jsonl",
                                                       "*.log"), dirs_exist_ok=True)
     shutil.copytree(ROOT / "benchmarks" / "results", tmp_path / "benchmarks" / "results")
+    for package in ("envs", "predilect_jax"):
+        shutil.copytree(ROOT / package, tmp_path / package,
+                        ignore=shutil.ignore_patterns("__pycache__"))
     return tmp_path
+
+
+def test_the_map_of_modules_is_the_packages_own(tmp_path):
+    """design.md's module-map is read from each package's ``__init__``: a changed rule or a
+    module added to a package makes it stale."""
+    dt = _doc_tables()
+    root = _copy(tmp_path, dt)
+    init = root / "predilect_jax" / "core" / "__init__.py"
+    init.write_text(init.read_text().replace('MAY_IMPORT = ("config", "envs")',
+                                             'MAY_IMPORT = ("config",)'))
+    assert dt.stale(root) == ["docs/design.md: module-map"]
+    init.write_text((ROOT / "predilect_jax" / "core" / "__init__.py").read_text())
+    (root / "predilect_jax" / "runs" / "extra.py").write_text("")
+    assert dt.stale(root) == ["docs/design.md: module-map"]
 
 
 def test_a_changed_result_or_a_changed_table_is_caught(tmp_path):
