@@ -1,6 +1,6 @@
 """The option types of the command line: argparse ``type=`` functions that check a value and
-name it when it is bad, output-path checks, and ``UsageError``, the one-line error of bad
-command-line input."""
+name it when it is bad, output-path checks, the ``--env`` check (``check_option``), and
+``UsageError``, the one-line error of bad command-line input."""
 
 from __future__ import annotations
 
