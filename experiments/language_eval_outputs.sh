@@ -19,7 +19,7 @@
 #
 #   bash experiments/language_eval_outputs.sh dev-k-4dbfdd5 d56e036
 #
-# Then `python experiments/doc_tables.py` rewrites docs/language.md's tables from these files.
+# Then `python tools/doc_tables.py` rewrites docs/language.md's tables from these files.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 py=${PY:-$root/.venv/bin/python}
@@ -166,8 +166,8 @@ at the commit and ran there, on this checkout's data files:
 Where the data column names several files, they were joined in that order into one DATA file.
 \`--allow-skips\` only keeps the exit status 0; a skipped line counts as found nothing either
 way. A JSON holds the scores over all items and per task (\`per_task\`), the \`counts\`
-behind them, the skip reasons and the skipped lines. \`experiments/doc_tables_language.py\`
-makes docs/language.md's tables from these files (\`python experiments/doc_tables.py\`;
+behind them, the skip reasons and the skipped lines. \`tools/doc_tables_language.py\`
+makes docs/language.md's tables from these files (\`python tools/doc_tables.py\`;
 \`--check\` compares); the figures its prose quotes from them are checked by
 \`tests/test_doc_tables_language.py\`.
 

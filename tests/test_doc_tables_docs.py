@@ -1,5 +1,5 @@
 """The README's and docs/'s sweep, timing and benchmark-text tables follow their files
-(experiments/doc_tables_docs.py): a number changed in a file names exactly its table."""
+(tools/doc_tables_docs.py): a number changed in a file names exactly its table."""
 
 import json
 import shutil

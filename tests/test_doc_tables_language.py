@@ -1,5 +1,5 @@
 """docs/language.md's score tables are the recorded llm-eval outputs'
-(experiments/results/language-eval/, made by experiments/doc_tables_language.py), and so are
+(experiments/results/language-eval/, made by tools/doc_tables_language.py), and so are
 the figures its prose quotes (PROSE below): a number changed in a recorded file or in the doc
 fails here; the newest recording is the current rules' output where their code is the recorded
 commit's."""

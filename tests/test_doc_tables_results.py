@@ -1,6 +1,6 @@
 """The tables of experiments/results/*/README.md are their folders' committed result files
-(experiments/doc_tables_results.py and doc_tables_results_qe.py, written and checked by
-experiments/doc_tables.py): a number changed on either side fails here."""
+(tools/doc_tables_results.py and doc_tables_results_qe.py, written and checked by
+tools/doc_tables.py): a number changed on either side fails here."""
 
 import json
 import shutil

@@ -1,5 +1,5 @@
 """Every measured figure in the README's and docs/'s prose comes from a committed file: it
-sits inside a generated block (``experiments/doc_tables.py`` writes those from the result
+sits inside a generated block (``tools/doc_tables.py`` writes those from the result
 files) or is a constant on the allow-list below (a version, a rule's declared threshold, a
 number from the paper). A figure is a decimal, a percentage, a ratio (``2.5x``), a duration
 or a throughput; counts and settings written as integers ("20 seeds", "400 queries") are
@@ -77,7 +77,7 @@ def test_every_page_is_checked_or_pending():
 
 def test_a_figure_is_caught_in_prose_and_not_in_a_generated_block_or_code():
     doc = ("PREDILECT reached 9.40 in 5 min, 2.5x faster, 97.5% of features.\n"
-           "<!-- generated: t (experiments/doc_tables.py) -->\n| 9.40 | 3.1 s |\n"
+           "<!-- generated: t (tools/doc_tables.py) -->\n| 9.40 | 3.1 s |\n"
            "<!-- end generated -->\n`--ppo.learning-rate 3e-4 0.5` and\n```\nx = 1.25\n```\n"
            "20 seeds at 400 queries, 95% intervals, Python 3.12.\n")
     assert prose_figures(doc) == [(1, "9.40"), (1, "5 min"), (1, "2.5x"), (1, "97.5%")]

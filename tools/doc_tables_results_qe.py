@@ -1,5 +1,5 @@
 """The results tables of experiments/results/query-efficiency/README.md, generated from the
-folder's committed files (loaded by experiments/doc_tables.py, which writes and checks them).
+folder's committed files (loaded by tools/doc_tables.py, which writes and checks them).
 
 - RL budget curves: each method's mean final true return with its 95% interval from the
   parts' ``summary.json`` (one sweep per budget, or one for all), the paired difference from

@@ -2,12 +2,12 @@
 
 Each table sits between two markers in its markdown file::
 
-    <!-- generated: NAME (experiments/doc_tables.py) -->
+    <!-- generated: NAME (tools/doc_tables.py) -->
     | ... |
     <!-- end generated -->
 
-    .venv/bin/python experiments/doc_tables.py            # rewrites every marked table
-    .venv/bin/python experiments/doc_tables.py --check    # exit 1, naming the tables that differ
+    .venv/bin/python tools/doc_tables.py            # rewrites every marked table
+    .venv/bin/python tools/doc_tables.py --check    # exit 1, naming the tables that differ
 
 The tables of this module are the README's and docs/'s query-efficiency and benchmark tables;
 ``doc_tables_*.py`` beside it add their own (each defines ``TABLES`` and the ``DOCS`` it
@@ -33,7 +33,7 @@ QE = Path("experiments/results/query-efficiency")
 QE_ARCHIVE = Path("experiments/archive/query-efficiency")  # the tanh-head target runs
 DOCS = ("README.md", "docs/benchmarks.md", "docs/design.md", "docs/feedback.md")
 BUDGETS = (10, 25, 50, 100)
-MARK = re.compile(r"<!-- generated: (?P<name>[\w-]+) \(experiments/doc_tables.py\) -->\n"
+MARK = re.compile(r"<!-- generated: (?P<name>[\w-]+) \(tools/doc_tables.py\) -->\n"
                   r"(?P<body>.*?)<!-- end generated -->", re.S)
 
 
@@ -235,7 +235,7 @@ def render(text: str, root: Path = ROOT) -> str:
         name = m["name"]
         if name not in TABLES:
             raise KeyError(f"unknown generated table {name!r}; known: {', '.join(TABLES)}")
-        return (f"<!-- generated: {name} (experiments/doc_tables.py) -->\n"
+        return (f"<!-- generated: {name} (tools/doc_tables.py) -->\n"
                 f"{TABLES[name](root)}\n<!-- end generated -->")
     return MARK.sub(one, text)
 
@@ -254,7 +254,7 @@ def main(argv: list[str]) -> int:
     if argv == ["--check"]:
         bad = stale()
         for b in bad:
-            print(f"stale: {b} (run: python experiments/doc_tables.py)")
+            print(f"stale: {b} (run: python tools/doc_tables.py)")
         return 1 if bad else 0
     if argv:
         print("usage: doc_tables.py [--check]", file=sys.stderr)

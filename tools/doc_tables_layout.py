@@ -1,5 +1,5 @@
 """docs/design.md's map of modules, one row per package, from the packages themselves (loaded by
-``experiments/doc_tables.py``): what each owns (its ``__init__`` docstring's first paragraph),
+``tools/doc_tables.py``): what each owns (its ``__init__`` docstring's first paragraph),
 its modules (the files in it) and what it may import (its ``MAY_IMPORT`` and the docstring's
 "May import:" paragraph), read without importing anything. ``tests/test_layout.py`` checks the
 imports against the same rules."""

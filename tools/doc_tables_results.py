@@ -2,7 +2,7 @@
 are doc_tables_results_qe.py's), generated from each folder's committed files: the sweeps'
 ``summary.json``, ``reacher-reward-variants-cpu/output.txt`` and the recorded offline fits
 ``benchmarks/results/reward_check-reacher*-cpu.json``. Loaded by
-experiments/doc_tables.py, which writes and checks them.
+tools/doc_tables.py, which writes and checks them.
 
 Some tables have columns computed from the runs' per-update metrics (``runs/*/metrics.csv``),
 which the results folders do not commit; those cells are held here as the READMEs have them

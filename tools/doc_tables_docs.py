@@ -1,5 +1,5 @@
 """The README's and docs/'s tables of sweep results, benchmark text outputs and the labelling
-server's load test, each from its committed files (loaded by ``experiments/doc_tables.py``)."""
+server's load test, each from its committed files (loaded by ``tools/doc_tables.py``)."""
 
 from __future__ import annotations
 

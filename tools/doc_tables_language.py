@@ -4,7 +4,7 @@ Every file is ``experiments/results/language-eval/NAME-COMMIT.json``: the offlin
 commit COMMIT on the data set NAME (one file of ``experiments/language/``, or a set's files
 joined), recorded by ``experiments/language_eval_outputs.sh``. A row over a whole set reads its
 file's top level, a task's row its ``per_task`` entry, a part's row the part's own file.
-Loaded by ``experiments/doc_tables.py`` (standard library only).
+Loaded by ``tools/doc_tables.py`` (standard library only).
 """
 
 from __future__ import annotations

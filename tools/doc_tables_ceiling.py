@@ -1,6 +1,6 @@
 """The tables of experiments/results/ceiling/README.md, generated from the folder's committed
 ``summary.json``, ``selection.json`` (``experiments/ceiling.py``) and each sweep folder's
-``diagnosis.json`` (loaded by experiments/doc_tables.py, which writes and checks them).
+``diagnosis.json`` (loaded by tools/doc_tables.py, which writes and checks them).
 
 - ``ceiling-FOLDER``: per setting and method, the normalised final return at each budget
   with its 95% interval, and the two anchors;

@@ -1,5 +1,5 @@
 """The README's quote of its first command, generated from the recorded output
-(experiments/results/compare/output.txt; loaded by experiments/doc_tables.py, which writes and
+(experiments/results/compare/output.txt; loaded by tools/doc_tables.py, which writes and
 checks it): the two closing lines, as a code block; and the table of how often a compare of
 each budget and seed count tells the methods apart (compare/power/power.json)."""
 
