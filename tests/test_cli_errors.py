@@ -7,9 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from predilect_jax import cli, commands
-from predilect_jax.cli import main
-from predilect_jax.summary import read_run
+from predilect_jax.cli import main as cli
+from predilect_jax.cli import commands
+from predilect_jax.cli.main import main
+from predilect_jax.runs.summary import read_run
 
 
 @pytest.fixture(scope="module")

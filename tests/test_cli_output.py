@@ -8,9 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from predilect_jax import cli, results
-from predilect_jax.config.envs import env_names
-from predilect_jax.multiplier import describe
+from predilect_jax.cli import main as cli
+from predilect_jax.runs import results
+from predilect_jax.config import env_names
+from predilect_jax.analysis.multiplier import describe
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -39,7 +40,7 @@ def test_invoked_as_names_a_command_the_shell_finds(monkeypatch, tmp_path):
     assert results.invoked_as("./predilect") == os.path.join(".", "predilect")
     outside = os.path.abspath(os.path.join(tmp_path, "..", "elsewhere", "predilect"))
     assert results.invoked_as(outside) == outside
-    assert results.invoked_as("/x/predilect_jax/cli.py") == f"{sys.executable} -m predilect_jax.cli"
+    assert results.invoked_as("/x/predilect_jax/cli/__main__.py") == f"{sys.executable} -m predilect_jax.cli"
     assert results.invoked_as("-c") == f"{sys.executable} -m predilect_jax.cli"
     monkeypatch.setattr("shutil.which", lambda name: "/usr/bin/" + name)
     assert results.invoked_as("predilect") == "predilect"  # on PATH: as typed
@@ -81,7 +82,7 @@ def test_help_gives_the_default_envs_real_defaults(capsys):
 
 
 def test_a_setting_with_a_short_flag_is_listed_once_and_accepted_under_both(capsys):
-    from predilect_jax.parser import build_parser
+    from predilect_jax.cli.parser import build_parser
 
     text = _help("sweep", capsys)
     assert "--ensemble ENSEMBLE" in text and "--pref.ensemble" not in text
@@ -91,7 +92,7 @@ def test_a_setting_with_a_short_flag_is_listed_once_and_accepted_under_both(caps
 
 
 def test_plot_bands_are_a_standard_error_below_six_seeds_and_a_ci_from_six():
-    from predilect_jax.plots import FEW_SEEDS, _band
+    from predilect_jax.analysis.plots import FEW_SEEDS, _band
 
     rng = np.random.default_rng(0)
     few = rng.normal(0, 1, (3, 40))
@@ -134,7 +135,7 @@ class _Mark:  # says on stderr when jax is first imported
             sys.stderr.write("<jax imported>\\n")
         return None
 sys.meta_path.insert(0, _Mark())
-from predilect_jax.cli import main
+from predilect_jax.cli.main import main
 sys.exit(main(sys.argv[1:]))
 """
 
@@ -196,7 +197,7 @@ def test_no_status_line_where_stderr_is_not_a_terminal(capsys):
 
 
 def test_the_compiling_line_gives_the_last_compile_time_of_the_same_program(tmp_path):
-    from predilect_jax.display import COMPILE_TIMES, compile_key, compiling_line, record_compile
+    from predilect_jax.cli.display import COMPILE_TIMES, compile_key, compiling_line, record_compile
 
     key, other = compile_key({"env": "target"}, 40), compile_key({"env": "target"}, 41)
     assert key != other

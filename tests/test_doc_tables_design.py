@@ -1,5 +1,5 @@
 """docs/design.md's tables and generated sentences follow their files
-(experiments/doc_tables_design.py, and the Reacher probe's table of doc_tables_docs.py): a
+(tools/doc_tables_design.py, and the Reacher probe's table of doc_tables_docs.py): a
 number changed in a file names exactly its table."""
 
 import json

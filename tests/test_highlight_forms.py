@@ -6,9 +6,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import highlights, segments, teacher
-from predilect_jax.highlights import FORMS, Explanation, find_batch, highlight_losses
-from predilect_jax.train import DynamicParams, TrainConfig, make_train, preferred, rejected
+from predilect_jax.core import highlights, segments, teacher
+from predilect_jax.core.highlights import FORMS, Explanation, find_batch, highlight_losses
+from predilect_jax.core.train import DynamicParams, TrainConfig, make_train, preferred, rejected
 
 
 def _one_window(t=10, j=6, sentiment=1.0, length=3):
@@ -212,7 +212,7 @@ def test_paper_literal_preset_is_eq7_the_threshold_explainer_and_the_paper_featu
 def test_configs_recorded_before_highlight_forms_rebuild_as_the_literal_form():
     import json
 
-    from predilect_jax.results import _jsonable
+    from predilect_jax.runs.results import _jsonable
 
     cfg = TrainConfig.from_preset("target", "smoke", highlight_form="bounded-scaled",
                                   explainer_mode="comparative")
@@ -224,11 +224,11 @@ def test_configs_recorded_before_highlight_forms_rebuild_as_the_literal_form():
 
 
 def test_explain_features_paper_on_the_command_line():
-    from predilect_jax import cli
+    from predilect_jax.cli import main as cli
 
     args = cli.build_parser().parse_args(["sweep", "--env", "reacher", "--preset", "smoke",
                                           "--explain-features", "paper"])
-    from predilect_jax.commands import run_config
+    from predilect_jax.cli.commands import run_config
 
     cfg = run_config(args, "baseline", 40)
     assert cfg.explain_features == ("fingertip_distance",)
@@ -240,7 +240,7 @@ def test_gradient_cosine_tells_highlights_that_agree_from_ones_that_fight(target
                                                                           sentiment, sign):
     """With the paper form, a positive window in the preferred segment pulls the same way as
     the preference term (cosine > 0), a negative one against it (cosine < 0)."""
-    from predilect_jax.train import QueryBuffer
+    from predilect_jax.core.train import QueryBuffer
 
     cfg, prog = target_program
     dyn = DynamicParams.from_config(cfg, method="predilect", highlight_form="paper")

@@ -7,9 +7,9 @@ import json
 import pytest
 
 import predilect_jax
-from predilect_jax import cli
+from predilect_jax.cli import main as cli
 from predilect_jax.config import ConfigError, TrainConfig
-from predilect_jax.config.envs import ENVS, env_names
+from predilect_jax.config import ENVS, env_names
 
 SMALL = ["--preset", "smoke", "--steps", "512", "--env-kwargs", "episode_length=16,gain=0.5",
          "--method", "predilect", "--queries", "8", "--quiet", "--no-plot"]
@@ -218,7 +218,7 @@ def test_an_own_renderer_draws_query_clips_and_videos():
 
     import envs
     from predilect_jax.feedback.render import frames
-    from predilect_jax.video import check_renderable
+    from predilect_jax.analysis.video import check_renderable
 
     env = envs.make("examples.slider:Slider")
     states = {"x": np.array([0.0, 0.5]), "v": np.zeros(2), "mark": np.array([0.3, 0.3])}

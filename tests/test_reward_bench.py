@@ -10,12 +10,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from predilect_jax import multiplier as mult
-from predilect_jax import segments
+from predilect_jax.analysis import multiplier as mult
+from predilect_jax.core import segments
 from predilect_jax.config import TrainConfig
-from predilect_jax.reward_bench import (Pool, draw_pairs, held_out_pairs, score,
+from predilect_jax.analysis.reward_bench import (Pool, draw_pairs, held_out_pairs, score,
                                         train_on_pool, variant_params)
-from predilect_jax.train import make_train
+from predilect_jax.core.train import make_train
 
 
 # --- multiplier ---------------------------------------------------------------------------
@@ -108,7 +108,7 @@ def test_a_trained_reward_model_orders_held_out_pairs_and_a_reversed_one_does_no
 def test_a_bench_run_spends_only_its_budget(small_prog):
     """Budget 4 trains on the first 4 pairs only: changing the labels of the others changes
     nothing, changing one of the first 4 changes the model."""
-    from predilect_jax import reward_bench
+    from predilect_jax.analysis import reward_bench
 
     prog = small_prog
     train = _planted_pool(seed=0)
@@ -140,7 +140,7 @@ def test_a_bench_run_spends_only_its_budget(small_prog):
 
 @pytest.mark.slow
 def test_reward_bench_command_writes_its_folder_and_continues(tmp_path, capsys):
-    from predilect_jax.cli import main
+    from predilect_jax.cli.main import main
 
     argv = ["reward-bench", "--env", "target", "--preset", "smoke", "--budgets", "5,20",
             "--seeds", "2", "--variants", "baseline,predilect,oracle", "--out", str(tmp_path),
@@ -185,7 +185,7 @@ def test_describe_names_a_bound_as_a_bound():
 
 
 def test_a_sweep_says_when_its_budget_cannot_be_spent():
-    from predilect_jax.commands import unspent_budget_note
+    from predilect_jax.cli.commands import unspent_budget_note
 
     cfg = TrainConfig.from_preset("target", "paper")
     assert unspent_budget_note(cfg, ["baseline", "ppo-true"]) is None  # all 10 sessions fit
@@ -197,7 +197,7 @@ def test_a_sweep_says_when_its_budget_cannot_be_spent():
 
 
 def test_default_variants_leave_the_paper_form_out_only_with_a_linear_head():
-    from predilect_jax.reward_bench import default_variants
+    from predilect_jax.analysis.reward_bench import default_variants
 
     tanh = TrainConfig.from_preset("reacher", "paper")
     assert default_variants(tanh) == ["baseline", "predilect", "paper-literal", "oracle"]

@@ -1,6 +1,6 @@
 """Environments from outside the package, as the floor's registry knows them.
 
-Three ways in, all ending in ``config.envs.ENVS``:
+Three ways in, all ending in ``envs.config.ENVS``:
 
 * a spec ``"pkg.module:ClassName"`` given as an env name (``--env pkg.module:ClassName``): the
   module is imported and the class read when the name is first looked up, and the env stays
@@ -16,7 +16,7 @@ What is read of the class (``facts_of``): ``feature_names``, ``feature_direction
 (the task as the prompt states it), ``thresholds`` ((low per feature), (high per feature)) and
 ``key_event``. ``register``'s arguments replace the class's. Every problem is a one-line
 ``ConfigError`` naming the env and what is allowed. Nothing here traces the env: the one-step
-check of its features and its jittability is ``predilect_jax.external_envs.check_env``.
+check of its features and its jittability is ``predilect_jax.core.external_envs.check_env``.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import sys
 from typing import Any
 
 from predilect_jax.config.base import ConfigError
-from predilect_jax.config.envs import BUILTIN, ENVS, OUTSIDE, EnvFacts, env_facts
+from envs.config import BUILTIN, ENVS, OUTSIDE, EnvFacts, env_facts
 
 GROUP = "predilect_jax.envs"  # the entry-point group of installed envs
 DIRECTION_WORDS = {"higher": 1, "higher is better": 1, "lower": -1, "lower is better": -1,
