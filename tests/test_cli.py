@@ -185,7 +185,7 @@ def test_compare_without_the_multiplier_runs_one_budget(tmp_path, capsys):
 
 
 def test_compare_line_says_which_way_and_whether_the_intervals_part():
-    from predilect_jax.cli.commands import compare_line
+    from predilect_jax.cli.compare import compare_line
 
     row = lambda m, ci: {"final_return_mean": m, "final_return_ci95": ci, "queries": 200,  # noqa: E731
                          "seeds": 5}

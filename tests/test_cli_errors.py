@@ -284,3 +284,26 @@ def test_env_kwargs_set_a_builtin_envs_own_settings_and_mjx_only_ones_stay_refus
                          kwargs]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and words in err, err
+
+
+def test_compare_defaults_30_seeds_half_runs_on_target_and_the_baseline_at_n_and_2n(
+        monkeypatch, capsys):
+    from predilect_jax.cli import compare
+    from predilect_jax.cli.parser import COMPARE_STEPS
+
+    seen = []
+    monkeypatch.setattr(compare, "_sweep", lambda args: seen.append(args) or {
+        "summary": [], "complete": False, "folder": "x"})
+    for argv, steps, queries in ((["compare"], COMPARE_STEPS, [10, 20]),
+                                 (["compare", "--steps", "20480"], 20480, [10, 20]),
+                                 (["compare", "--baseline-at", "1,2,4", "--queries", "5"],
+                                  COMPARE_STEPS, [5, 10, 20]),
+                                 (["compare", "--env", "social_nav"], None, [10, 20])):
+        cli.main(argv)  # the stub sweep's empty summary ends it: only its options matter here
+        args = seen.pop()
+        assert (args.seeds, args.steps, args.queries) == (30, steps, queries), argv
+    capsys.readouterr()
+    for bad in ("2,4", "1,1", "1,4,2"):
+        assert cli.main(["compare", "--baseline-at", bad]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--baseline-at {bad}" in err, err

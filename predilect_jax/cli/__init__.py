@@ -2,9 +2,9 @@
 ``UsageError``, the one-line error of bad command-line input (``argtypes``); a run's options,
 each declared with its config path (``TrainConfig.from_settings`` applies them), and the
 generated ``--ppo.*`` / ``--pref.*`` flags (``run_options``); every command's options
-(``build_parser``, ``parser``); the training commands: train, sweep, compare, reward-bench,
-plot, merge, feedback (``commands``); evaluate and export (``run_commands``); explain, llm-eval
-and ``--vocab`` files (``language_commands``); the labelling study's commands
+(``build_parser``, ``parser``); the training commands: train, sweep, reward-bench, plot,
+merge, feedback (``commands``); compare (``compare``); evaluate and export
+(``run_commands``); explain, llm-eval and ``--vocab`` files (``language_commands``); the labelling study's commands
 (``feedback_commands``); the progress bar and live table (``display``); the entry point: parse,
 dispatch, every error as one line (``main``; ``python -m predilect_jax.cli`` is ``__main__``).
 

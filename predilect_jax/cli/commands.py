@@ -11,7 +11,7 @@ from pathlib import Path
 from predilect_jax.cli.argtypes import UsageError, _check_out, check_option
 from predilect_jax.cli.parser import build_parser
 from predilect_jax.cli.run_options import run_settings, setting_flag
-from predilect_jax.config import TRUE_REWARD, presets
+from predilect_jax.config import presets
 from predilect_jax.config.fields import config_fields
 
 
@@ -146,51 +146,6 @@ def _recorded_args(folder: str, record: dict) -> argparse.Namespace:
 
 def cmd_sweep(args) -> int:
     return 0 if _sweep(args)["complete"] else 3
-
-
-def cmd_compare(args) -> int:
-    """A sweep of predilect at one budget N and the baseline at N, 2N and 4N (at N alone with
-    ``--no-multiplier``), plus ppo-true on request; then the two final returns at N side by
-    side and PREDILECT's effective query multiplier with its interval."""
-    _check_common(args)
-    n = args.queries
-    cap = run_config(args, "baseline", None).pref.max_queries
-    wide = [q for q in ([n, 2 * n, 4 * n] if args.multiplier else [n]) if q <= cap] or [n]
-    if args.multiplier and len(wide) < 3:
-        print(f"note: the baseline runs at {', '.join(map(str, wide))} queries only "
-              f"(max_queries = {cap}; raise it with --max-queries for 2 and 4 times the "
-              "budget)", file=sys.stderr)
-    args.queries = wide
-    args.methods = [f"predilect:{n}", "baseline"] + ([TRUE_REWARD] if args.ppo_true else [])
-    args.grid, args.resume, args.time_limit, args.distributed = None, None, None, False
-    args.checkpoint_every, args.max_batch = 5, None
-    args.name = f"{args.env}-compare"
-    out = _sweep(args)
-    rows = {(r["method"], r["queries"]): r for r in out["summary"]}
-    print(compare_line(rows[("predilect", n)], rows[("baseline", n)]))
-    if args.multiplier and out["complete"] and len(wide) > 1:
-        from predilect_jax.analysis.multiplier import describe, sweep_multipliers
-
-        for m in sweep_multipliers(out["folder"]):
-            print(describe(m))
-    return 0 if out["complete"] else 3
-
-
-def compare_line(pred: dict, base: dict) -> str:
-    """One line: PREDILECT's and the baseline's final true return (summary rows) and their
-    difference; the intervals are the rows' 95% CIs over seeds (none with one seed)."""
-    d = pred["final_return_mean"] - base["final_return_mean"]
-    ci_p, ci_b = pred["final_return_ci95"], base["final_return_ci95"]
-    if ci_p is None or ci_b is None:
-        verdict = "one seed, no intervals"
-    elif abs(d) > ci_p + ci_b:
-        verdict = f"PREDILECT {'higher' if d > 0 else 'lower'}, the 95% intervals apart"
-    else:
-        verdict = "the 95% intervals overlap"
-    pm = lambda ci: "" if ci is None else f" ± {ci:.2f}"  # noqa: E731
-    return (f"PREDILECT {pred['final_return_mean']:.2f}{pm(ci_p)} vs baseline "
-            f"{base['final_return_mean']:.2f}{pm(ci_b)} ({pred['queries']} queries, "
-            f"{pred['seeds']} seeds): difference {d:+.2f}, {verdict}")
 
 
 def unspent_budget_note(cfg, methods) -> str | None:

@@ -18,11 +18,11 @@ from predilect_jax.cli.parser import build_parser
 
 def command(name: str):
     """The function that runs command ``name`` (imported on demand: ``--help`` stays fast)."""
-    from predilect_jax.cli import commands, run_commands
+    from predilect_jax.cli import commands, compare, run_commands
     from predilect_jax.cli import language_commands as language
 
     return {"train": commands.cmd_train, "sweep": commands.cmd_sweep,
-            "compare": commands.cmd_compare, "plot": commands.cmd_plot,
+            "compare": compare.cmd_compare, "plot": commands.cmd_plot,
             "merge": commands.cmd_merge,
             "evaluate": run_commands.cmd_evaluate, "export": run_commands.cmd_export, "reward-bench": commands.cmd_reward_bench,
             "explain": language.cmd_explain,

@@ -13,6 +13,12 @@ from predilect_jax.config import env_names
 from predilect_jax.cli.run_options import _add_run_options
 
 
+# target's compare: half its preset's run (sessions every 5,000 steps still all fall in it);
+# as often apart as the preset's full run, at half the time (experiments/results/compare/
+# power-300/: 200 seeds of each)
+COMPARE_STEPS = 50_000
+
+
 def package_version() -> str:
     """The installed package's version (pyproject.toml's), or "unknown" outside an install."""
     from importlib.metadata import PackageNotFoundError, version
@@ -86,18 +92,25 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compare", help="PREDILECT against the preference-only baseline, side "
                                        "by side, and how many baseline queries one PREDILECT "
                                        "query is worth (by default on the target task)")
-    _add_run_options(c, multi=True, preset="paper", seeds=10, env="target")
+    _add_run_options(c, multi=True, preset="paper", seeds=30, env="target")
+    next(a for a in c._actions if a.dest == "steps").help = (
+        f"env steps per run (default: {COMPARE_STEPS:,} on target, half its preset's run; the "
+        "preset's elsewhere)")
     c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=10,
                    help="PREDILECT's query budget N (default: 10; on target, compares at 10 "
                         "queries tell PREDILECT from the baseline more often than at 15 or 25: "
                         "experiments/results/compare/power/)")
+    c.add_argument("--baseline-at", type=_csv(int, "--baseline-at"), default=[1, 2],
+                   metavar="MULTIPLES",
+                   help="the baseline's budgets as multiples of N, from 1 (default: 1,2; "
+                        "1,2,4 also measures a multiplier above 2)")
     c.add_argument("--ppo-true", action="store_true",
                    help="also run PPO on the true reward (the ceiling)")
     c.add_argument("--multiplier", action=argparse.BooleanOptionalAction, default=True,
-                   help="also run the baseline at 2 and 4 times the budget and print how "
-                        "many baseline queries one PREDILECT query is worth, with a paired "
-                        "bootstrap interval (default: on; --no-multiplier runs the budget "
-                        "alone)")
+                   help="also run the baseline at the larger budgets of --baseline-at and "
+                        "print how many baseline queries one PREDILECT query is worth, with a "
+                        "paired bootstrap interval (default: on; --no-multiplier runs the "
+                        "budget alone)")
 
     rb = sub.add_parser("reward-bench", help="offline reward-learning bench: reward models "
                                              "trained on fixed segment pools, scored on "
