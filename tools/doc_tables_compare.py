@@ -18,8 +18,12 @@ POWER_300 = (("steps-102k", "power.json"), ("steps-68k", "power.json"),
 
 
 def compare_output(root: Path) -> str:
+    """The output's two closing lines, then the run's wall time from time.txt."""
     lines = [x for x in (root / COMPARE / "output.txt").read_text().splitlines() if x.strip()]
-    return "```\n" + "\n".join(lines[-2:]) + "\n```"
+    wall = [x.split("): ")[-1] for x in (root / COMPARE / "time.txt").read_text().splitlines()
+            if x.strip().startswith("Elapsed (wall clock)")]
+    return ("```\n" + "\n".join(lines[-2:]) + "\n```\n\n"
+            f"Wall time, from the command to its last line: {wall[0]} (m:ss, `/usr/bin/time`).")
 
 
 def compare_power(root: Path) -> str:
