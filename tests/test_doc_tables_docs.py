@@ -14,7 +14,8 @@ def test_docs_tables_are_registered():
                  "bench-paper-grid-reacher", "bench-paper-grids-100", "feedback-study-sim",
                  "design-social-nav-tuning", "bench-reacher-sharing", "bench-ls-cap-returns",
                  "bench-ls-cap-cpu", "bench-ppo-true-cap", "feedback-study-sim-run",
-                 "feedback-study-sim-reading"):
+                 "feedback-study-sim-reading", "bench-gpu-vmap-runs", "bench-gpu-env-throughput",
+                 "bench-gpu-ls-cap-env"):
         assert name in dt.TABLES
 
 
@@ -104,6 +105,15 @@ def test_the_benchmark_and_study_sentences_follow_their_files(tmp_path):
         _edit_json(path, lambda r: r["tables"][0][1].update(
             {k: "999" for k in r["tables"][0][1] if k.startswith("env steps/s")}))
         assert stale_docs(root) == ["docs/benchmarks.md: bench-ls-cap-cpu"], name
+        shutil.copy(ROOT / f"benchmarks/results/{name}.json", path)
+
+    for name, table in (("vmap_runs-halfcheetah-1-32-gpu", "bench-gpu-vmap-runs"),
+                        ("env_throughput-social_nav-gpu", "bench-gpu-env-throughput"),
+                        ("env_throughput-halfcheetah-ls-gpu", "bench-gpu-ls-cap-env")):
+        path = raw / f"{name}.json"
+        _edit_json(path, lambda r: r["tables"][0][1].update(
+            {k: "999" for k in r["tables"][0][1] if k.startswith("env steps/s")}))
+        assert stale_docs(root) == [f"docs/benchmarks.md: {table}"], name
         shutil.copy(ROOT / f"benchmarks/results/{name}.json", path)
 
     summary = res / "halfcheetah-paper" / "summary.json"

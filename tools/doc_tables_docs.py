@@ -323,7 +323,37 @@ def design_social_nav_tuning(root: Path) -> str:
     return "\n".join(lines)
 
 
+def _gpu_record(root: Path, name: str) -> str:
+    """A GPU benchmark's recorded output (benchmarks/record.py): its tables, then the card,
+    date and file."""
+    r = json.loads((root / f"benchmarks/results/{name}.json").read_text())
+    card = r["stdout"].splitlines()[0].removeprefix("device: ").split(";")[0]
+    out = []
+    for rows in r["tables"]:
+        head = list(rows[0])
+        out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        out += ["| " + " | ".join(row[h] for h in head) + " |" for row in rows]
+        out.append("")
+    return "\n".join(out) + (f"\n{card}, {r['date'][:10]}, `{r['command']}` "
+                             f"(`benchmarks/results/{name}.json`)")
+
+
+def bench_gpu_vmap_runs(root: Path) -> str:
+    return _gpu_record(root, "vmap_runs-halfcheetah-1-32-gpu")
+
+
+def bench_gpu_env_throughput(root: Path) -> str:
+    return _gpu_record(root, "env_throughput-social_nav-gpu")
+
+
+def bench_gpu_ls_cap_env(root: Path) -> str:
+    return _gpu_record(root, "env_throughput-halfcheetah-ls-gpu")
+
+
 TABLES = {
+    "bench-gpu-vmap-runs": bench_gpu_vmap_runs,
+    "bench-gpu-env-throughput": bench_gpu_env_throughput,
+    "bench-gpu-ls-cap-env": bench_gpu_ls_cap_env,
     "feedback-study-sim": feedback_study_sim,
     "design-social-nav-tuning": design_social_nav_tuning,
     "bench-paper-sweeps-5seeds": bench_paper_sweeps_5seeds,
