@@ -9,7 +9,7 @@ candidate (N, K) by the share of its blocks whose interval's lower end is above 
 median multiplier, and the share whose two 95% return intervals are apart (the compare line's
 verdict); with ``--subsets R``, also by the share of R random K-seed subsets:
 
-    python experiments/compare_power.py FOLDER [--seeds 5,8,10] [--budgets 1,2,4]
+    python experiments/compare_power.py FOLDER [--seeds 5,8,10] [--budgets 1,2]
         [--subsets R] [--json OUT]
 
 FOLDER is a sweep (or a results folder with its summary.json) with methods
@@ -75,8 +75,8 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("folder")
     ap.add_argument("--seeds", default="5,8,10", help="block sizes K (default: 5,8,10)")
-    ap.add_argument("--budgets", default="1,2,4",
-                    help="the baseline's budgets as multiples of N (default: 1,2,4)")
+    ap.add_argument("--budgets", default="1,2",
+                    help="the baseline's budgets as multiples of N (default: 1,2, as compare)")
     ap.add_argument("--subsets", type=int, default=0,
                     help="also score this many random K-seed subsets (default: 0, none)")
     ap.add_argument("--json", default=None, help="write the rows to this file")

@@ -161,7 +161,7 @@ def test_compare_runs_both_methods_and_prints_them_side_by_side(tmp_path, capsys
     (folder,) = list(tmp_path.iterdir())
     summary = json.loads((folder / "summary.json").read_text())
     assert sorted((r["method"], r["queries"], r["seeds"]) for r in summary) == [
-        ("baseline", 10, 2), ("baseline", 20, 2), ("baseline", 40, 2), ("predilect", 10, 2)]
+        ("baseline", 10, 2), ("baseline", 20, 2), ("predilect", 10, 2)]  # --baseline-at 1,2
     rows = {(r["method"], r["queries"]): r for r in summary}
     out = capsys.readouterr().out.strip().splitlines()
     side, mult = out[-2], out[-1]
@@ -169,7 +169,7 @@ def test_compare_runs_both_methods_and_prints_them_side_by_side(tmp_path, capsys
     assert side.startswith(f"PREDILECT {p:.2f} ± ") and f"vs baseline {b:.2f} ± " in side
     assert f"difference {p - b:+.2f}" in side and "(10 queries, 2 seeds)" in side
     assert mult.startswith("predilect at 10 queries is worth ") and "95% interval [" in mult
-    assert "over 2 seeds paired (baseline budgets 10, 20, 40)" in mult
+    assert "over 2 seeds paired (baseline budgets 10, 20)" in mult
 
 
 @pytest.mark.slow

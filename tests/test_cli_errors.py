@@ -298,7 +298,8 @@ def test_compare_defaults_30_seeds_half_runs_on_target_and_the_baseline_at_n_and
                                  (["compare", "--steps", "20480"], 20480, [10, 20]),
                                  (["compare", "--baseline-at", "1,2,4", "--queries", "5"],
                                   COMPARE_STEPS, [5, 10, 20]),
-                                 (["compare", "--env", "social_nav"], None, [10, 20])):
+                                 (["compare", "--env", "social_nav"], None, [10, 20]),
+                                 (["compare", "--preset", "smoke"], None, [10, 20])):
         cli.main(argv)  # the stub sweep's empty summary ends it: only its options matter here
         args = seen.pop()
         assert (args.seeds, args.steps, args.queries) == (30, steps, queries), argv

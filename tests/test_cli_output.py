@@ -210,3 +210,30 @@ def test_the_compiling_line_gives_the_last_compile_time_of_the_same_program(tmp_
     blocked = tmp_path / "file"
     blocked.write_text("")
     record_compile(blocked, key, 1.0)  # a cache that cannot be written: nothing raised
+
+
+def test_the_status_line_leaves_a_redirect_alone_and_the_real_streams_in_place(monkeypatch):
+    import contextlib
+    import io
+
+    from predilect_jax.cli.main import _StatusLine
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    out, err = io.StringIO(), Terminal()
+    monkeypatch.setattr(sys, "stdout", out)
+    monkeypatch.setattr(sys, "stderr", err)
+    line = _StatusLine.show("train")
+    assert "predilect train: starting" in err.getvalue() and sys.stdout is not out
+    hidden = io.StringIO()
+    with contextlib.redirect_stdout(hidden):  # as an import that silences a notice does
+        print("a warning", file=sys.stderr)  # the first output: erases the line
+        assert sys.stdout is hidden  # the redirect in progress is kept
+        print("hidden")
+    line.clear()
+    line.restore()  # main's finally
+    assert sys.stdout is out and sys.stderr is err
+    assert hidden.getvalue() == "hidden\n" and out.getvalue() == ""
+    assert err.getvalue().endswith("\r\x1b[Ka warning\n")

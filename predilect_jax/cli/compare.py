@@ -15,13 +15,14 @@ def cmd_compare(args) -> int:
     """A sweep of predilect at one budget N and the baseline at N times each of
     ``--baseline-at`` (at N alone with ``--no-multiplier``), plus ppo-true on request; then the
     two final returns at N side by side and PREDILECT's effective query multiplier with its
-    interval. On target a run is ``COMPARE_STEPS`` env steps unless ``--steps`` says."""
+    interval. On target with the paper preset a run is ``COMPARE_STEPS`` env steps unless
+    ``--steps`` says."""
     _check_common(args)
     n, at = args.queries, args.baseline_at
     if at[0] != 1 or any(b <= a for a, b in zip(at, at[1:])):
         raise UsageError(f"--baseline-at {','.join(map(str, at))}: give rising multiples of "
                          "N starting with 1, e.g. 1,2 or 1,2,4")
-    if args.env == "target" and args.steps is None:
+    if args.env == "target" and args.preset == "paper" and args.steps is None:
         args.steps = COMPARE_STEPS
     cap = run_config(args, "baseline", None).pref.max_queries
     wide = [q for q in ([a * n for a in at] if args.multiplier else [n]) if q <= cap] or [n]

@@ -67,16 +67,25 @@ class _StatusLine:
         self.real_err = sys.stderr
         self.real_err.write(text)
         self.real_err.flush()
-        sys.stdout, sys.stderr = (_Erasing(s, self) for s in self.streams)
+        self.wrappers = tuple(_Erasing(s, self) for s in self.streams)
+        sys.stdout, sys.stderr = self.wrappers
 
     def clear(self) -> None:
+        """Erases the line (once) and puts the real streams back where ours still stand."""
+        self.restore()
         if self.real_err is None:
             return
-        if (sys.stdout, sys.stderr) != self.streams:  # still ours: put the streams back
-            sys.stdout, sys.stderr = self.streams
         err, self.real_err = self.real_err, None
         err.write("\r\033[K")
         err.flush()
+
+    def restore(self) -> None:
+        """Each stream back to the real one where it is still our wrapper; a stream someone
+        else set (a ``redirect_stdout`` in progress) is theirs to put back."""
+        if sys.stdout is self.wrappers[0]:
+            sys.stdout = self.streams[0]
+        if sys.stderr is self.wrappers[1]:
+            sys.stderr = self.streams[1]
 
     @classmethod
     def show(cls, command: str) -> "_StatusLine | None":
@@ -98,6 +107,10 @@ class _Erasing:
         if text:
             self._line.clear()
         return self._stream.write(text)
+
+    def writelines(self, lines) -> None:
+        for line in lines:
+            self.write(line)
 
     def __getattr__(self, name):
         return getattr(self._stream, name)
@@ -144,5 +157,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"predilect: error: {text}", file=sys.stderr)
         return status
     finally:
-        if starting is not None:
-            starting.clear()
+        if starting is not None:  # erased, and the streams back even where a redirect that
+            starting.clear()  # saved our wrapper put it back after the line was erased
+            starting.restore()

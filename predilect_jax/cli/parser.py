@@ -94,8 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
                                        "query is worth (by default on the target task)")
     _add_run_options(c, multi=True, preset="paper", seeds=30, env="target")
     next(a for a in c._actions if a.dest == "steps").help = (
-        f"env steps per run (default: {COMPARE_STEPS:,} on target, half its preset's run; the "
-        "preset's elsewhere)")
+        f"env steps per run (default: {COMPARE_STEPS:,} on target with the paper preset, half "
+        "its run; the preset's otherwise)")
     c.add_argument("--queries", type=_positive_int("--queries", 1_000_000), default=10,
                    help="PREDILECT's query budget N (default: 10; on target, compares at 10 "
                         "queries tell PREDILECT from the baseline more often than at 15 or 25: "

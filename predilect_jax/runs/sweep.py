@@ -286,7 +286,7 @@ def load_run_state(folder: str | Path, run: str | None = None):
     """(program, train state) of one run of a sweep folder, from its newest good checkpoint.
 
     ``run``: a run name such as ``ppo-true-q0-s0`` (default: the grid's first run). The state
-    is that run's slice of its batch, on the default device (``runs.restore_batches``)."""
+    is that run's slice of its batch, on the default device (``runs.run.restore_batches``)."""
     from predilect_jax.runs.run import check_runs, restore_batches, run_names
 
     run = run or run_names(folder)[0]
